@@ -1,0 +1,7 @@
+//! One module per subcommand; each holds its clap `Args` and a `run` returning the exit code.
+
+pub mod bench;
+pub mod crosscheck;
+pub mod generate_assets;
+pub mod inspect;
+pub mod simulate;

@@ -1,0 +1,1 @@
+//! The particle filter: initial cloud, prediction, weighing, estimate, resampling.

@@ -1,0 +1,1 @@
+//! Robot hands: URDF loading, forward kinematics and tactile sensors.

@@ -1,0 +1,45 @@
+//! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, generate-assets).
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+/// Online in-hand object localization.
+#[derive(Parser)]
+#[command(name = "inhand", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load a URDF hand (and optionally an object) and report links, joints and meshes.
+    Inspect(cli::inspect::Args),
+    /// Weigh random particles on the GPU and the parry reference and compare.
+    Crosscheck(cli::crosscheck::Args),
+    /// Time one weighing per backend and particle count.
+    Bench(cli::bench::Args),
+    /// Simulate a grasp and track it end to end (the main job).
+    Simulate(cli::simulate::Args),
+    /// Regenerate the bundled hand and objects in assets/.
+    GenerateAssets(cli::generate_assets::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(args) => cli::inspect::run(args),
+        Command::Crosscheck(args) => cli::crosscheck::run(args),
+        Command::Bench(args) => cli::bench::run(args),
+        Command::Simulate(args) => cli::simulate::run(args),
+        Command::GenerateAssets(args) => cli::generate_assets::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! The tracked object: a closed, outward triangle mesh and the facts derived from it.

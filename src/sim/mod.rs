@@ -1,0 +1,1 @@
+//! Simulated grasps (paper IV.A): scenarios, measurements, metrics and baselines.

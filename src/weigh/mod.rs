@@ -1,0 +1,79 @@
+//! Weighing: the paper's update step (III.B, eq. 8-13) for many particles at once.
+//!
+//! For every particle `i` (an object pose `T_WO`) and every sample set `j` (a hand link's
+//! surface samples, or a tactile sensor's patch) the pair distance is
+//! `d(i, j) = min_{s in S_j} sd_O(T_WO(i)⁻¹ · T_WL[link(j)] · s)`, clamped to `d_max`, and the
+//! particle's log-weight is `Σ_links log Φ(d/σ_l) + Σ_active sensors −½ (d/σ_s)²`.
+//!
+//! Backends implement [`Weigh`]:
+//! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, one invocation per pair;
+//! - [`fast_cpu::FastCpuWeigher`]: the same traversal as the shader, in Rust, on all cores;
+//! - [`parry_ref::ParryWeigher`]: the independent reference on parry3d's `TriMesh`.
+//!
+//! All three read the same [`WeighScene`]; they must agree within the tolerances stated in
+//! `tests/gpu/crosscheck.rs`.
+
+pub mod fast_cpu;
+pub mod gpu;
+pub mod parry_ref;
+mod scene;
+
+pub use scene::{SampleSet, SetKind, WeighScene};
+
+use crate::pose::Pose;
+use crate::Result;
+
+/// The per-step input of a weighing.
+#[derive(Clone, Copy, Debug)]
+pub struct WeighInput<'a> {
+    /// Particle poses: the object pose in the world `T_WO`, one per particle.
+    pub particles: &'a [Pose],
+    /// Pose in the world of every hand link `T_WL`, indexed like `HandModel::links`.
+    pub link_poses_world: &'a [Pose],
+    /// One flag per sensor set of the scene (in `WeighScene::sensor_sets()` order):
+    /// true where the tactile sensor reports contact.
+    pub active_sensors: &'a [bool],
+}
+
+/// The distance of one (particle, sample set) pair. GPU mirror: `struct PairDistance` in
+/// `shaders/common/types.wgsl`, kept equal by `tests/gpu/layout.rs`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PairDistance {
+    /// Signed distance in metres (negative: penetration), clamped to `d_max`.
+    pub distance: f32,
+    /// Index into the set's points of the sample that gave the minimum;
+    /// [`PairDistance::NO_SAMPLE`] when the pair was culled or no sample came below `d_max`.
+    pub sample_index: u32,
+}
+
+impl PairDistance {
+    /// Marks a pair whose minimum is the cutoff itself (culled, or every sample beyond `d_max`).
+    pub const NO_SAMPLE: u32 = u32::MAX;
+}
+
+/// The result of a weighing.
+#[derive(Clone, Debug, Default)]
+pub struct WeighOutput {
+    /// One log-weight per particle (natural log, unnormalised, `-inf` never produced:
+    /// the link term is bounded below by the cutoff and the asymptotic branch).
+    pub log_weights: Vec<f32>,
+    /// Pair distances, particle-major: `pairs[i * scene.sets.len() + j]`; empty unless asked for.
+    pub pairs: Vec<PairDistance>,
+}
+
+/// A backend that weighs particles. Implementations keep their buffers between calls:
+/// nothing is allocated per step once N stops growing.
+pub trait Weigh {
+    /// A short description, e.g. "gpu (llvmpipe (LLVM 15.0.6, 256 bits))" or "cpu-parry".
+    fn name(&self) -> String;
+
+    /// Weighs `input.particles` into `out` (resized to N). With `want_pairs`, `out.pairs` is
+    /// filled too (N × sets), which the grasp-matrix prediction needs.
+    fn weigh(
+        &mut self,
+        input: &WeighInput<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()>;
+}

@@ -1,0 +1,1 @@
+//! The independent CPU reference backend on parry3d.

@@ -1,0 +1,5 @@
+//! GPU integration tests: one binary, one shared device (see `gpu/common.rs`). Run in release.
+
+mod gpu {
+    pub mod common;
+}

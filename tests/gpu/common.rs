@@ -1,0 +1,1 @@
+//! The shared GPU device for all GPU tests.
