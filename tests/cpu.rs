@@ -1,5 +1,13 @@
 //! CPU-only integration tests (one binary: links once). Modules by concern.
 
 mod cpu {
+    pub mod assets;
+    pub mod cli_commands;
     pub mod common;
+    pub mod distance;
+    pub mod filter;
+    pub mod hand;
+    pub mod mesh;
+    pub mod model;
+    pub mod sim;
 }

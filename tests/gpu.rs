@@ -1,5 +1,8 @@
 //! GPU integration tests: one binary, one shared device (see `gpu/common.rs`). Run in release.
 
 mod gpu {
+    pub mod analytic;
     pub mod common;
+    pub mod crosscheck;
+    pub mod layout;
 }

@@ -1,1 +1,108 @@
 //! Robot hands: URDF loading, forward kinematics and tactile sensors.
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+
+use crate::mesh::TriMesh;
+use crate::pose::Pose;
+
+/// A robot hand: a kinematic tree of links joined by joints, rooted at the base (palm) link.
+#[derive(Clone, Debug)]
+pub struct HandModel {
+    /// The URDF `<robot name>`.
+    pub name: String,
+    /// The URDF file it was loaded from.
+    pub source: PathBuf,
+    /// Links; index 0 is the root (the base / palm frame all link poses are given in).
+    pub links: Vec<Link>,
+    /// Joints in topological order (a joint's parent link is reached before its child).
+    pub joints: Vec<Joint>,
+    /// Tactile sensors.
+    pub sensors: Vec<TactileSensor>,
+}
+
+/// One rigid link.
+#[derive(Clone, Debug)]
+pub struct Link {
+    /// URDF link name.
+    pub name: String,
+    /// Index into `HandModel::joints` of the joint whose child this link is; `None` for the root.
+    pub parent_joint: Option<usize>,
+    /// Surface geometry in the link frame; `None` for a link without visual/collision geometry.
+    pub geometry: Option<LinkGeometry>,
+}
+
+/// A link's surface, in the link frame (every `<origin>` and `scale` already applied).
+#[derive(Clone, Debug)]
+pub struct LinkGeometry {
+    /// All of the link's meshes and primitives merged, welded.
+    pub mesh: TriMesh,
+    /// Whether the welded mesh is closed (edge-manifold with no open edges).
+    pub closed: bool,
+    /// Surface samples used for distances (link frame).
+    pub samples: Vec<Vec3>,
+    /// Bounding sphere centre of `mesh` and `samples`.
+    pub centre: Vec3,
+    /// Bounding sphere radius.
+    pub radius: f32,
+}
+
+/// The kind of a URDF joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// Rotation about `axis` within limits.
+    Revolute,
+    /// Rotation about `axis` without limits.
+    Continuous,
+    /// Translation along `axis` within limits.
+    Prismatic,
+    /// No motion.
+    Fixed,
+}
+
+/// One URDF joint.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// URDF joint name.
+    pub name: String,
+    /// Joint type.
+    pub kind: JointKind,
+    /// Parent link index.
+    pub parent: usize,
+    /// Child link index.
+    pub child: usize,
+    /// `<origin>`: child joint frame in the parent link frame at q = 0.
+    pub origin: Pose,
+    /// Unit axis in the joint frame.
+    pub axis: Vec3,
+    /// Lower limit (rad or m); `-inf` for continuous.
+    pub lower: f32,
+    /// Upper limit (rad or m); `+inf` for continuous.
+    pub upper: f32,
+    /// `<mimic>`: this joint's position is `multiplier * q[joint] + offset`.
+    pub mimic: Option<Mimic>,
+}
+
+/// A mimic relation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mimic {
+    /// Index into `HandModel::joints` of the joint followed.
+    pub joint: usize,
+    /// Multiplier.
+    pub multiplier: f32,
+    /// Offset (rad or m).
+    pub offset: f32,
+}
+
+/// A tactile sensor: a named patch of points on one link that reports contact on/off.
+#[derive(Clone, Debug)]
+pub struct TactileSensor {
+    /// Sensor name, e.g. "index_tip".
+    pub name: String,
+    /// Index of the link that carries it.
+    pub link: usize,
+    /// The patch, link frame, metres.
+    pub points: Vec<Vec3>,
+}

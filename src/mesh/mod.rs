@@ -13,3 +13,93 @@ pub struct TriMesh {
     /// Triangles as indices into `positions`, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
 }
+
+// --- Interface under construction: bodies are being written (see the mesh helper). ---
+
+/// Default vertex weld tolerance, metres (1 µm).
+pub const DEFAULT_WELD_TOLERANCE: f32 = 1e-6;
+
+/// Topology and orientation facts about a mesh (see [`TriMesh::validate`]).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct MeshReport {
+    /// Triangle count.
+    pub triangles: usize,
+    /// Vertex count.
+    pub vertices: usize,
+    /// Edges used by exactly one triangle.
+    pub open_edges: usize,
+    /// Edges used by three or more triangles.
+    pub non_manifold_edges: usize,
+    /// Edges whose two triangles traverse them in the same direction (inconsistent winding).
+    pub inconsistent_edges: usize,
+    /// Triangles of (near) zero area; tolerated.
+    pub zero_area_triangles: usize,
+    /// Signed volume in m³ (positive: outward normals).
+    pub signed_volume: f64,
+}
+
+impl MeshReport {
+    /// No open and no non-manifold edges.
+    pub fn closed(&self) -> bool {
+        self.open_edges == 0 && self.non_manifold_edges == 0
+    }
+    /// Closed, consistently wound and outward: usable for signed distances.
+    pub fn is_solid(&self) -> bool {
+        self.closed() && self.inconsistent_edges == 0 && self.signed_volume > 0.0
+    }
+}
+
+/// Angle-weighted pseudo-normals (Bærentzen & Aanæs) of every feature of a mesh.
+#[derive(Clone, Debug, Default)]
+pub struct PseudoNormals {
+    /// Unit face normal per triangle (zero for a zero-area triangle).
+    pub face: Vec<Vec3>,
+    /// Per triangle, the pseudo-normals of its edges ab, bc, ca (normalised sum of the
+    /// adjacent face normals).
+    pub edge: Vec<[Vec3; 3]>,
+    /// Angle-weighted pseudo-normal per vertex.
+    pub vertex: Vec<Vec3>,
+}
+
+#[allow(unused_variables, missing_docs)]
+impl TriMesh {
+    pub fn load(path: &std::path::Path, scale: Vec3) -> crate::Result<TriMesh> {
+        todo!()
+    }
+    pub fn weld(&self, tolerance: f32) -> TriMesh {
+        todo!()
+    }
+    pub fn validate(&self) -> MeshReport {
+        todo!()
+    }
+    pub fn pseudo_normals(&self) -> PseudoNormals {
+        todo!()
+    }
+    pub fn sample_surface(&self, spacing: f32, seed: u64) -> Vec<Vec3> {
+        todo!()
+    }
+    pub fn aabb(&self) -> (Vec3, Vec3) {
+        todo!()
+    }
+    pub fn area(&self) -> f64 {
+        todo!()
+    }
+    pub fn transformed(&self, pose: &crate::Pose, scale: Vec3) -> TriMesh {
+        todo!()
+    }
+    pub fn merge(&mut self, other: &TriMesh) {
+        todo!()
+    }
+    pub fn cuboid(half_extents: Vec3) -> TriMesh {
+        todo!()
+    }
+    pub fn cylinder(radius: f32, length: f32, segments: u32) -> TriMesh {
+        todo!()
+    }
+    pub fn sphere(radius: f32, subdivisions: u32) -> TriMesh {
+        todo!()
+    }
+    pub fn write_obj(&self, path: &std::path::Path) -> crate::Result<()> {
+        todo!()
+    }
+}
