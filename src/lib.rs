@@ -7,6 +7,7 @@
 //! contacts). Particle weighting runs in WGSL compute shaders through wgpu, on a device the
 //! host application owns, and is cross-checked against an independent CPU reference on parry3d.
 
+pub mod assets_gen;
 pub mod distance;
 pub mod error;
 pub mod filter;
@@ -14,6 +15,7 @@ pub mod hand;
 pub mod mesh;
 pub mod model;
 pub mod object;
+pub mod plot;
 pub mod pose;
 pub mod sim;
 pub mod weigh;

@@ -1,5 +1,23 @@
 //! The measurement model (paper eq. 8, 10): the link term `log Φ(d/σ_l)` and the sensor term
 //! `−½(d/σ_s)²`, in log space end to end.
+//!
+//! WGSL mirror: `shaders/common/model.wgsl` (written from this file; same constants, same
+//! branches, same order of operations). `tests/cpu/model.rs` bounds the error against `libm`.
+//!
+//! # log Φ without underflow
+//! `Φ(x) = ½ erfc(−x/√2)`. erfc follows Numerical Recipes (2nd ed., §6.2, `erfcc`): for `z ≥ 0`,
+//! `t = 1/(1 + z/2)` and `erfc(z) = t · exp(−z² + P(t))` with
+//! `P(t) = −1.26551223 + t(1.00002368 + t(0.37409196 + t(0.09678418 + t(−0.18628806
+//! + t(0.27886807 + t(−1.13520398 + t(1.48851587 + t(−0.82215223 + t·0.17087277))))))))`,
+//! fractional error below 1.2e-7 for every `z ≥ 0`. Its logarithm `ln t − z² + P(t)` never
+//! underflows, so:
+//! - `x < 0`: `log Φ(x) = ln ½ + ln t − z² + P(t)` with `z = −x/√2`;
+//! - `x ≥ 0`: `u = ½ erfc(x/√2) ∈ (0, ½]` and `log Φ(x) = ln(1 − u)`, evaluated as
+//!   `−2·atanh(s)` with `s = u/(2 − u) ∈ (0, ⅓]` by its odd series up to `s¹³/13`
+//!   (truncation below 1e-8 relative), because `ln(1 − u)` in f32 loses all digits when `u`
+//!   is tiny and WGSL has no `log1p`.
+
+use crate::{Error, Result};
 
 /// Parameters of the measurement model, metres.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -10,4 +28,121 @@ pub struct ModelParams {
     pub sigma_sensor: f32,
     /// Pair distances are clamped here; beyond it the link term is exactly 0 in f32.
     pub d_max: f32,
+}
+
+impl Default for ModelParams {
+    /// `sigma_link = 0.002 m`, `sigma_sensor = 0.002 m`, `d_max = 6 σ_l = 0.012 m`.
+    ///
+    /// At the cutoff `log Φ(6) ≈ −9.9e−10`: not zero by itself, but below half an f32 ulp of
+    /// any log-weight of magnitude ≥ 2⁻⁵ (half ulp there is 1.9e−9), so adding it to such a
+    /// sum leaves the sum unchanged; clamping at `d_max` therefore changes no log-weight
+    /// that is not already within ~2e−8 of 0 (asserted in `tests/cpu/model.rs`).
+    fn default() -> Self {
+        Self {
+            sigma_link: 0.002,
+            sigma_sensor: 0.002,
+            d_max: 0.012,
+        }
+    }
+}
+
+impl ModelParams {
+    /// Checks that every parameter is positive and finite and that `d_max >= 5 σ_l` (below
+    /// that the clamp would visibly change the link term: `log Φ(5) ≈ −2.9e−7`).
+    pub fn validate(&self) -> Result<()> {
+        for (field, value) in [
+            ("sigma_link", self.sigma_link),
+            ("sigma_sensor", self.sigma_sensor),
+            ("d_max", self.d_max),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::invalid(
+                    field,
+                    format!("must be a positive finite length in metres, got {value}"),
+                ));
+            }
+        }
+        // Relative slack: `5.0 * 0.002` rounds above `0.01` in f32.
+        if self.d_max < 5.0 * self.sigma_link * (1.0 - 1e-6) {
+            return Err(Error::invalid(
+                "d_max",
+                format!(
+                    "must be at least 5 * sigma_link = {} m so that the cutoff does not change \
+                     the link term, got {} m",
+                    5.0 * self.sigma_link,
+                    self.d_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `ln ½`.
+const LN_HALF: f32 = -std::f32::consts::LN_2;
+
+/// `1/√2`.
+const FRAC_1_SQRT_2: f32 = std::f32::consts::FRAC_1_SQRT_2;
+
+/// Numerical Recipes `erfcc` coefficients, constant term first (`P(t) = Σ c_k t^k`).
+#[allow(clippy::excessive_precision)] // the published digits, so the WGSL mirror copies them as is
+pub const ERFC_COEFFS: [f32; 10] = [
+    -1.26551223,
+    1.00002368,
+    0.37409196,
+    0.09678418,
+    -0.18628806,
+    0.27886807,
+    -1.13520398,
+    1.48851587,
+    -0.82215223,
+    0.17087277,
+];
+
+/// `ln erfc(z)` for `z >= 0` without underflow: `ln t − z² + P(t)`, `t = 1/(1 + z/2)`.
+/// Absolute error below ~1.3e-7 plus f32 rounding of the sum.
+pub fn log_erfc_nonneg(z: f32) -> f32 {
+    let t = 1.0 / (1.0 + 0.5 * z);
+    // Horner from the highest coefficient, exactly as the WGSL mirror does.
+    let mut poly = ERFC_COEFFS[9];
+    for &c in ERFC_COEFFS[..9].iter().rev() {
+        poly = c + t * poly;
+    }
+    t.ln() - z * z + poly
+}
+
+/// `ln(1 − u)` for `u ∈ [0, ½]` as `−2·atanh(u/(2 − u))` by the odd series to `s¹³/13`.
+fn ln_one_minus(u: f32) -> f32 {
+    let s = u / (2.0 - u);
+    let s2 = s * s;
+    // s (1 + s²/3 + s⁴/5 + ... + s¹²/13), Horner in s².
+    let series = 1.0
+        + s2 * (1.0 / 3.0
+            + s2 * (1.0 / 5.0
+                + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0 + s2 * (1.0 / 11.0 + s2 * (1.0 / 13.0))))));
+    -2.0 * s * series
+}
+
+/// `log Φ(x)`, the log of the standard normal CDF, in f32, for any finite `x`.
+///
+/// Measured against `libm` over `x ∈ [−40, 40]` (see `tests/cpu/model.rs`); never NaN or
+/// infinite for finite `|x| < 1.8e19` (where `z²` would overflow), monotone non-decreasing.
+pub fn log_phi(x: f32) -> f32 {
+    if x < 0.0 {
+        LN_HALF + log_erfc_nonneg(-x * FRAC_1_SQRT_2)
+    } else {
+        let u = 0.5 * log_erfc_nonneg(x * FRAC_1_SQRT_2).exp();
+        ln_one_minus(u)
+    }
+}
+
+/// The link term of a pair distance `d` (metres): `log Φ(d / σ_l)` (paper eq. 8).
+pub fn link_term(d: f32, params: &ModelParams) -> f32 {
+    log_phi(d / params.sigma_link)
+}
+
+/// The sensor term of an active sensor at distance `d` (metres): `−½ (d / σ_s)²` (paper eq. 10).
+pub fn sensor_term(d: f32, params: &ModelParams) -> f32 {
+    let x = d / params.sigma_sensor;
+    -0.5 * x * x
 }

@@ -1,12 +1,213 @@
-//! `inhand simulate`.
+//! `inhand simulate`: the paper's section IV on any URDF hand — auto-grasp, object motion,
+//! biased measurements, the tracker, metrics and baselines (see `inhand::sim`).
 
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+use inhand::sim::report::{write_trajectory, SimReport};
+use inhand::sim::run::{run_all, SimBackend, SimSetup};
+use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig};
+use inhand::Error;
+
+/// Bundled hand, relative to the crate root.
+const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
+
+/// Weighing backend of the tracker.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendArg {
+    /// WGSL compute on the first wgpu adapter.
+    Gpu,
+    /// The fast CPU backend.
+    Cpu,
+}
+
 /// Arguments of `inhand simulate`.
-#[derive(clap::Args)]
-pub struct Args {}
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// URDF hand (default: the bundled hand).
+    #[arg(long)]
+    hand: Option<PathBuf>,
+    /// Object mesh, OBJ or STL in metres (default: the bundled bottle; the box for
+    /// precision-grasp).
+    #[arg(long)]
+    object: Option<PathBuf>,
+    /// Experiment.
+    #[arg(long, value_enum, default_value = "power-grasp")]
+    scenario: Scenario,
+    /// Particles of the tracker.
+    #[arg(long, default_value_t = 200)]
+    particles: usize,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    seconds: f32,
+    /// Measurement rate, Hz.
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    rate: f32,
+    /// σ of the constant per-joint bias, degrees (drawn per run).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    joint_bias_deg: f32,
+    /// σ of the white joint noise, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    joint_noise_deg: f32,
+    /// Initial guess position error, millimetres.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_error_mm: f32,
+    /// Initial guess rotation error, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_error_deg: f32,
+    /// Number of runs (each with its own bias, noise and tracker seed).
+    #[arg(long, default_value_t = 1)]
+    runs: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Weighing backend.
+    #[arg(long, value_enum, default_value = "gpu")]
+    backend: BackendArg,
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// Write one JSON line per step of the first run to this file.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Plot the estimated vs true trajectory per axis (PNG; shaded: spread over the runs).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Tactile contact threshold, millimetres.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    tactile_threshold_mm: f32,
+    /// Peak tilt of the object in the grasp, degrees.
+    #[arg(long, default_value_t = MotionSpec::default().tilt_deg, allow_negative_numbers = true)]
+    tilt_deg: f32,
+    /// Peak slide of the object along the fingers, millimetres.
+    #[arg(long, default_value_t = MotionSpec::default().slide_mm, allow_negative_numbers = true)]
+    slide_mm: f32,
+    /// Peak lift of the object off the palm, millimetres.
+    #[arg(long, default_value_t = MotionSpec::default().lift_mm, allow_negative_numbers = true)]
+    lift_mm: f32,
+    /// Placement: extra offset along the palm normal, millimetres.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    normal_offset_mm: f32,
+    /// Placement: extra offset along the finger direction, millimetres.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    finger_offset_mm: f32,
+    /// Placement: extra offset across the palm, millimetres.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    width_offset_mm: f32,
+    /// Placement: extra rotation about the palm normal, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw_deg: f32,
+    /// grasp-failure: when the object is taken out, as a fraction of the run.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    removal_at: f32,
+}
+
+impl Args {
+    fn config(&self) -> SimConfig {
+        SimConfig {
+            scenario: self.scenario,
+            particles: self.particles,
+            seconds: self.seconds,
+            rate_hz: self.rate,
+            joint_bias_deg: self.joint_bias_deg,
+            joint_noise_deg: self.joint_noise_deg,
+            init_error_mm: self.init_error_mm,
+            init_error_deg: self.init_error_deg,
+            runs: self.runs,
+            seed: self.seed,
+            tactile_threshold_m: self.tactile_threshold_mm * 1e-3,
+            motion: MotionSpec {
+                tilt_deg: self.tilt_deg,
+                slide_mm: self.slide_mm,
+                lift_mm: self.lift_mm,
+            },
+            placement: PlacementOverride {
+                normal_offset_m: self.normal_offset_mm * 1e-3,
+                finger_offset_m: self.finger_offset_mm * 1e-3,
+                width_offset_m: self.width_offset_mm * 1e-3,
+                yaw_deg: self.yaw_deg,
+                object_in_palm: None,
+            },
+            removal_fraction: self.removal_at,
+            ..SimConfig::default()
+        }
+    }
+}
+
+/// The bundled object of a scenario.
+fn bundled_object(scenario: Scenario) -> &'static str {
+    match scenario {
+        Scenario::PrecisionGrasp => "assets/objects/box.obj",
+        _ => "assets/objects/bottle.obj",
+    }
+}
+
+/// Resolves a bundled asset against the working directory, then the crate root.
+fn bundled(path: &str) -> PathBuf {
+    let here = PathBuf::from(path);
+    if here.exists() {
+        return here;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
+}
 
 /// Runs the subcommand.
-pub fn run(_args: Args) -> inhand::Result<ExitCode> {
-    Err(inhand::Error::invalid("simulate", "not built yet"))
+pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    let config = args.config();
+    config.validate()?;
+    let hand = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
+    let object = args
+        .object
+        .clone()
+        .unwrap_or_else(|| bundled(bundled_object(args.scenario)));
+    let setup = SimSetup::load(&hand, &object, config)?;
+    let (backend, backend_name) = match args.backend {
+        BackendArg::Cpu => (SimBackend::Cpu, "cpu".to_string()),
+        BackendArg::Gpu => {
+            let context = inhand::weigh::gpu::GpuContext::new_default()?;
+            let name = format!("gpu ({})", context.adapter_info.name);
+            (
+                SimBackend::Gpu {
+                    device: context.device.clone(),
+                    queue: context.queue.clone(),
+                },
+                name,
+            )
+        }
+    };
+    // A plain-text bar on stderr, only for a person watching (not in pipes or tests).
+    let show_progress = std::io::stderr().is_terminal();
+    let steps_per_run = setup.truth.steps.len();
+    let results = run_all(&setup, &backend, |done, total| {
+        if show_progress && (done % 10 == 0 || done == total) {
+            let run = (done - 1) / steps_per_run + 1;
+            let percent = 100 * done / total;
+            let filled = percent / 5;
+            eprint!(
+                "\r[{}{}] {percent:3}%  run {run}/{}  step {done}/{total}",
+                "#".repeat(filled),
+                " ".repeat(20 - filled),
+                setup.config.runs
+            );
+            if done == total {
+                eprintln!();
+            }
+        }
+    })?;
+    let report = SimReport::new(&setup, backend_name, &results);
+    if let Some(path) = &args.trajectory {
+        write_trajectory(path, &setup, &results[0])?;
+    }
+    if let Some(path) = &args.plot {
+        inhand::plot::plot_trajectories(path, &setup, &results)?;
+    }
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::invalid("--json", e.to_string()))?;
+        println!("{text}");
+    } else {
+        print!("{}", report.summary());
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,10 +1,28 @@
 //! Signed distance from points to the object surface: a flattened obvhs BVH over triangles
 //! with pseudo-normals, and a coarse bounds grid that culls samples and settles the sign of
-//! points a bounded search cannot reach. This module is the Rust twin of the WGSL traversal.
+//! points a bounded search cannot reach. This module is the Rust twin of the WGSL traversal
+//! (`shaders/`); the contract between the two is the pair algorithm documented in
+//! [`pair`] and the layout structs in [`layout`](BvhNode).
+//!
+//! - `build.rs`: BVH (obvhs PLOC) flattened into [`BvhNode`]s, triangles in leaf order;
+//! - `triangle.rs`: closest point on a triangle with its Voronoi feature (Ericson 5.1.5);
+//! - `query.rs`: bounded nearest-triangle search, unbounded signed distance, grid bounds;
+//! - `grid.rs`: the bounds grid (exact signed distances at regular nodes);
+//! - `pair.rs`: the minimum over a sample set, the per-(particle, set) GPU work item.
 
+mod build;
+mod grid;
 mod layout;
+mod pair;
+mod query;
+mod triangle;
 
+pub use build::MAX_STACK;
+pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
 pub use layout::{BvhNode, GridHeader, TriangleRecord};
+pub use pair::{pair_distance, pair_distance_counted};
+pub use query::{QueryStats, BOUNDS_EPS};
+pub use triangle::{closest_point_on_triangle, Feature};
 
 use glam::Vec3;
 
@@ -26,4 +44,11 @@ pub struct DistanceField {
     pub aabb_max: Vec3,
     /// Deepest root-to-leaf path of the BVH (root alone: 1).
     pub depth: u32,
+}
+
+/// Squared distance from `p` to the box `[min, max]` (0 inside).
+#[inline]
+pub(crate) fn box_distance_squared(p: Vec3, min: Vec3, max: Vec3) -> f32 {
+    let d = (min - p).max(p - max).max(Vec3::ZERO);
+    d.dot(d)
 }

@@ -1,1 +1,36 @@
-//! The particle filter: initial cloud, prediction, weighing, estimate, resampling.
+//! The particle filter (paper II, III): initial cloud, prediction, weighing, estimate,
+//! resampling, behind [`Tracker::new`] and [`Tracker::step`].
+//!
+//! - [`config`]: [`TrackerConfig`] with documented defaults and validation;
+//! - [`particles`]: the initial cloud (several weighted hypotheses) and pose perturbations;
+//! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models;
+//! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
+//! - [`resample`]: systematic SIR;
+//! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
+//! - [`measurement`]: the input [`Measurement`];
+//! - [`backend`]: the weighing backend choice;
+//! - [`tracker`]: the loop.
+//!
+//! Tests: `tests/cpu/filter.rs` (CPU backends) and `tests/gpu/tracking.rs` (GPU backend).
+
+pub mod backend;
+pub mod config;
+pub mod estimate;
+pub mod grasp;
+pub mod measurement;
+pub mod particles;
+pub mod predict;
+pub mod resample;
+pub mod tracker;
+
+pub use backend::BackendChoice;
+pub use config::{NoiseScaling, ProcessNoise, TrackerConfig};
+pub use estimate::Estimate;
+pub use grasp::{CentredTwist, ContactMotion, GraspSolver};
+pub use measurement::{JointReading, Measurement};
+pub use particles::{InitialGuess, ParticleCloud, Spread};
+pub use predict::{
+    GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,
+};
+pub use resample::{resample_systematic, ResamplePolicy, Resampled};
+pub use tracker::Tracker;

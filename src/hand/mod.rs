@@ -1,4 +1,10 @@
 //! Robot hands: URDF loading, forward kinematics and tactile sensors.
+//!
+//! This module holds the types only; the code lives in private submodules: `urdf` parses
+//! the XML, `tree` orders links and joints, `resolve` finds mesh files, `geometry` builds
+//! the link surfaces, `loader` puts them together ([`HandModel::load_urdf`]), `kinematics`
+//! computes link poses ([`HandModel::forward_kinematics`]), `sensors` builds tactile
+//! sensors and `options` holds the loader's settings ([`HandOptions`]).
 
 use std::path::PathBuf;
 
@@ -6,6 +12,20 @@ use glam::Vec3;
 
 use crate::mesh::TriMesh;
 use crate::pose::Pose;
+
+mod geometry;
+mod kinematics;
+mod loader;
+mod options;
+mod resolve;
+mod sensors;
+mod tree;
+mod urdf;
+
+pub use geometry::{CYLINDER_SEGMENTS, SPHERE_SUBDIVISIONS};
+pub use kinematics::JOINT_LIMIT_TOLERANCE;
+pub use options::{GeometrySource, HandOptions, DEFAULT_SAMPLE_SPACING};
+pub use sensors::load_sensor_file;
 
 /// A robot hand: a kinematic tree of links joined by joints, rooted at the base (palm) link.
 #[derive(Clone, Debug)]
@@ -20,6 +40,9 @@ pub struct HandModel {
     pub joints: Vec<Joint>,
     /// Tactile sensors.
     pub sensors: Vec<TactileSensor>,
+    /// The actuated joints (non-fixed, without mimic) as indices into `joints`, in URDF
+    /// document order: the order of every joint vector `q` ("documented order").
+    pub actuated: Vec<usize>,
 }
 
 /// One rigid link.

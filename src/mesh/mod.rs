@@ -1,7 +1,22 @@
 //! Triangle meshes: loading (OBJ, STL), welding, validation, pseudo-normals, surface sampling
 //! and primitive solids.
+//!
+//! The implementations live in small files, one job each: `load` (dispatch by extension and
+//! the checks every format shares), `load_obj`, `load_stl`, `weld`, `validate`, `normals`,
+//! `sample`, `geometry` (bounds, area, volume, transforms), `primitives` and `write`.
 
 use glam::Vec3;
+
+mod geometry;
+mod load;
+mod load_obj;
+mod load_stl;
+mod normals;
+mod primitives;
+mod sample;
+mod validate;
+mod weld;
+mod write;
 
 /// An indexed triangle mesh in its own frame, metres.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -14,9 +29,10 @@ pub struct TriMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-// --- Interface under construction: bodies are being written (see the mesh helper). ---
-
 /// Default vertex weld tolerance, metres (1 µm).
+///
+/// Enough for the Allegro visual meshes, whose texture-seam copies of a vertex are bit-identical,
+/// and far below the size of any real feature.
 pub const DEFAULT_WELD_TOLERANCE: f32 = 1e-6;
 
 /// Topology and orientation facts about a mesh (see [`TriMesh::validate`]).
@@ -59,47 +75,4 @@ pub struct PseudoNormals {
     pub edge: Vec<[Vec3; 3]>,
     /// Angle-weighted pseudo-normal per vertex.
     pub vertex: Vec<Vec3>,
-}
-
-#[allow(unused_variables, missing_docs)]
-impl TriMesh {
-    pub fn load(path: &std::path::Path, scale: Vec3) -> crate::Result<TriMesh> {
-        todo!()
-    }
-    pub fn weld(&self, tolerance: f32) -> TriMesh {
-        todo!()
-    }
-    pub fn validate(&self) -> MeshReport {
-        todo!()
-    }
-    pub fn pseudo_normals(&self) -> PseudoNormals {
-        todo!()
-    }
-    pub fn sample_surface(&self, spacing: f32, seed: u64) -> Vec<Vec3> {
-        todo!()
-    }
-    pub fn aabb(&self) -> (Vec3, Vec3) {
-        todo!()
-    }
-    pub fn area(&self) -> f64 {
-        todo!()
-    }
-    pub fn transformed(&self, pose: &crate::Pose, scale: Vec3) -> TriMesh {
-        todo!()
-    }
-    pub fn merge(&mut self, other: &TriMesh) {
-        todo!()
-    }
-    pub fn cuboid(half_extents: Vec3) -> TriMesh {
-        todo!()
-    }
-    pub fn cylinder(radius: f32, length: f32, segments: u32) -> TriMesh {
-        todo!()
-    }
-    pub fn sphere(radius: f32, subdivisions: u32) -> TriMesh {
-        todo!()
-    }
-    pub fn write_obj(&self, path: &std::path::Path) -> crate::Result<()> {
-        todo!()
-    }
 }

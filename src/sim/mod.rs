@@ -1,1 +1,31 @@
 //! Simulated grasps (paper IV.A): scenarios, measurements, metrics and baselines.
+//!
+//! The pieces, in the order a run uses them:
+//! - [`scenario`]: the experiment and its configuration (the flags of `inhand simulate`);
+//! - [`digits`]: palm frame and digits inferred from any URDF hand;
+//! - [`grasp`]: auto-grasp — place the object against the palm, close every digit on it;
+//! - [`motion`]: the true object and palm motion of each scenario;
+//! - [`ik`]: the fingers follow their contact points by damped least squares;
+//! - [`truth`], [`truth_run`]: true distances and the whole true trajectory;
+//! - [`measure`]: biased, noisy joints, palm pose, tactile readings;
+//! - [`track`]: feeds the measurements to the [`crate::filter`] tracker;
+//! - [`metrics`]: errors, ADD / ADD-S, convergence, anomaly flags;
+//! - [`run`]: runs R runs with baselines;
+//! - [`report`]: aggregates, the JSON document, the summary, the trajectory lines.
+//!
+//! Plots of the results live in [`crate::plot`].
+
+pub mod digits;
+pub mod grasp;
+pub mod ik;
+pub mod measure;
+pub mod metrics;
+pub mod motion;
+pub mod report;
+pub mod run;
+pub mod scenario;
+pub mod track;
+pub mod truth;
+pub mod truth_run;
+
+pub use scenario::{MotionSpec, PlacementOverride, Scenario, SimConfig};

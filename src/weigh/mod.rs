@@ -13,6 +13,7 @@
 //! All three read the same [`WeighScene`]; they must agree within the tolerances stated in
 //! `tests/gpu/crosscheck.rs`.
 
+pub mod compare;
 pub mod fast_cpu;
 pub mod gpu;
 pub mod parry_ref;

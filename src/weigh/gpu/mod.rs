@@ -1,1 +1,588 @@
 //! The GPU backend: WGSL compute passes through wgpu on a host-owned device.
+//!
+//! Pass 1 (`shaders/pair_distance.wgsl`, [`pair_distance`]) runs one invocation per
+//! (particle, set) pair and writes [`PairDistance`]s; pass 2 (`shaders/particle_weight.wgsl`,
+//! [`particle_weight`]) runs one invocation per particle and sums its log-weight over the sets
+//! in order. Both follow the algorithm of the fast CPU backend exactly.
+//!
+//! Embedding: [`GpuWeigher::new`] takes the host's `&Device` and `&Queue` (cheap handle
+//! clones), [`GpuWeigher::upload`] writes one step's particles and link poses,
+//! [`GpuWeigher::record`] records both passes into the host's encoder, and the particle,
+//! pair and log-weight buffers are exposed. [`Weigh::weigh`] does all of it plus readback.
+//!
+//! Requirements: no features. Limits: 7 storage buffers and 5 uniform buffers per compute
+//! stage (WebGPU defaults: 8 and 12), 5 KiB uniform bindings, the scene's triangles and grid
+//! within `max_storage_buffer_binding_size`, at most [`MAX_SETS`] sets and [`MAX_LINKS`] links.
+//! Particles are split into dispatches ("chunks") so that each stays within
+//! `max_compute_workgroups_per_dimension` and `max_storage_buffer_binding_size`; the whole
+//! pair buffer must fit `max_buffer_size` (else a clear error).
+//!
+//! NaN fill: with [`GpuWeigherOptions::nan_fill`] (default on) every recording first copies
+//! NaN words over the outputs it will write, so an output the shaders failed to write can
+//! never pass for a result. It costs one GPU buffer copy per step (no host work); hosts that
+//! only read the buffers on the GPU may switch it off.
+
+mod bind;
+mod buffers;
+mod context;
+mod layout;
+mod pair_distance;
+mod particle_weight;
+pub mod scenario;
+mod shaders;
+
+pub use context::GpuContext;
+pub use layout::{
+    DispatchParams, SceneParams, SetRecord, MAX_LINKS, MAX_SETS, MAX_STACK, SET_KIND_LINK,
+    SET_KIND_SENSOR, STATUS_STACK_OVERFLOW, WORKGROUP_SIZE,
+};
+pub use shaders::{PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES};
+
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+
+use buffers::{
+    write_dispatch_params, ParticleBuffers, SceneBuffers, DISPATCH_STRIDE, PAIR_BYTES, POSE_BYTES,
+    WEIGHT_BYTES,
+};
+use pair_distance::{PairDistanceBindings, PairDistancePass};
+use particle_weight::{ParticleWeightBindings, ParticleWeightPass};
+
+use super::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::pose::GpuPose;
+use crate::{Error, Result};
+
+/// Settings of a [`GpuWeigher`].
+#[derive(Clone, Debug)]
+pub struct GpuWeigherOptions {
+    /// Copy NaN over the outputs before every dispatch (see the module docs). Default true.
+    pub nan_fill: bool,
+    /// Upper bound on particles per dispatch, below what the device limits allow (rounded
+    /// down to a multiple of [`WORKGROUP_SIZE`], at least one workgroup). Tests use it to
+    /// force several dispatches without millions of particles. Default: device limits only.
+    pub max_particles_per_dispatch: Option<u32>,
+    /// How long [`Weigh::weigh`] waits for the GPU before it reports an error. Default 120 s.
+    pub timeout: Duration,
+    /// Text for [`Weigh::name`], e.g. the adapter name. Default "wgpu".
+    pub label: String,
+}
+
+impl Default for GpuWeigherOptions {
+    fn default() -> Self {
+        Self {
+            nan_fill: true,
+            max_particles_per_dispatch: None,
+            timeout: Duration::from_secs(120),
+            label: "wgpu".to_owned(),
+        }
+    }
+}
+
+/// Weighs particles on a wgpu device (see the module docs).
+pub struct GpuWeigher {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    scene: Arc<WeighScene>,
+    options: GpuWeigherOptions,
+    pair_pass: PairDistancePass,
+    weight_pass: ParticleWeightPass,
+    scene_buffers: SceneBuffers,
+    particle_buffers: Option<ParticleBuffers>,
+    /// Particles per dispatch.
+    chunk_particles: u32,
+    /// Particles of the last upload.
+    uploaded: u32,
+    host_poses: Vec<GpuPose>,
+    host_links: Vec<GpuPose>,
+    host_active: Vec<[u32; 4]>,
+    host_dispatch: Vec<u8>,
+}
+
+/// Limits the passes need beyond what every scene needs.
+const STORAGE_BUFFERS_NEEDED: u32 = 7;
+const UNIFORM_BUFFERS_NEEDED: u32 = 5;
+
+impl GpuWeigher {
+    /// A weigher for `scene` on the host's device with default options.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: Arc<WeighScene>) -> Result<Self> {
+        Self::with_options(device, queue, scene, GpuWeigherOptions::default())
+    }
+
+    /// A weigher with explicit options. Uploads the scene, compiles both passes; errors on a
+    /// scene or device the passes cannot serve, naming the limit.
+    pub fn with_options(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: Arc<WeighScene>,
+        options: GpuWeigherOptions,
+    ) -> Result<Self> {
+        let limits = device.limits();
+        let set_count = scene.sets.len() as u32;
+        if scene.sets.is_empty() || scene.sets.len() > MAX_SETS {
+            return Err(Error::invalid(
+                "scene.sets",
+                format!(
+                    "{} sample sets; the GPU backend takes 1 to {MAX_SETS}",
+                    scene.sets.len()
+                ),
+            ));
+        }
+        if let Some(set) = scene.sets.iter().find(|s| s.link >= MAX_LINKS) {
+            return Err(Error::invalid(
+                format!("set '{}'", set.name),
+                format!(
+                    "link index {}; the GPU backend takes links 0..{MAX_LINKS}",
+                    set.link
+                ),
+            ));
+        }
+        if scene.field.nodes.is_empty() || scene.field.triangles.is_empty() {
+            return Err(Error::invalid("scene.field", "the object has no triangles"));
+        }
+        if scene.field.depth > MAX_STACK - 1 {
+            return Err(Error::invalid(
+                "scene.field.depth",
+                format!(
+                    "BVH depth {} exceeds the traversal stack ({MAX_STACK} - 1)",
+                    scene.field.depth
+                ),
+            ));
+        }
+        if limits.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS_NEEDED
+            || limits.max_uniform_buffers_per_shader_stage < UNIFORM_BUFFERS_NEEDED
+        {
+            return Err(Error::Gpu(format!(
+                "the device allows {} storage and {} uniform buffers per shader stage; the \
+                 weighing passes need {STORAGE_BUFFERS_NEEDED} and {UNIFORM_BUFFERS_NEEDED}",
+                limits.max_storage_buffers_per_shader_stage,
+                limits.max_uniform_buffers_per_shader_stage
+            )));
+        }
+        let chunk_particles =
+            chunk_particles(&limits, set_count, options.max_particles_per_dispatch)?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pair_pass = PairDistancePass::new(device);
+        let weight_pass = ParticleWeightPass::new(device);
+        let scene_buffers = SceneBuffers::new(device, &scene)?;
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!(
+                "building the weighing pipelines failed: {err}"
+            )));
+        }
+        Ok(Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            scene,
+            options,
+            pair_pass,
+            weight_pass,
+            scene_buffers,
+            particle_buffers: None,
+            chunk_particles,
+            uploaded: 0,
+            host_poses: Vec::new(),
+            host_links: Vec::new(),
+            host_active: vec![[0; 4]; MAX_SETS / 4],
+            host_dispatch: Vec::new(),
+        })
+    }
+
+    /// Particles per dispatch on this device (a multiple of [`WORKGROUP_SIZE`]).
+    pub fn particles_per_dispatch(&self) -> u32 {
+        self.chunk_particles
+    }
+
+    /// Dispatches per pass that the last upload needs.
+    pub fn dispatch_count(&self) -> u32 {
+        self.uploaded.div_ceil(self.chunk_particles)
+    }
+
+    /// The scene this weigher serves.
+    pub fn scene(&self) -> &Arc<WeighScene> {
+        &self.scene
+    }
+
+    /// Particle poses (`GpuPose`, N of them after [`upload`](Self::upload)); `None` before
+    /// the first upload. May be replaced by a larger buffer when N grows.
+    pub fn particle_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.particle_buffers.as_ref().map(|b| &b.particles)
+    }
+
+    /// Log-weights (`f32`, one per particle), written by [`record`](Self::record).
+    pub fn log_weight_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.particle_buffers.as_ref().map(|b| &b.log_weights)
+    }
+
+    /// Pair distances (`PairDistance`, particle-major, N × sets), written by
+    /// [`record`](Self::record).
+    pub fn pair_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.particle_buffers.as_ref().map(|b| &b.pairs)
+    }
+
+    /// Validates `input` and writes its particles, link poses and sensor flags with
+    /// `queue.write_buffer`, growing the particle buffers when N exceeds their capacity.
+    pub fn upload(&mut self, input: &WeighInput<'_>) -> Result<()> {
+        check_input(&self.scene, input)?;
+        let n = input.particles.len() as u32;
+        self.ensure_capacity(n)?;
+        self.host_poses.clear();
+        self.host_poses
+            .extend(input.particles.iter().map(|p| p.to_gpu()));
+        self.host_links.clear();
+        self.host_links
+            .extend(input.link_poses_world.iter().map(|p| p.to_gpu()));
+        let mut sensor = 0;
+        self.host_active.fill([0; 4]);
+        for (j, set) in self.scene.sets.iter().enumerate() {
+            let active = match set.kind {
+                SetKind::Link => true,
+                SetKind::Sensor => {
+                    sensor += 1;
+                    input.active_sensors[sensor - 1]
+                }
+            };
+            self.host_active[j / 4][j % 4] = active as u32;
+        }
+        write_dispatch_params(
+            &mut self.host_dispatch,
+            n,
+            self.scene.sets.len() as u32,
+            self.chunk_particles,
+        );
+        let bufs = self
+            .particle_buffers
+            .as_ref()
+            .expect("ensure_capacity allocated them");
+        let scene = &self.scene_buffers;
+        self.queue
+            .write_buffer(&bufs.particles, 0, bytemuck::cast_slice(&self.host_poses));
+        self.queue
+            .write_buffer(&scene.link_poses, 0, bytemuck::cast_slice(&self.host_links));
+        self.queue.write_buffer(
+            &scene.set_active,
+            0,
+            bytemuck::cast_slice(&self.host_active),
+        );
+        self.queue
+            .write_buffer(&bufs.dispatch, 0, &self.host_dispatch);
+        self.uploaded = n;
+        Ok(())
+    }
+
+    /// Records both passes for the last upload into the host's encoder (NaN fill first when
+    /// enabled, and the status word cleared). Records nothing before the first upload.
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(bufs) = self.particle_buffers.as_ref() else {
+            return;
+        };
+        if self.options.nan_fill {
+            self.record_nan_fill(encoder);
+        }
+        encoder.clear_buffer(&self.scene_buffers.status, 0, None);
+        let sets = self.scene.sets.len() as u32;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("inhand weigh"),
+            timestamp_writes: None,
+        });
+        let chunks = self.dispatch_count();
+        for k in 0..chunks {
+            let (_, count) = buffers::chunk_range(k, self.chunk_particles, self.uploaded);
+            self.pair_pass
+                .record(&mut pass, &bufs.pair_groups[k as usize], count * sets);
+        }
+        // Each dispatch is its own usage scope: wgpu orders pass 2's reads of the pairs
+        // after pass 1's writes.
+        for k in 0..chunks {
+            let (_, count) = buffers::chunk_range(k, self.chunk_particles, self.uploaded);
+            self.weight_pass
+                .record(&mut pass, &bufs.weight_groups[k as usize], count);
+        }
+    }
+
+    /// Records only the NaN fill of the outputs the passes will write for the last upload
+    /// (what [`record`](Self::record) does first with [`GpuWeigherOptions::nan_fill`]).
+    pub fn record_nan_fill(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(bufs) = self.particle_buffers.as_ref() else {
+            return;
+        };
+        let n = self.uploaded as u64;
+        let pair_bytes = n * self.scene.sets.len() as u64 * PAIR_BYTES;
+        encoder.copy_buffer_to_buffer(&bufs.nan, 0, &bufs.pairs, 0, pair_bytes);
+        encoder.copy_buffer_to_buffer(&bufs.nan, 0, &bufs.log_weights, 0, n * WEIGHT_BYTES);
+    }
+
+    fn ensure_capacity(&mut self, n: u32) -> Result<()> {
+        let current = self.particle_buffers.as_ref().map_or(0, |b| b.capacity);
+        if n <= current {
+            return Ok(());
+        }
+        // Grow geometrically so a slowly rising N does not reallocate every step.
+        let capacity = n
+            .max(current.saturating_mul(2))
+            .next_multiple_of(WORKGROUP_SIZE);
+        let sets = self.scene.sets.len() as u32;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let result = ParticleBuffers::new(
+            &self.device,
+            capacity,
+            sets,
+            self.chunk_particles,
+            |bufs, k, first, count| self.bind_chunk(bufs, k, first, count),
+        );
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!(
+                "allocating buffers for {capacity} particles: {err}"
+            )));
+        }
+        self.particle_buffers = Some(result?);
+        Ok(())
+    }
+
+    fn bind_chunk(
+        &self,
+        bufs: &ParticleBuffers,
+        k: u32,
+        first: u32,
+        count: u32,
+    ) -> (wgpu::BindGroup, wgpu::BindGroup) {
+        let s = &self.scene_buffers;
+        let sets = self.scene.sets.len() as u64;
+        let (first, count) = (first as u64, count as u64);
+        let pairs = (
+            &bufs.pairs,
+            first * sets * PAIR_BYTES,
+            count * sets * PAIR_BYTES,
+        );
+        let dispatch = (&bufs.dispatch, k as u64 * DISPATCH_STRIDE);
+        let pair_group = self.pair_pass.bind_group(
+            &self.device,
+            &PairDistanceBindings {
+                scene: &s.scene,
+                dispatch,
+                sets: &s.sets,
+                link_poses: &s.link_poses,
+                set_active: &s.set_active,
+                nodes: &s.nodes,
+                triangles: &s.triangles,
+                grid_values: &s.grid_values,
+                points: &s.points,
+                particles: (&bufs.particles, first * POSE_BYTES, count * POSE_BYTES),
+                pairs,
+                status: &s.status,
+            },
+        );
+        let weight_group = self.weight_pass.bind_group(
+            &self.device,
+            &ParticleWeightBindings {
+                scene: &s.scene,
+                dispatch,
+                sets: &s.sets,
+                set_active: &s.set_active,
+                pairs,
+                log_weights: (
+                    &bufs.log_weights,
+                    first * WEIGHT_BYTES,
+                    count * WEIGHT_BYTES,
+                ),
+            },
+        );
+        (pair_group, weight_group)
+    }
+
+    /// Submits, waits (bounded by the timeout) and reads the outputs back.
+    fn run_and_read(&mut self, want_pairs: bool, out: &mut WeighOutput) -> Result<()> {
+        let bufs = self
+            .particle_buffers
+            .as_ref()
+            .expect("upload allocated them");
+        let n = self.uploaded as u64;
+        let pair_bytes = n * self.scene.sets.len() as u64 * PAIR_BYTES;
+        let weight_bytes = n * WEIGHT_BYTES;
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("inhand weigh"),
+            });
+        self.record(&mut encoder);
+        encoder.copy_buffer_to_buffer(
+            &bufs.log_weights,
+            0,
+            &bufs.log_weights_staging,
+            0,
+            weight_bytes,
+        );
+        if want_pairs {
+            encoder.copy_buffer_to_buffer(&bufs.pairs, 0, &bufs.pairs_staging, 0, pair_bytes);
+        }
+        let status = &self.scene_buffers.status_staging;
+        encoder.copy_buffer_to_buffer(&self.scene_buffers.status, 0, status, 0, 4);
+        let submission = self.queue.submit([encoder.finish()]);
+        if let Some(err) = pollster::block_on(validation.pop()) {
+            return Err(Error::Gpu(format!(
+                "weighing was rejected by the device: {err}"
+            )));
+        }
+        let mut maps: Vec<(&wgpu::Buffer, u64)> =
+            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
+        if want_pairs {
+            maps.push((&bufs.pairs_staging, pair_bytes));
+        }
+        let (sender, receiver) = mpsc::channel();
+        for (index, (buffer, bytes)) in maps.iter().enumerate() {
+            let sender = sender.clone();
+            buffer
+                .slice(..*bytes)
+                .map_async(wgpu::MapMode::Read, move |r| {
+                    // The receiver outlives the wait below; a send error means it gave up.
+                    let _ = sender.send((index, r));
+                });
+        }
+        drop(sender);
+        let poll = self.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: Some(self.options.timeout),
+        });
+        let mut mapped = vec![false; maps.len()];
+        let mut failure = poll
+            .err()
+            .map(|e| format!("waiting for the GPU failed: {e}"));
+        while let Ok((index, result)) = receiver.try_recv() {
+            match result {
+                Ok(()) => mapped[index] = true,
+                Err(e) => failure = Some(format!("mapping a readback buffer failed: {e}")),
+            }
+        }
+        if failure.is_none() && mapped.iter().any(|m| !m) {
+            failure = Some("a readback buffer was not mapped after the GPU finished".to_owned());
+        }
+        let read = if failure.is_none() {
+            read_outputs(&maps, want_pairs, out)
+        } else {
+            Ok(0)
+        };
+        for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
+            if *was_mapped {
+                buffer.unmap();
+            }
+        }
+        if let Some(message) = failure {
+            return Err(Error::Gpu(message));
+        }
+        let status_word = read?;
+        if status_word & STATUS_STACK_OVERFLOW != 0 {
+            return Err(Error::Gpu(format!(
+                "BVH traversal overflowed its {MAX_STACK}-entry stack; results are unreliable"
+            )));
+        }
+        if status_word != 0 {
+            return Err(Error::Gpu(format!(
+                "unknown status bits {status_word:#x} from the shaders"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Copies the mapped log-weights (and pairs) into `out`; returns the status word.
+fn read_outputs(
+    maps: &[(&wgpu::Buffer, u64)],
+    want_pairs: bool,
+    out: &mut WeighOutput,
+) -> Result<u32> {
+    let view = |i: usize| {
+        maps[i]
+            .0
+            .slice(..maps[i].1)
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading a mapped buffer failed: {e}")))
+    };
+    let weights = view(0)?;
+    out.log_weights.clear();
+    out.log_weights
+        .extend_from_slice(bytemuck::cast_slice::<u8, f32>(&weights));
+    drop(weights);
+    let status = view(1)?;
+    let word = bytemuck::cast_slice::<u8, u32>(&status)[0];
+    drop(status);
+    out.pairs.clear();
+    if want_pairs {
+        let pairs = view(2)?;
+        out.pairs
+            .extend_from_slice(bytemuck::cast_slice::<u8, PairDistance>(&pairs));
+    }
+    Ok(word)
+}
+
+/// Particles per dispatch: the most that keep pass 1 within the workgroup-count limit and
+/// every chunk's ranges within one storage binding, a multiple of [`WORKGROUP_SIZE`].
+fn chunk_particles(limits: &wgpu::Limits, set_count: u32, cap: Option<u32>) -> Result<u32> {
+    let sets = set_count as u64;
+    let by_workgroups =
+        limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64 / sets;
+    let binding = limits.max_storage_buffer_binding_size as u64;
+    let by_pairs = binding / (sets * PAIR_BYTES);
+    let by_poses = binding / POSE_BYTES;
+    let mut chunk = by_workgroups
+        .min(by_pairs)
+        .min(by_poses)
+        .min(u32::MAX as u64 / sets);
+    if let Some(cap) = cap {
+        chunk = chunk.min(cap as u64);
+    }
+    let chunk = (chunk / WORKGROUP_SIZE as u64 * WORKGROUP_SIZE as u64) as u32;
+    let chunk = if cap.is_some() {
+        chunk.max(WORKGROUP_SIZE)
+    } else {
+        chunk
+    };
+    if chunk == 0 {
+        return Err(Error::Gpu(format!(
+            "{set_count} sets do not fit one workgroup of {WORKGROUP_SIZE} particles within \
+             max_compute_workgroups_per_dimension {} and max_storage_buffer_binding_size {}",
+            limits.max_compute_workgroups_per_dimension, limits.max_storage_buffer_binding_size
+        )));
+    }
+    // Chunk offsets (multiples of 64 particles) must meet the storage offset alignment.
+    let align = limits.min_storage_buffer_offset_alignment as u64;
+    if (chunk as u64 * WEIGHT_BYTES) % align != 0
+        || DISPATCH_STRIDE % limits.min_uniform_buffer_offset_alignment as u64 != 0
+    {
+        return Err(Error::Gpu(format!(
+            "unsupported offset alignments (storage {align}, uniform {})",
+            limits.min_uniform_buffer_offset_alignment
+        )));
+    }
+    Ok(chunk)
+}
+
+/// The scene's own input check, plus the link-table capacity of the shaders.
+fn check_input(scene: &WeighScene, input: &WeighInput<'_>) -> Result<()> {
+    scene.check_input(input)?;
+    if input.link_poses_world.len() > MAX_LINKS {
+        return Err(Error::invalid(
+            "link_poses_world",
+            format!(
+                "{} link poses; the GPU backend takes at most {MAX_LINKS}",
+                input.link_poses_world.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl Weigh for GpuWeigher {
+    fn name(&self) -> String {
+        format!("gpu ({})", self.options.label)
+    }
+
+    fn weigh(
+        &mut self,
+        input: &WeighInput<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()> {
+        self.upload(input)?;
+        self.run_and_read(want_pairs, out)
+    }
+}

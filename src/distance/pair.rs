@@ -1,0 +1,84 @@
+//! The pair distance: the minimum signed distance over one sample set placed by one
+//! link-to-object transform, clamped at `d_max`. This is the unit of GPU work (one
+//! invocation per (particle, set)); the WGSL twin in `shaders/pair_distance.wgsl` follows the
+//! same steps in the same order:
+//!
+//! ```text
+//! c = T * set.centre
+//! if distance(c, object box) - set.radius > d_max: return {d_max, NO_SAMPLE}   // culled
+//! m = d_max; best = NO_SAMPLE
+//! for k in 0..points.len():                      // fixed order
+//!     p = T * points[k]; (lo, hi) = bounds(p)
+//!     if lo >= m: continue                       // cannot lower the minimum
+//!     r = if lo >= 0 { min(m, hi) } else { max(-lo, hi) }
+//!     if let Some((sd, _)) = closest(p, r): if sd < m { m = sd; best = k }
+//! return {m, best}
+//! ```
+//! With `lo >= 0` the point is surely outside and only distances below `m` matter; with
+//! `lo < 0` it may be inside and `max(−lo, hi) >= |sd(p)|`, so the search surely finds the
+//! surface and the sign is never lost, however deep the point.
+
+use super::query::QueryStats;
+use super::{box_distance_squared, DistanceField};
+use crate::pose::Pose;
+use crate::weigh::{PairDistance, SampleSet};
+
+/// The pair distance of `set` placed in the object frame by `link_to_object`
+/// (`T_OL = T_WO⁻¹ · T_WL`), clamped at `d_max` metres.
+pub fn pair_distance(
+    field: &DistanceField,
+    link_to_object: &Pose,
+    set: &SampleSet,
+    d_max: f32,
+) -> PairDistance {
+    pair_distance_counted(
+        field,
+        link_to_object,
+        set,
+        d_max,
+        &mut QueryStats::default(),
+    )
+}
+
+/// [`pair_distance`], counting its work into `stats`.
+pub fn pair_distance_counted(
+    field: &DistanceField,
+    link_to_object: &Pose,
+    set: &SampleSet,
+    d_max: f32,
+    stats: &mut QueryStats,
+) -> PairDistance {
+    let culled = PairDistance {
+        distance: d_max,
+        sample_index: PairDistance::NO_SAMPLE,
+    };
+    let centre = link_to_object.transform_point(set.centre);
+    let centre_to_box = box_distance_squared(centre, field.aabb_min, field.aabb_max).sqrt();
+    if centre_to_box - set.radius > d_max {
+        stats.pairs_culled += 1;
+        return culled;
+    }
+    stats.pairs_evaluated += 1;
+    let mut m = d_max;
+    let mut best = PairDistance::NO_SAMPLE;
+    for (k, &point) in set.points.iter().enumerate() {
+        stats.samples += 1;
+        let p = link_to_object.transform_point(point);
+        let (lo, hi) = field.bounds(p);
+        if lo >= m {
+            stats.samples_skipped += 1;
+            continue;
+        }
+        let radius = if lo >= 0.0 { m.min(hi) } else { (-lo).max(hi) };
+        if let Some((sd, _)) = field.closest_counted(p, radius, stats) {
+            if sd < m {
+                m = sd;
+                best = k as u32;
+            }
+        }
+    }
+    PairDistance {
+        distance: m,
+        sample_index: best,
+    }
+}

@@ -1,0 +1,164 @@
+//! Point queries on a [`DistanceField`]: the radius-bounded nearest-triangle search the pair
+//! algorithm runs per sample, the unbounded signed distance, and the grid bounds
+//! `lo <= sd(p) <= hi` that decide whether and how far to search.
+
+use glam::Vec3;
+
+use super::build::MAX_STACK;
+use super::triangle::{sign_by_feature, Feature};
+use super::{box_distance_squared, DistanceField};
+
+/// Slack added to both grid bounds, metres: covers the f32 rounding of `g` and `|p − node|`.
+pub const BOUNDS_EPS: f32 = 1e-6;
+
+/// Work counters of queries, summed (for reports; the results do not depend on them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct QueryStats {
+    /// Samples considered by pair queries.
+    pub samples: u64,
+    /// Samples whose grid lower bound already reached the running minimum (no search).
+    pub samples_skipped: u64,
+    /// Nearest-triangle searches run.
+    pub searches: u64,
+    /// Inner BVH nodes popped and expanded.
+    pub inner_nodes: u64,
+    /// Leaves popped.
+    pub leaves: u64,
+    /// Point-triangle tests.
+    pub triangle_tests: u64,
+    /// Pairs culled by the bounding-sphere test.
+    pub pairs_culled: u64,
+    /// Pairs evaluated (not culled, not inactive).
+    pub pairs_evaluated: u64,
+}
+
+impl QueryStats {
+    /// Adds another set of counters to this one.
+    pub fn add(&mut self, other: &QueryStats) {
+        self.samples += other.samples;
+        self.samples_skipped += other.samples_skipped;
+        self.searches += other.searches;
+        self.inner_nodes += other.inner_nodes;
+        self.leaves += other.leaves;
+        self.triangle_tests += other.triangle_tests;
+        self.pairs_culled += other.pairs_culled;
+        self.pairs_evaluated += other.pairs_evaluated;
+    }
+}
+
+impl DistanceField {
+    /// The nearest triangle to `p` (object frame) closer than `radius` metres, as
+    /// `(signed distance, triangle index)`; `None` when no triangle lies strictly within.
+    pub fn closest(&self, p: Vec3, radius: f32) -> Option<(f32, u32)> {
+        self.closest_counted(p, radius, &mut QueryStats::default())
+    }
+
+    /// [`DistanceField::closest`], counting its work into `stats`.
+    ///
+    /// Depth-first with an explicit stack of `MAX_STACK` entries (one pending sibling per
+    /// level; the build guarantees depth <= `MAX_STACK − 1`). At an inner node both
+    /// children's box distances are computed; the farther is pushed first and the nearer
+    /// last, so the nearer is expanded first, each only if below the best so far.
+    pub fn closest_counted(
+        &self,
+        p: Vec3,
+        radius: f32,
+        stats: &mut QueryStats,
+    ) -> Option<(f32, u32)> {
+        stats.searches += 1;
+        let mut best_d2 = radius * radius;
+        let mut best: Option<(u32, Vec3, Feature)> = None;
+        let mut stack = [(0u32, 0f32); MAX_STACK];
+        let root = &self.nodes[0];
+        let root_d2 = box_distance_squared(p, Vec3::from(root.min), Vec3::from(root.max));
+        if !(root_d2 < best_d2) {
+            return None;
+        }
+        stack[0] = (0, root_d2);
+        let mut len = 1usize;
+        while len > 0 {
+            len -= 1;
+            let (index, node_d2) = stack[len];
+            // The best may have improved since this node was pushed.
+            if !(node_d2 < best_d2) {
+                continue;
+            }
+            let node = &self.nodes[index as usize];
+            if node.count == 0 {
+                stats.inner_nodes += 1;
+                let (i0, i1) = (node.first, node.first + 1);
+                let n0 = &self.nodes[i0 as usize];
+                let n1 = &self.nodes[i1 as usize];
+                let d0 = box_distance_squared(p, Vec3::from(n0.min), Vec3::from(n0.max));
+                let d1 = box_distance_squared(p, Vec3::from(n1.min), Vec3::from(n1.max));
+                let (near, d_near, far, d_far) = if d1 < d0 {
+                    (i1, d1, i0, d0)
+                } else {
+                    (i0, d0, i1, d1)
+                };
+                if d_far < best_d2 {
+                    stack[len] = (far, d_far);
+                    len += 1;
+                }
+                if d_near < best_d2 {
+                    stack[len] = (near, d_near);
+                    len += 1;
+                }
+            } else {
+                stats.leaves += 1;
+                let first = node.first as usize;
+                for (offset, tri) in self.triangles[first..first + node.count as usize]
+                    .iter()
+                    .enumerate()
+                {
+                    stats.triangle_tests += 1;
+                    let (q, feature) = tri.closest_point(p);
+                    let d2 = (p - q).length_squared();
+                    if d2 < best_d2 {
+                        best_d2 = d2;
+                        best = Some(((first + offset) as u32, q, feature));
+                    }
+                }
+            }
+        }
+        best.map(|(index, q, feature)| {
+            let tri = &self.triangles[index as usize];
+            (sign_by_feature(tri, p, q, feature), index)
+        })
+    }
+
+    /// The exact signed distance from `p` (object frame) to the surface, metres, unbounded.
+    pub fn signed_distance(&self, p: Vec3) -> f32 {
+        self.closest(p, f32::INFINITY)
+            .map(|(sd, _)| sd)
+            // Only a non-finite `p` finds nothing; keep it visible.
+            .unwrap_or(f32::NAN)
+    }
+
+    /// Bounds `(lo, hi)` with `lo <= sd(p) <= hi` from the bounds grid.
+    ///
+    /// Outside the grid box: `lo` = distance to the object box, `hi = +inf`. Inside: the
+    /// nearest node (`floor((p − origin)/cell + ½)`, clamped) with value `g` at distance `e`
+    /// gives `g − e − EPS ..= g + e + EPS` (the signed distance is 1-Lipschitz).
+    #[inline]
+    pub fn bounds(&self, p: Vec3) -> (f32, f32) {
+        let grid = &self.grid;
+        let origin = Vec3::from(grid.origin);
+        let dims = grid.dims;
+        let rel = (p - origin) / grid.cell;
+        let top = Vec3::new(
+            (dims[0] - 1) as f32,
+            (dims[1] - 1) as f32,
+            (dims[2] - 1) as f32,
+        );
+        if rel.cmplt(Vec3::ZERO).any() || rel.cmpgt(top).any() {
+            let lo = box_distance_squared(p, self.aabb_min, self.aabb_max).sqrt();
+            return (lo, f32::INFINITY);
+        }
+        let node = (rel + 0.5).floor().min(top).max(Vec3::ZERO);
+        let (i, j, k) = (node.x as u32, node.y as u32, node.z as u32);
+        let g = self.grid_values[(i + dims[0] * (j + dims[1] * k)) as usize];
+        let e = (p - (origin + node * grid.cell)).length();
+        (g - e - BOUNDS_EPS, g + e + BOUNDS_EPS)
+    }
+}

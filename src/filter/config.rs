@@ -1,0 +1,196 @@
+//! The tracker's parameters, with documented defaults and [`TrackerConfig::validate`].
+
+use serde::{Deserialize, Serialize};
+
+use super::grasp::GraspSolver;
+use super::particles::{InitialGuess, Spread, SpreadSampler};
+use super::resample::ResamplePolicy;
+use crate::model::ModelParams;
+use crate::pose::Pose;
+use crate::{Error, Result};
+
+/// The largest particle count accepted: pair indices (`(N + 1) × sets`) must fit the GPU's
+/// 32-bit indices with room for 200 sample sets.
+pub const MAX_PARTICLES: usize = (u32::MAX as usize) / 256;
+
+/// How the process noise scales with the time step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NoiseScaling {
+    /// The σ are per filter step, whatever its duration.
+    PerStep,
+    /// The σ are per √second (a random walk): each step uses `σ · √dt`.
+    PerSqrtSecond,
+}
+
+/// Gaussian noise added to every particle after its prediction (object frame, about the
+/// centroid, as in [`super::particles`]); it keeps the cloud exploring the directions the
+/// prediction cannot see (paper III.E: the prediction "reduces" the needed spread, it does
+/// not remove it).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProcessNoise {
+    /// Position σ, metres (per step or per √s).
+    pub position_m: f32,
+    /// Rotation σ, radians (per step or per √s).
+    pub rotation_rad: f32,
+    /// Per step or per √second.
+    pub scaling: NoiseScaling,
+}
+
+impl ProcessNoise {
+    /// The spread for a step of `dt` seconds.
+    pub fn spread(&self, dt: f64) -> Spread {
+        let f = match self.scaling {
+            NoiseScaling::PerStep => 1.0,
+            NoiseScaling::PerSqrtSecond => dt.max(0.0).sqrt() as f32,
+        };
+        Spread::isotropic(self.position_m * f, self.rotation_rad * f)
+    }
+}
+
+/// Everything the tracker needs besides the hand, the object and the backend.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackerConfig {
+    /// Number of particles N, constant over the run. Default 500 (the paper found 20 enough
+    /// on its CPU; the GPU backend makes thousands cheap).
+    pub particles: usize,
+    /// Seed of every random draw (initial cloud, process noise, resampling, recovery).
+    /// Same seed + CPU backend ⇒ bit-identical estimates. Default 0.
+    pub seed: u64,
+    /// The initial guess (paper III.A). Default: the world origin with σ 5 mm / 0.1 rad;
+    /// set it from your vision system.
+    pub init: InitialGuess,
+    /// The measurement model (σ_l, σ_s, d_max). Default [`ModelParams::default`].
+    pub model: ModelParams,
+    /// δ_contact: a link pair closer than this (metres; penetrations included) is a sticking
+    /// contact for the grasp-matrix prediction. Default 2 mm.
+    pub contact_distance: f32,
+    /// Process noise. Default 0.5 mm and 0.005 rad per step.
+    pub process_noise: ProcessNoise,
+    /// The "update" fact: the reported pose moves to a new best particle only when its
+    /// log-likelihood exceeds the kept estimate's by more than this (natural log). Default 1.0
+    /// (the new pose explains the measurement e ≈ 2.7 times better).
+    pub hysteresis_margin: f32,
+    /// When to resample. Default [`ResamplePolicy::Always`] (paper III.D).
+    pub resample: ResamplePolicy,
+    /// A step is plausible when its best log-likelihood is at least this. Default −20: e.g.
+    /// one link about 6 σ_l inside the object, or an active sensor 6 σ_s from the surface.
+    pub implausible_threshold: f32,
+    /// k: the estimate is flagged implausible (and the cloud recovers) after k consecutive
+    /// implausible steps. Default 5.
+    pub implausible_steps: u32,
+    /// Recovery: after k implausible steps the particles are re-drawn around the estimate with
+    /// the initial spread times this factor (>= 1). Default 3.
+    pub recovery_inflation: f32,
+    /// The grasp-matrix solver (rank tolerance, refinement). Default [`GraspSolver::default`].
+    pub grasp: GraspSolver,
+    /// How many penetrating links an [`super::Estimate`] lists at most. Default 5.
+    pub reported_links: usize,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        Self {
+            particles: 500,
+            seed: 0,
+            init: InitialGuess::single(Pose::IDENTITY, Spread::isotropic(0.005, 0.1)),
+            model: ModelParams::default(),
+            contact_distance: 0.002,
+            process_noise: ProcessNoise {
+                position_m: 0.0005,
+                rotation_rad: 0.005,
+                scaling: NoiseScaling::PerStep,
+            },
+            hysteresis_margin: 1.0,
+            resample: ResamplePolicy::Always,
+            implausible_threshold: -20.0,
+            implausible_steps: 5,
+            recovery_inflation: 3.0,
+            grasp: GraspSolver::default(),
+            reported_links: 5,
+        }
+    }
+}
+
+fn finite_nonneg(field: &str, value: f32, unit: &str) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            field,
+            format!("{value} must be a finite value >= 0 ({unit})"),
+        ))
+    }
+}
+
+impl TrackerConfig {
+    /// Checks every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(Error::invalid(
+                "particles",
+                "0 particles cannot track anything: use at least 1 (default 500)",
+            ));
+        }
+        if self.particles > MAX_PARTICLES {
+            return Err(Error::invalid(
+                "particles",
+                format!(
+                    "{} exceeds the maximum of {MAX_PARTICLES} (32-bit pair indices)",
+                    self.particles
+                ),
+            ));
+        }
+        self.init.validate()?;
+        self.model.validate().map_err(|e| match e {
+            Error::InvalidInput { field, reason } => {
+                Error::invalid(format!("model.{field}"), reason)
+            }
+            other => other,
+        })?;
+        finite_nonneg("contact_distance", self.contact_distance, "metres")?;
+        finite_nonneg(
+            "process_noise.position_m",
+            self.process_noise.position_m,
+            "metres",
+        )?;
+        finite_nonneg(
+            "process_noise.rotation_rad",
+            self.process_noise.rotation_rad,
+            "radians",
+        )?;
+        finite_nonneg(
+            "hysteresis_margin",
+            self.hysteresis_margin,
+            "log-likelihood",
+        )?;
+        if let ResamplePolicy::BelowEss(f) = self.resample {
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(Error::invalid(
+                    "resample",
+                    format!("BelowEss({f}): the fraction of N must be in (0, 1]"),
+                ));
+            }
+        }
+        if self.implausible_threshold.is_nan() {
+            return Err(Error::invalid("implausible_threshold", "is NaN"));
+        }
+        if self.implausible_steps == 0 {
+            return Err(Error::invalid("implausible_steps", "must be at least 1"));
+        }
+        if !(self.recovery_inflation.is_finite() && self.recovery_inflation >= 1.0) {
+            return Err(Error::invalid(
+                "recovery_inflation",
+                format!("{} must be finite and >= 1", self.recovery_inflation),
+            ));
+        }
+        let g = &self.grasp;
+        if !(g.rank_tolerance.is_finite() && g.rank_tolerance >= 0.0 && g.rank_tolerance < 1.0) {
+            return Err(Error::invalid(
+                "grasp.rank_tolerance",
+                format!("{} must be in [0, 1)", g.rank_tolerance),
+            ));
+        }
+        SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;
+        Ok(())
+    }
+}

@@ -1,0 +1,294 @@
+//! The initial particle cloud (paper III.A) and the Gaussian pose perturbations it shares with
+//! the process noise and the recovery.
+//!
+//! A perturbation is a 6-vector `δ = [δp, δθ]` in the object frame: `δp` metres along the
+//! object's axes, `δθ` a rotation vector in radians about the object's centroid `c` (not its
+//! frame origin, which for scanned objects sits at the bottom: rotating about it would add a
+//! lever-arm translation to every rotation error). The perturbed pose is
+//! `T_WO · translate(c + δp) · rot(δθ) · translate(−c)`.
+//!
+//! Several weighted hypotheses (the paper's flipped cup) each get a share of the N particles
+//! proportional to their weight (largest remainders, so the counts are deterministic and sum
+//! to N), and each share is spread around its own pose.
+
+use glam::{Quat, Vec3};
+use nalgebra::{Matrix6, SymmetricEigen, Vector6};
+use rand::Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::pose::Pose;
+use crate::weigh::PairDistance;
+use crate::{Error, Result};
+
+/// A Gaussian spread of poses in the object frame (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Spread {
+    /// Independent per-axis standard deviations.
+    PerAxis {
+        /// Position σ along the object's x, y, z, metres.
+        position_m: [f32; 3],
+        /// Rotation σ about the object's x, y, z (through the centroid), radians.
+        rotation_rad: [f32; 3],
+    },
+    /// A full 6x6 covariance of `[δp (m), δθ (rad)]`, symmetric positive semi-definite.
+    Covariance([[f64; 6]; 6]),
+}
+
+impl Spread {
+    /// The same σ on every position axis and on every rotation axis.
+    pub fn isotropic(position_m: f32, rotation_rad: f32) -> Self {
+        Spread::PerAxis {
+            position_m: [position_m; 3],
+            rotation_rad: [rotation_rad; 3],
+        }
+    }
+
+    /// This spread with its standard deviations multiplied by `factor` (covariance by factor²).
+    pub fn scaled(&self, factor: f32) -> Self {
+        match *self {
+            Spread::PerAxis {
+                position_m,
+                rotation_rad,
+            } => Spread::PerAxis {
+                position_m: position_m.map(|s| s * factor),
+                rotation_rad: rotation_rad.map(|s| s * factor),
+            },
+            Spread::Covariance(c) => {
+                let f2 = f64::from(factor) * f64::from(factor);
+                Spread::Covariance(c.map(|row| row.map(|x| x * f2)))
+            }
+        }
+    }
+}
+
+/// Draws perturbations of a [`Spread`]: a square root `L` of the covariance (`L Lᵀ = Σ`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpreadSampler {
+    sqrt_covariance: Matrix6<f64>,
+    zero: bool,
+}
+
+impl SpreadSampler {
+    /// Checks the spread (`field` names it in errors) and factors it. A covariance is
+    /// factored by a symmetric eigendecomposition, so semi-definite ones (a direction with zero
+    /// variance) work too; non-symmetric, negative or non-finite ones are refused.
+    pub fn new(spread: &Spread, field: &str) -> Result<Self> {
+        let mut l = Matrix6::<f64>::zeros();
+        match spread {
+            Spread::PerAxis {
+                position_m,
+                rotation_rad,
+            } => {
+                for (k, s) in position_m.iter().chain(rotation_rad.iter()).enumerate() {
+                    if !s.is_finite() || *s < 0.0 {
+                        return Err(Error::invalid(
+                            field,
+                            format!("standard deviation {k} is {s}: must be finite and >= 0"),
+                        ));
+                    }
+                    l[(k, k)] = f64::from(*s);
+                }
+            }
+            Spread::Covariance(c) => {
+                let m = Matrix6::from_fn(|r, k| c[r][k]);
+                if m.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::invalid(field, "covariance has a non-finite entry"));
+                }
+                let scale = m.abs().max().max(f64::MIN_POSITIVE);
+                if (m - m.transpose()).abs().max() > 1e-9 * scale {
+                    return Err(Error::invalid(field, "covariance is not symmetric"));
+                }
+                let eig = SymmetricEigen::new(m);
+                let mut d = Vector6::<f64>::zeros();
+                for k in 0..6 {
+                    let lambda = eig.eigenvalues[k];
+                    if lambda < -1e-9 * scale {
+                        return Err(Error::invalid(
+                            field,
+                            format!(
+                                "covariance is not positive semi-definite (eigenvalue {lambda:e})"
+                            ),
+                        ));
+                    }
+                    d[k] = lambda.max(0.0).sqrt();
+                }
+                l = eig.eigenvectors * Matrix6::from_diagonal(&d);
+            }
+        }
+        let zero = l.iter().all(|x| *x == 0.0);
+        Ok(Self {
+            sqrt_covariance: l,
+            zero,
+        })
+    }
+
+    /// One perturbation `[δp, δθ]` (metres, radians).
+    pub fn draw(&self, rng: &mut impl Rng) -> [f64; 6] {
+        let z = Vector6::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
+        let x = self.sqrt_covariance * z;
+        [x[0], x[1], x[2], x[3], x[4], x[5]]
+    }
+
+    /// `pose` perturbed by one draw about the object centroid (module docs). A zero spread
+    /// returns `pose` unchanged and draws nothing.
+    pub fn perturb(&self, pose: &Pose, centroid_object: Vec3, rng: &mut impl Rng) -> Pose {
+        if self.zero {
+            return *pose;
+        }
+        let d = self.draw(rng);
+        perturb_about(pose, centroid_object, d)
+    }
+}
+
+/// `T · translate(c + δp) · rot(δθ) · translate(−c)` for `delta = [δp, δθ]` (object frame).
+pub fn perturb_about(pose: &Pose, centroid_object: Vec3, delta: [f64; 6]) -> Pose {
+    let dp = Vec3::new(delta[0] as f32, delta[1] as f32, delta[2] as f32);
+    let rot = Quat::from_scaled_axis(Vec3::new(delta[3] as f32, delta[4] as f32, delta[5] as f32));
+    let local = Pose::new(rot, centroid_object + dp - rot * centroid_object);
+    *pose * local
+}
+
+/// The initial guess: weighted hypotheses and the spread around each.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitialGuess {
+    /// Object poses in the world `T_WO` with relative weights (>= 0, positive sum).
+    pub hypotheses: Vec<(Pose, f32)>,
+    /// Spread of the particles around each hypothesis (object frame).
+    pub spread: Spread,
+}
+
+impl InitialGuess {
+    /// One hypothesis.
+    pub fn single(pose: Pose, spread: Spread) -> Self {
+        Self {
+            hypotheses: vec![(pose, 1.0)],
+            spread,
+        }
+    }
+
+    /// Checks the hypotheses (non-empty, finite poses, weights >= 0 with a positive sum) and
+    /// the spread; errors name `init.hypotheses[k]` or `init.spread`.
+    pub fn validate(&self) -> Result<SpreadSampler> {
+        if self.hypotheses.is_empty() {
+            return Err(Error::invalid(
+                "init.hypotheses",
+                "no initial guess: give at least one (pose, weight)",
+            ));
+        }
+        let mut sum = 0.0f64;
+        for (k, (pose, w)) in self.hypotheses.iter().enumerate() {
+            if !pose.is_finite() {
+                return Err(Error::invalid(
+                    format!("init.hypotheses[{k}]"),
+                    "pose is not finite",
+                ));
+            }
+            if !w.is_finite() || *w < 0.0 {
+                return Err(Error::invalid(
+                    format!("init.hypotheses[{k}]"),
+                    format!("weight {w} must be finite and >= 0"),
+                ));
+            }
+            sum += f64::from(*w);
+        }
+        if sum <= 0.0 {
+            return Err(Error::invalid(
+                "init.hypotheses",
+                "weights sum to 0: give at least one a positive weight",
+            ));
+        }
+        SpreadSampler::new(&self.spread, "init.spread")
+    }
+
+    /// The hypothesis of largest weight (first among equals): the first reported estimate.
+    pub fn heaviest(&self) -> Pose {
+        let mut best = 0;
+        for (k, (_, w)) in self.hypotheses.iter().enumerate() {
+            if *w > self.hypotheses[best].1 {
+                best = k;
+            }
+        }
+        self.hypotheses.get(best).map(|h| h.0).unwrap_or_default()
+    }
+
+    /// How many of `n` particles each hypothesis gets: proportional to weight, largest
+    /// remainders first (ties to the earlier hypothesis), summing to `n`.
+    pub fn shares(&self, n: usize) -> Vec<usize> {
+        let sum: f64 = self.hypotheses.iter().map(|h| f64::from(h.1)).sum();
+        if !(sum > 0.0 && sum.is_finite()) {
+            // Unvalidated weights: nobody gets a share rather than a division by zero.
+            return vec![0; self.hypotheses.len()];
+        }
+        let exact: Vec<f64> = self
+            .hypotheses
+            .iter()
+            .map(|h| f64::from(h.1) / sum * n as f64)
+            .collect();
+        let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+        let mut left = n.saturating_sub(counts.iter().sum());
+        let mut order: Vec<usize> = (0..exact.len()).collect();
+        order.sort_by(|&a, &b| {
+            let ra = exact[a] - exact[a].floor();
+            let rb = exact[b] - exact[b].floor();
+            rb.total_cmp(&ra).then(a.cmp(&b))
+        });
+        for &k in order.iter().cycle() {
+            if left == 0 {
+                break;
+            }
+            counts[k] += 1;
+            left -= 1;
+        }
+        counts
+    }
+}
+
+/// Samples `n` particles around the hypotheses of `guess` (hypothesis-major order) into `out`.
+pub fn sample_initial(
+    guess: &InitialGuess,
+    n: usize,
+    centroid_object: Vec3,
+    rng: &mut impl Rng,
+    out: &mut Vec<Pose>,
+) -> Result<()> {
+    let sampler = guess.validate()?;
+    out.clear();
+    for ((pose, _), count) in guess.hypotheses.iter().zip(guess.shares(n)) {
+        for _ in 0..count {
+            out.push(sampler.perturb(pose, centroid_object, rng));
+        }
+    }
+    Ok(())
+}
+
+/// The particles and the contact data each carries from its last weighing.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleCloud {
+    /// Object poses in the world `T_WO`.
+    pub poses: Vec<Pose>,
+    /// Pair distances of the last weighing, particle-major (`poses.len() × sets`), or empty
+    /// when the cloud has not been weighed since it was (re)sampled.
+    pub pairs: Vec<PairDistance>,
+}
+
+impl ParticleCloud {
+    /// Replaces the cloud by copies of `ancestors` (indices into it); each copy keeps its
+    /// ancestor's pairs (paper III.D: the contact data travels with the particle). `scratch`
+    /// is reused to avoid allocating every step.
+    pub fn resample_from(&mut self, ancestors: &[usize], sets: usize, scratch: &mut ParticleCloud) {
+        scratch.poses.clear();
+        scratch
+            .poses
+            .extend(ancestors.iter().map(|&a| self.poses[a]));
+        scratch.pairs.clear();
+        if self.pairs.len() == self.poses.len() * sets {
+            for &a in ancestors {
+                scratch
+                    .pairs
+                    .extend_from_slice(&self.pairs[a * sets..(a + 1) * sets]);
+            }
+        }
+        std::mem::swap(self, scratch);
+    }
+}

@@ -1,0 +1,300 @@
+//! Prediction (paper III.E): how each particle moves between two measurements.
+//!
+//! [`GraspMatrixPredictor`] (the default) moves every particle with its own contacts: its link
+//! pairs closer than δ_contact at the previous weighing (the pair's closest link sample, in the
+//! link frame) plus the active tactile sensors (the sensor's closest sample, or its patch
+//! centre when the pair had none). Each contact point is carried by its link from the
+//! previous link pose to the current one, `Δc = T_WL(t)·s − T_WL(t−1)·s`, which covers finger
+//! motion and palm (arm) motion alike; [`GraspSolver`] turns the displacements into a motion
+//! about the particle's object centre. A particle without contacts stays where it is in the
+//! world: after a release the object stays put (paper IV.B).
+//!
+//! [`StaticPredictor`] never moves anything; [`GivenMotionPredictor`] applies a planner's
+//! expected object trajectory. Process noise is added by the tracker afterwards, to the
+//! particles only: the kept estimate is predicted without noise.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::grasp::{ContactMotion, GraspSolver};
+use crate::pose::Pose;
+use crate::weigh::{PairDistance, SampleSet, SetKind};
+use crate::{Error, Result};
+
+/// Everything a predictor may use for one step.
+#[derive(Clone, Copy, Debug)]
+pub struct PredictContext<'a> {
+    /// The scene's sample sets (links first, then sensors).
+    pub sets: &'a [SampleSet],
+    /// Link poses in the world at the previous step, `T_WL(t−1)`.
+    pub link_poses_before: &'a [Pose],
+    /// Link poses in the world now, `T_WL(t)`.
+    pub link_poses_now: &'a [Pose],
+    /// The previous weighing's pairs, particle-major (`particles × sets`); empty when unknown
+    /// (then no particle has contacts).
+    pub pairs: &'a [PairDistance],
+    /// Active flag per sensor set (in set order), this step's reading.
+    pub active_sensors: &'a [bool],
+    /// δ_contact, metres.
+    pub contact_distance: f32,
+    /// The point twists are applied about, object frame (the volume centroid).
+    pub centroid_object: Vec3,
+    /// Previous measurement time, seconds.
+    pub t_before: f64,
+    /// This measurement time, seconds.
+    pub t_now: f64,
+}
+
+impl PredictContext<'_> {
+    /// Checks the sizes and every contact sample index, so that predictors can index freely.
+    pub fn check(&self, particles: usize) -> Result<()> {
+        let s = self.sets.len();
+        if !self.pairs.is_empty() && self.pairs.len() != particles * s {
+            return Err(Error::invalid(
+                "pairs",
+                format!(
+                    "{} pairs for {particles} particles x {s} sets",
+                    self.pairs.len()
+                ),
+            ));
+        }
+        if self.link_poses_before.len() != self.link_poses_now.len() {
+            return Err(Error::invalid(
+                "link_poses_world",
+                "previous and current steps have different link counts",
+            ));
+        }
+        let sensors = self
+            .sets
+            .iter()
+            .filter(|x| x.kind == SetKind::Sensor)
+            .count();
+        if self.active_sensors.len() != sensors {
+            return Err(Error::invalid(
+                "active_sensors",
+                format!("{} flags for {sensors} sensors", self.active_sensors.len()),
+            ));
+        }
+        for set in self.sets {
+            if set.link >= self.link_poses_now.len() {
+                return Err(Error::invalid(
+                    format!("set '{}'", set.name),
+                    format!("link {} out of range", set.link),
+                ));
+            }
+        }
+        for (k, p) in self.pairs.iter().enumerate() {
+            let set = &self.sets[k % s];
+            if p.sample_index != PairDistance::NO_SAMPLE
+                && p.sample_index as usize >= set.points.len()
+            {
+                return Err(Error::invalid(
+                    format!("pairs[{k}]"),
+                    format!(
+                        "sample index {} beyond the {} points of '{}'",
+                        p.sample_index,
+                        set.points.len(),
+                        set.name
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The contacts of particle `i` (module docs), appended to `out`.
+    pub fn contacts_of(&self, i: usize, out: &mut Vec<ContactMotion>) {
+        if self.pairs.is_empty() {
+            return;
+        }
+        let s = self.sets.len();
+        let mut sensor = 0usize;
+        for (j, set) in self.sets.iter().enumerate() {
+            let pair = self.pairs[i * s + j];
+            let has_sample = pair.sample_index != PairDistance::NO_SAMPLE;
+            let point_link = match set.kind {
+                SetKind::Link => {
+                    // NaN distances fail the comparison: no contact.
+                    (has_sample && pair.distance < self.contact_distance)
+                        .then(|| set.points[pair.sample_index as usize])
+                }
+                SetKind::Sensor => {
+                    let active = self.active_sensors[sensor];
+                    sensor += 1;
+                    active.then(|| {
+                        if has_sample {
+                            set.points[pair.sample_index as usize]
+                        } else {
+                            set.centre
+                        }
+                    })
+                }
+            };
+            if let Some(p) = point_link {
+                out.push(ContactMotion {
+                    point_before_world: self.link_poses_before[set.link].transform_point(p),
+                    point_after_world: self.link_poses_now[set.link].transform_point(p),
+                });
+            }
+        }
+    }
+}
+
+/// A prediction model: moves every particle (object pose in the world) from `t_before` to
+/// `t_now`. Deterministic; the tracker adds the process noise.
+pub trait Predictor: Send {
+    /// A short name for logs, e.g. "grasp-matrix".
+    fn name(&self) -> &str;
+
+    /// Moves `particles` (particle `i` has pairs `ctx.pairs[i * sets ..]`); returns the number
+    /// of contacts of each particle into `contacts` (resized), 0 where none were used.
+    fn predict(
+        &mut self,
+        ctx: &PredictContext<'_>,
+        particles: &mut [Pose],
+        contacts: &mut Vec<u32>,
+    ) -> Result<()>;
+}
+
+/// The paper's prediction: each particle moves with its contacts through the grasp matrix.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GraspMatrixPredictor {
+    /// The least-squares solver.
+    pub solver: GraspSolver,
+}
+
+impl GraspMatrixPredictor {
+    /// With the given solver.
+    pub fn new(solver: GraspSolver) -> Self {
+        Self { solver }
+    }
+}
+
+impl Predictor for GraspMatrixPredictor {
+    fn name(&self) -> &str {
+        "grasp-matrix"
+    }
+
+    fn predict(
+        &mut self,
+        ctx: &PredictContext<'_>,
+        particles: &mut [Pose],
+        contacts: &mut Vec<u32>,
+    ) -> Result<()> {
+        ctx.check(particles.len())?;
+        contacts.clear();
+        contacts.resize(particles.len(), 0);
+        let solver = self.solver;
+        // Each particle is independent and no randomness is used: the parallel loop gives
+        // the same bits as a sequential one.
+        particles
+            .par_iter_mut()
+            .zip(contacts.par_iter_mut())
+            .enumerate()
+            .for_each_init(Vec::new, |buffer, (i, (pose, count))| {
+                buffer.clear();
+                ctx.contacts_of(i, buffer);
+                *count = buffer.len() as u32;
+                if buffer.is_empty() {
+                    return;
+                }
+                let centre_world = pose.transform_point(ctx.centroid_object);
+                let twist = solver.solve(buffer, centre_world);
+                if !twist.is_zero() {
+                    *pose = twist.to_pose(centre_world) * *pose;
+                }
+            });
+        Ok(())
+    }
+}
+
+/// No motion: the object is assumed immobile in the world.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StaticPredictor;
+
+impl Predictor for StaticPredictor {
+    fn name(&self) -> &str {
+        "static"
+    }
+
+    fn predict(
+        &mut self,
+        _ctx: &PredictContext<'_>,
+        particles: &mut [Pose],
+        contacts: &mut Vec<u32>,
+    ) -> Result<()> {
+        contacts.clear();
+        contacts.resize(particles.len(), 0);
+        Ok(())
+    }
+}
+
+/// A planner's expectation: the object follows a planned world trajectory, given as
+/// waypoints `(t, T_WO)`; each step applies the planned motion `T(t_now) · T(t_before)⁻¹`
+/// (world frame) to every particle. Between waypoints the plan is interpolated (position
+/// linearly, rotation by slerp); outside them it is held at the first or last waypoint.
+#[derive(Clone, Debug)]
+pub struct GivenMotionPredictor {
+    waypoints: Vec<(f64, Pose)>,
+}
+
+impl GivenMotionPredictor {
+    /// From waypoints with strictly increasing, finite times and finite poses.
+    pub fn new(waypoints: Vec<(f64, Pose)>) -> Result<Self> {
+        if waypoints.is_empty() {
+            return Err(Error::invalid("waypoints", "give at least one (t, pose)"));
+        }
+        for (k, (t, pose)) in waypoints.iter().enumerate() {
+            if !t.is_finite() || !pose.is_finite() {
+                return Err(Error::invalid(format!("waypoints[{k}]"), "not finite"));
+            }
+            if k > 0 && *t <= waypoints[k - 1].0 {
+                return Err(Error::invalid(
+                    format!("waypoints[{k}]"),
+                    "times must increase strictly",
+                ));
+            }
+        }
+        Ok(Self { waypoints })
+    }
+
+    /// The planned object pose at `t`.
+    pub fn planned_pose(&self, t: f64) -> Pose {
+        let w = &self.waypoints;
+        let k = w.partition_point(|(tk, _)| *tk <= t);
+        if k == 0 {
+            return w[0].1;
+        }
+        if k == w.len() {
+            return w[k - 1].1;
+        }
+        let (t0, p0) = w[k - 1];
+        let (t1, p1) = w[k];
+        let s = ((t - t0) / (t1 - t0)) as f32;
+        Pose::new(
+            p0.rotation.slerp(p1.rotation, s),
+            p0.translation.lerp(p1.translation, s),
+        )
+    }
+}
+
+impl Predictor for GivenMotionPredictor {
+    fn name(&self) -> &str {
+        "given-motion"
+    }
+
+    fn predict(
+        &mut self,
+        ctx: &PredictContext<'_>,
+        particles: &mut [Pose],
+        contacts: &mut Vec<u32>,
+    ) -> Result<()> {
+        contacts.clear();
+        contacts.resize(particles.len(), 0);
+        let motion = self.planned_pose(ctx.t_now) * self.planned_pose(ctx.t_before).inverse();
+        for pose in particles.iter_mut() {
+            *pose = motion * *pose;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,502 @@
+//! The tracker: one [`Tracker::step`] per measurement runs the paper's loop (Fig. 6).
+//!
+//! 1. Forward kinematics: link poses in the world `T_WL = T_WP · FK(q)`.
+//! 2. Prediction (not on the first step): every particle and the kept estimate move by the
+//!    predictor (default: their own contacts through the grasp matrix); then process noise on
+//!    the particles (the kept estimate is predicted without noise: it is a tracked pose).
+//! 3. Weighing of the N particles plus the kept estimate in slot N, with pairs.
+//! 4. Estimate: the best particle replaces the kept estimate only if it beats it by
+//!    `hysteresis_margin`; weighted mean, tangent covariance, ESS; plausibility.
+//! 5. Recovery after `implausible_steps` implausible steps (the cloud re-drawn around the
+//!    estimate with the initial spread × `recovery_inflation`, then re-weighed so it has
+//!    contacts for the next prediction), otherwise systematic resampling (each copy keeps its
+//!    ancestor's pairs). With [`ResamplePolicy::BelowEss`] the log-weights of steps without
+//!    resampling accumulate, as importance sampling requires.
+//!
+//! A step validates its whole input before changing any state, and a failed main weighing
+//! leaves the tracker as it was, so an `Err` can be followed by a corrected measurement.
+//! All randomness comes from one seeded generator used sequentially: the same seed and a
+//! deterministic backend give bit-identical estimates.
+
+use std::sync::Arc;
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use super::backend::BackendChoice;
+use super::config::TrackerConfig;
+use super::estimate::{
+    best_index, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
+};
+use super::measurement::Measurement;
+use super::particles::{sample_initial, ParticleCloud, SpreadSampler};
+use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
+use super::resample::{
+    effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
+};
+use crate::hand::HandModel;
+use crate::object::ObjectModel;
+use crate::pose::Pose;
+use crate::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::{Error, Result};
+
+/// Largest accepted deviation of the palm quaternion's norm from 1.
+const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
+
+/// The previous step, which the prediction starts from.
+#[derive(Clone, Debug)]
+struct Previous {
+    t: f64,
+    link_poses_world: Vec<Pose>,
+    /// The sensors active then: a contact that existed at t−1 is what moved the object.
+    active_sensors: Vec<bool>,
+}
+
+/// The particle filter for one hand and one object.
+pub struct Tracker {
+    hand: Arc<HandModel>,
+    object: Arc<ObjectModel>,
+    scene: Arc<WeighScene>,
+    config: TrackerConfig,
+    weigher: Box<dyn Weigh + Send>,
+    predictor: Box<dyn Predictor>,
+    rng: StdRng,
+    sensor_names: Vec<String>,
+    cloud: ParticleCloud,
+    /// Accumulated log-weights of steps without resampling (empty: all zero).
+    carried: Vec<f32>,
+    kept: Pose,
+    kept_pairs: Vec<PairDistance>,
+    previous: Option<Previous>,
+    implausible_streak: u32,
+    // Scratch, reused every step.
+    poses: Vec<Pose>,
+    pairs: Vec<PairDistance>,
+    contacts: Vec<u32>,
+    active: Vec<bool>,
+    output: WeighOutput,
+    weights: Vec<f64>,
+    ancestors: Vec<usize>,
+    spare: ParticleCloud,
+}
+
+impl std::fmt::Debug for Tracker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tracker")
+            .field("hand", &self.hand.name)
+            .field("object", &self.object.name)
+            .field("backend", &self.weigher.name())
+            .field("predictor", &self.predictor.name())
+            .field("particles", &self.config.particles)
+            .finish()
+    }
+}
+
+impl Tracker {
+    /// A tracker with the default grasp-matrix predictor; builds the weighing scene (the
+    /// object's distance field and the hand's sample sets) for `config.model`.
+    /// Errors: an invalid config (naming the field), an object unusable for signed distances,
+    /// a backend that cannot be created or cannot hold N.
+    pub fn new(
+        hand: Arc<HandModel>,
+        object: Arc<ObjectModel>,
+        config: TrackerConfig,
+        backend: BackendChoice,
+    ) -> Result<Tracker> {
+        config.validate()?;
+        let scene = Arc::new(WeighScene::new(&hand, &object, config.model)?);
+        Self::with_scene(hand, object, scene, config, backend)
+    }
+
+    /// Like [`Tracker::new`] over a scene built beforehand (shared between trackers or
+    /// backends). `scene.params` must equal `config.model`.
+    pub fn with_scene(
+        hand: Arc<HandModel>,
+        object: Arc<ObjectModel>,
+        scene: Arc<WeighScene>,
+        config: TrackerConfig,
+        backend: BackendChoice,
+    ) -> Result<Tracker> {
+        config.validate()?;
+        if scene.params != config.model {
+            return Err(Error::invalid(
+                "model",
+                "the scene was built for other measurement-model parameters",
+            ));
+        }
+        if scene.link_count != hand.links.len() {
+            return Err(Error::invalid(
+                "scene",
+                format!(
+                    "built for {} links, hand '{}' has {}",
+                    scene.link_count,
+                    hand.name,
+                    hand.links.len()
+                ),
+            ));
+        }
+        let pair_count = (config.particles + 1).checked_mul(scene.sets.len());
+        if pair_count.is_none_or(|p| p > u32::MAX as usize) {
+            return Err(Error::invalid(
+                "particles",
+                format!(
+                    "{} particles x {} sample sets exceed the backends' 32-bit pair indices",
+                    config.particles,
+                    scene.sets.len()
+                ),
+            ));
+        }
+        let weigher = backend.build(scene.clone(), &object)?;
+        let mut rng = StdRng::seed_from_u64(config.seed);
+        let mut cloud = ParticleCloud::default();
+        sample_initial(
+            &config.init,
+            config.particles,
+            object.centroid,
+            &mut rng,
+            &mut cloud.poses,
+        )?;
+        let sensor_names = scene.sensor_sets().iter().map(|s| s.name.clone()).collect();
+        let predictor = Box::new(GraspMatrixPredictor::new(config.grasp));
+        Ok(Tracker {
+            kept: config.init.heaviest(),
+            hand,
+            object,
+            scene,
+            weigher,
+            predictor,
+            rng,
+            sensor_names,
+            cloud,
+            carried: Vec::new(),
+            kept_pairs: Vec::new(),
+            previous: None,
+            implausible_streak: 0,
+            poses: Vec::new(),
+            pairs: Vec::new(),
+            contacts: Vec::new(),
+            active: Vec::new(),
+            output: WeighOutput::default(),
+            weights: Vec::new(),
+            ancestors: Vec::new(),
+            spare: ParticleCloud::default(),
+            config,
+        })
+    }
+
+    /// Replaces the predictor (e.g. [`super::StaticPredictor`] or a planner's
+    /// [`super::GivenMotionPredictor`]).
+    pub fn with_predictor(mut self, predictor: Box<dyn Predictor>) -> Tracker {
+        self.predictor = predictor;
+        self
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// The weighing scene (sample sets, distance field).
+    pub fn scene(&self) -> &Arc<WeighScene> {
+        &self.scene
+    }
+
+    /// The backend's description.
+    pub fn backend_name(&self) -> String {
+        self.weigher.name()
+    }
+
+    /// The particles (object poses in the world), after the last step's resampling.
+    pub fn particles(&self) -> &[Pose] {
+        &self.cloud.poses
+    }
+
+    /// The kept estimate: the pose the last [`Estimate`] reported (before the first step, the
+    /// heaviest initial hypothesis).
+    pub fn estimate_pose(&self) -> Pose {
+        self.kept
+    }
+
+    /// Runs one filter step on `m` (module docs). Errors (state unchanged): a non-finite or
+    /// decreasing time, a non-finite or non-unit palm pose, joint errors from forward
+    /// kinematics (count, NaN, limits, unknown names), unknown tactile sensor names, a
+    /// failed weighing.
+    pub fn step(&mut self, m: &Measurement) -> Result<Estimate> {
+        let link_poses = self.check_measurement(m)?;
+        let n = self.config.particles;
+        let s = self.scene.sets.len();
+
+        // Prediction, on copies: nothing is committed before the weighing succeeded.
+        self.poses.clear();
+        self.poses.extend_from_slice(&self.cloud.poses);
+        self.poses.push(self.kept);
+        self.contacts.clear();
+        if let Some(prev) = &self.previous {
+            self.pairs.clear();
+            if self.cloud.pairs.len() == n * s && self.kept_pairs.len() == s {
+                self.pairs.extend_from_slice(&self.cloud.pairs);
+                self.pairs.extend_from_slice(&self.kept_pairs);
+            }
+            let ctx = PredictContext {
+                sets: &self.scene.sets,
+                link_poses_before: &prev.link_poses_world,
+                link_poses_now: &link_poses,
+                pairs: &self.pairs,
+                active_sensors: &prev.active_sensors,
+                contact_distance: self.config.contact_distance,
+                centroid_object: self.object.centroid,
+                t_before: prev.t,
+                t_now: m.t,
+            };
+            self.predictor
+                .predict(&ctx, &mut self.poses, &mut self.contacts)?;
+            let noise = SpreadSampler::new(
+                &self.config.process_noise.spread(m.t - prev.t),
+                "process_noise",
+            )?;
+            for pose in &mut self.poses[..n] {
+                *pose = noise.perturb(pose, self.object.centroid, &mut self.rng);
+            }
+        }
+
+        weigh_checked(
+            self.weigher.as_mut(),
+            &self.poses,
+            &link_poses,
+            &self.active,
+            s,
+            &mut self.output,
+        )?;
+
+        // Commit the prediction and the weighing.
+        let lw = &self.output.log_weights;
+        self.cloud.poses.clear();
+        self.cloud.poses.extend_from_slice(&self.poses[..n]);
+        self.cloud.pairs.clear();
+        self.cloud
+            .pairs
+            .extend_from_slice(&self.output.pairs[..n * s]);
+        self.kept = self.poses[n];
+        self.kept_pairs.clear();
+        self.kept_pairs
+            .extend_from_slice(&self.output.pairs[n * s..]);
+        let mut kept_ll = lw[n];
+
+        // Estimate with hysteresis.
+        let best = best_index(&lw[..n]);
+        let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
+        let switched =
+            best.is_some_and(|_| should_switch(kept_ll, best_ll, self.config.hysteresis_margin));
+        if let Some(b) = best.filter(|_| switched) {
+            self.kept = self.cloud.poses[b];
+            self.kept_pairs.clear();
+            self.kept_pairs
+                .extend_from_slice(&self.cloud.pairs[b * s..(b + 1) * s]);
+            kept_ll = best_ll;
+        }
+        let contacts = if switched {
+            best.and_then(|b| self.contacts.get(b))
+        } else {
+            self.contacts.get(n)
+        }
+        .copied()
+        .unwrap_or(0) as usize;
+
+        // Cloud statistics on the accumulated weights.
+        let mut total: Vec<f32> = lw[..n].to_vec();
+        if self.carried.len() == n {
+            for (t, c) in total.iter_mut().zip(&self.carried) {
+                *t += c;
+            }
+        }
+        normalize_log_weights(&total, &mut self.weights);
+        let ess = effective_sample_size(&self.weights);
+        let mean = weighted_mean(&self.cloud.poses, &self.weights);
+        let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
+
+        // Plausibility over the last k steps.
+        let top = if best_ll.is_finite() && (!kept_ll.is_finite() || best_ll > kept_ll) {
+            best_ll
+        } else {
+            kept_ll
+        };
+        let plausible_now = top.is_finite() && top >= self.config.implausible_threshold;
+        self.implausible_streak = if plausible_now {
+            0
+        } else {
+            self.implausible_streak.saturating_add(1)
+        };
+        let plausible = self.implausible_streak < self.config.implausible_steps;
+        let contradicting_links = self.contradicting_links();
+
+        let recovered = !plausible;
+        if recovered {
+            self.recover(&link_poses)?;
+        } else {
+            self.resample(&total, ess);
+        }
+        self.previous = Some(Previous {
+            t: m.t,
+            link_poses_world: link_poses,
+            active_sensors: self.active.clone(),
+        });
+        Ok(Estimate {
+            t: m.t,
+            pose: self.kept,
+            log_likelihood: reportable(kept_ll),
+            switched,
+            best_log_likelihood: reportable(best_ll),
+            plausible_now,
+            plausible,
+            contradicting_links,
+            mean,
+            covariance,
+            ess: ess as f32,
+            recovered,
+            contacts,
+        })
+    }
+
+    /// Validates `m` completely and returns the link poses in the world; fills `self.active`
+    /// only on success.
+    fn check_measurement(&mut self, m: &Measurement) -> Result<Vec<Pose>> {
+        if !m.t.is_finite() {
+            return Err(Error::invalid("t", format!("time {} is not finite", m.t)));
+        }
+        if let Some(prev) = &self.previous {
+            if m.t < prev.t {
+                return Err(Error::invalid(
+                    "t",
+                    format!(
+                        "time went backwards: {} s after {} s; measurements must come in order",
+                        m.t, prev.t
+                    ),
+                ));
+            }
+        }
+        if !m.palm_world.is_finite() {
+            return Err(Error::invalid("palm_world", "pose is not finite"));
+        }
+        let norm = m.palm_world.rotation.length();
+        if (norm - 1.0).abs() > UNIT_QUAT_TOLERANCE {
+            return Err(Error::invalid(
+                "palm_world",
+                format!("rotation quaternion has norm {norm}, expected 1"),
+            ));
+        }
+        let q = m.joints.to_vector(&self.hand)?;
+        let link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
+        let names: Vec<&str> = self.sensor_names.iter().map(String::as_str).collect();
+        let mut active = Vec::new();
+        m.active_sensors(&names, &mut active)?;
+        self.active = active;
+        Ok(link_poses)
+    }
+
+    /// The kept estimate's penetrating links, worst first.
+    fn contradicting_links(&self) -> Vec<(String, f32)> {
+        let mut links: Vec<(usize, f32)> = self
+            .scene
+            .sets
+            .iter()
+            .zip(&self.kept_pairs)
+            .enumerate()
+            .filter(|(_, (set, p))| set.kind == SetKind::Link && p.distance < 0.0)
+            .map(|(j, (_, p))| (j, p.distance))
+            .collect();
+        links.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        links
+            .into_iter()
+            .take(self.config.reported_links)
+            .map(|(j, d)| (self.scene.sets[j].name.clone(), d))
+            .collect()
+    }
+
+    /// Systematic resampling by the configured policy (`total`: accumulated log-weights).
+    fn resample(&mut self, total: &[f32], ess: f64) {
+        let n = self.config.particles;
+        let due = match self.config.resample {
+            ResamplePolicy::Always => true,
+            ResamplePolicy::BelowEss(f) => ess < f64::from(f) * n as f64,
+        };
+        if !due {
+            self.carried.clear();
+            self.carried.extend_from_slice(total);
+            return;
+        }
+        let u: f64 = self.rng.random();
+        // All-impossible clouds keep their particles (identity ancestors); the estimate
+        // already says so through `plausible_now`.
+        resample_systematic(total, u, &mut self.weights, &mut self.ancestors);
+        let s = self.scene.sets.len();
+        self.cloud
+            .resample_from(&self.ancestors, s, &mut self.spare);
+        self.carried.clear();
+    }
+
+    /// Re-draws the cloud around the kept estimate with the inflated initial spread and
+    /// weighs it, so the next prediction knows its contacts.
+    fn recover(&mut self, link_poses: &[Pose]) -> Result<()> {
+        let spread = self
+            .config
+            .init
+            .spread
+            .scaled(self.config.recovery_inflation);
+        let sampler = SpreadSampler::new(&spread, "init.spread")?;
+        let n = self.config.particles;
+        self.poses.clear();
+        for _ in 0..n {
+            let p = sampler.perturb(&self.kept, self.object.centroid, &mut self.rng);
+            self.poses.push(p);
+        }
+        self.poses.push(self.kept);
+        let s = self.scene.sets.len();
+        weigh_checked(
+            self.weigher.as_mut(),
+            &self.poses,
+            link_poses,
+            &self.active,
+            s,
+            &mut self.output,
+        )?;
+        self.cloud.poses.clear();
+        self.cloud.poses.extend_from_slice(&self.poses[..n]);
+        self.cloud.pairs.clear();
+        self.cloud
+            .pairs
+            .extend_from_slice(&self.output.pairs[..n * s]);
+        self.carried.clear();
+        self.implausible_streak = 0;
+        Ok(())
+    }
+}
+
+/// One weighing with pairs, checking that the backend returned what was asked.
+fn weigh_checked(
+    weigher: &mut dyn Weigh,
+    poses: &[Pose],
+    link_poses: &[Pose],
+    active: &[bool],
+    sets: usize,
+    out: &mut WeighOutput,
+) -> Result<()> {
+    let input = WeighInput {
+        particles: poses,
+        link_poses_world: link_poses,
+        active_sensors: active,
+    };
+    weigher.weigh(&input, true, out)?;
+    if out.log_weights.len() != poses.len() || out.pairs.len() != poses.len() * sets {
+        return Err(Error::invalid(
+            "backend",
+            format!(
+                "'{}' returned {} log-weights and {} pairs for {} poses x {sets} sets",
+                weigher.name(),
+                out.log_weights.len(),
+                out.pairs.len(),
+                poses.len()
+            ),
+        ));
+    }
+    Ok(())
+}

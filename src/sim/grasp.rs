@@ -1,0 +1,295 @@
+//! Auto-grasp: place the object against the palm from the hand's geometry, then close every
+//! digit until it touches the TRUE object.
+//!
+//! Placement (palm frame, from [`HandLayout`]):
+//! - orientation: the object's longest principal axis along the palm width `w`, its shortest
+//!   along the palm normal `n` (a bottle lies across the palm, a box lies flat);
+//! - power grasp: the object rests on the palm surface (1 mm gap) with its centroid a quarter
+//!   of its own extent behind the finger bases (the mean position of each digit's first
+//!   actuated joint) along the finger direction `f`, centred on the finger bases along `w`;
+//! - precision grasp: the object floats in front of the palm, its centroid 35 % of the mean
+//!   finger length beyond the finger bases along `f` and as far above the palm surface, so
+//!   the fingertips pinch it;
+//! - [`PlacementOverride`] shifts or replaces the result (`--normal-offset-mm`,
+//!   `--finger-offset-mm`, `--width-offset-mm`, `--yaw-deg`).
+//!
+//! Closing: each digit's actuated joints close one after the other, proximal first (the
+//! closing sign of a joint is the one that brings the fingertip nearer the object). A joint
+//! turns until any link below it first touches the object (a coarse sweep, then bisection
+//! on the true pair distance down to [`CONTACT_TOLERANCE`]), stopping on the free side; if
+//! nothing below it touches within its range it stays at its limit. The next joint then
+//! wraps the links beyond it on, so a digit ends with up to one contact per phalanx. Joints whose axis is nearly parallel to the palm
+//! normal (abduction) are not closed.
+
+use glam::{Quat, Vec3};
+
+use super::digits::{principal_axes, HandLayout};
+use super::scenario::{PlacementOverride, Scenario};
+use super::truth::TruthProbe;
+use crate::hand::HandModel;
+use crate::object::ObjectModel;
+use crate::pose::Pose;
+use crate::{Error, Result};
+
+/// Bisection stops when the bracket on the true pair distance is this tight (metres).
+pub const CONTACT_TOLERANCE: f32 = 5e-5;
+
+/// A link counts as touching when its true pair distance is below this (metres).
+pub const TOUCH_DISTANCE: f32 = 5e-4;
+
+/// Gap left between the object and the palm surface at placement (metres).
+const PALM_GAP: f32 = 0.001;
+
+/// A closed grasp.
+#[derive(Clone, Debug)]
+pub struct Grasp {
+    /// The object pose in the palm frame.
+    pub object_in_palm: Pose,
+    /// Actuated joint values of the closed hand.
+    pub q: Vec<f32>,
+    /// Number of digits with a link touching the object.
+    pub digits_touching: usize,
+    /// Per digit (layout order), the links touching the object.
+    pub touching_links: Vec<Vec<usize>>,
+    /// Per actuated joint, the limit it closes towards (its grasp value for joints that do
+    /// not close: abduction, other chains).
+    pub closing_limit: Vec<f32>,
+    /// The inferred hand layout.
+    pub layout: HandLayout,
+}
+
+/// Where the object goes in the palm frame (see the module documentation).
+pub fn place_object(
+    hand: &HandModel,
+    layout: &HandLayout,
+    object: &ObjectModel,
+    scenario: Scenario,
+    overrides: &PlacementOverride,
+) -> Result<Pose> {
+    if let Some(pose) = overrides.object_in_palm {
+        return Ok(pose);
+    }
+    let (_, axes, _) = principal_axes(&object.mesh.positions);
+    // Object axes: shortest to the normal, longest to the width; right-handed.
+    let long = axes[2];
+    let short = axes[0];
+    let mid = short.cross(long).normalize();
+    // Rotation mapping object (mid, long, short) to layout (f, w, n).
+    let object_axes = glam::Mat3::from_cols(mid, long, short);
+    let layout_axes = glam::Mat3::from_cols(layout.finger_dir, layout.width_dir, layout.normal);
+    let mut rotation = Quat::from_mat3(&(layout_axes * object_axes.transpose())).normalize();
+    rotation = Quat::from_axis_angle(layout.normal, overrides.yaw_deg.to_radians()) * rotation;
+
+    let rotated: Vec<Vec3> = object
+        .mesh
+        .positions
+        .iter()
+        .map(|p| rotation * (*p - object.centroid))
+        .collect();
+    let extent = |axis: Vec3| {
+        rotated
+            .iter()
+            .map(|p| p.dot(axis))
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let (below, _) = extent(layout.normal);
+    let (f_lo, f_hi) = extent(layout.finger_dir);
+
+    let q_open = &layout.q_open;
+    let poses = hand.forward_kinematics(q_open)?;
+    let actuated = hand.actuated_joints();
+    let mut base_sum = Vec3::ZERO;
+    let mut length_sum = 0.0;
+    for digit in &layout.digits {
+        let first_joint = actuated[digit.joints[0]];
+        let base = poses[hand.joints[first_joint].child].translation;
+        base_sum += base;
+        length_sum += (poses[digit.tip_link].translation - base).length();
+    }
+    let count = layout.digits.len() as f32;
+    let base = base_sum / count - layout.palm_centre;
+    let finger_length = length_sum / count;
+    let base_f = base.dot(layout.finger_dir);
+    let base_w = base.dot(layout.width_dir);
+
+    let (along_f, along_n) = match scenario {
+        Scenario::PrecisionGrasp => (
+            base_f + 0.35 * finger_length,
+            layout.palm_surface - below + 0.35 * finger_length,
+        ),
+        _ => (
+            base_f - 0.25 * (f_hi - f_lo),
+            layout.palm_surface - below + PALM_GAP,
+        ),
+    };
+    let centre = layout.point(
+        along_f + overrides.finger_offset_m,
+        base_w + overrides.width_offset_m,
+        along_n + overrides.normal_offset_m,
+    );
+    // The centroid goes to `centre`: translation = centre − R·centroid.
+    Ok(Pose::new(rotation, centre - rotation * object.centroid))
+}
+
+/// Places the object and closes every digit on it (see the module documentation).
+pub fn auto_grasp(
+    hand: &HandModel,
+    object: &ObjectModel,
+    probe: &mut TruthProbe,
+    scenario: Scenario,
+    overrides: &PlacementOverride,
+) -> Result<Grasp> {
+    let layout = HandLayout::infer(hand)?;
+    let object_in_palm = place_object(hand, &layout, object, scenario, overrides)?;
+    let palm = Pose::IDENTITY;
+    let limits = hand.joint_limits();
+    let actuated = hand.actuated_joints().to_vec();
+    let mut q = layout.q_open.clone();
+    let mut closing_limit = q.clone();
+    let centre = object_in_palm.transform_point(object.centroid);
+    let fix = "move the object with --normal-offset-mm, --finger-offset-mm, --width-offset-mm or --yaw-deg";
+
+    let open_poses = hand.link_poses_world(&palm, &q)?;
+    let all_links: Vec<usize> = layout.digits.iter().flat_map(|d| d.links.clone()).collect();
+    let mut palm_links = vec![layout.palm_link];
+    palm_links.retain(|l| !all_links.contains(l));
+    let palm_clearance = probe.min_link_distance(&object_in_palm, &open_poses, &palm_links)?;
+    if palm_clearance < -TOUCH_DISTANCE {
+        return Err(Error::invalid(
+            "placement",
+            format!(
+                "the placed object penetrates the palm by {:.1} mm: {fix}",
+                -palm_clearance * 1e3
+            ),
+        ));
+    }
+
+    let mut touching_links = Vec::new();
+    for digit in &layout.digits {
+        for (k, &j) in digit.joints.iter().enumerate() {
+            let joint = &hand.joints[actuated[j]];
+            let axis_palm = hand.forward_kinematics(&q)?[joint.parent].rotation
+                * joint.origin.rotation
+                * joint.axis;
+            if axis_palm.dot(layout.normal).abs() > 0.7 {
+                continue; // abduction: keep open
+            }
+            // Links moved by this joint: the digit's links from the joint's child on.
+            let below: Vec<usize> = digit
+                .links
+                .iter()
+                .copied()
+                .filter(|&l| link_below(hand, l, joint.child))
+                .collect();
+            if below.is_empty() {
+                continue;
+            }
+            let (lower, upper) = limits[j];
+            let step = 1e-3;
+            let tip_distance = |value: f32| -> Result<f32> {
+                let mut qq = q.clone();
+                qq[j] = value;
+                let poses = hand.forward_kinematics(&qq)?;
+                Ok((poses[digit.tip_link].translation - centre).length())
+            };
+            let q0 = q[j];
+            let closing_up = tip_distance((q0 + step).min(upper))? <= tip_distance((q0 - step).max(lower))?;
+            let target = if closing_up { upper } else { lower };
+            let target = target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI);
+            closing_limit[j] = target;
+            let mut distance_at = |value: f32| -> Result<f32> {
+                let mut qq = q.clone();
+                qq[j] = value;
+                let poses = hand.link_poses_world(&palm, &qq)?;
+                probe.min_link_distance(&object_in_palm, &poses, &below)
+            };
+            let d_start = distance_at(q0)?;
+            if d_start <= 0.0 {
+                if k == 0 {
+                    return Err(Error::invalid(
+                        "placement",
+                        format!(
+                            "the placed object already penetrates link '{}' of the open hand ({:.1} mm): {fix}",
+                            hand.links[digit.links[0]].name,
+                            -d_start * 1e3
+                        ),
+                    ));
+                }
+                break; // already touching: the digit is closed
+            }
+            // Coarse sweep for the first touch, then bisection inside that bracket.
+            const SWEEP: usize = 32;
+            let mut bracket = None;
+            let mut previous = q0;
+            for s in 1..=SWEEP {
+                let value = q0 + (target - q0) * s as f32 / SWEEP as f32;
+                if distance_at(value)? <= 0.0 {
+                    bracket = Some((previous, value));
+                    break;
+                }
+                previous = value;
+            }
+            match bracket {
+                None => q[j] = target,
+                Some((mut free, mut hit)) => {
+                    for _ in 0..40 {
+                        let mid = 0.5 * (free + hit);
+                        let d = distance_at(mid)?;
+                        if d <= 0.0 {
+                            hit = mid;
+                        } else {
+                            free = mid;
+                            if d < CONTACT_TOLERANCE {
+                                break;
+                            }
+                        }
+                    }
+                    // Touching: the joints further out wrap the rest of the digit on.
+                    q[j] = free;
+                }
+            }
+        }
+        let poses = hand.link_poses_world(&palm, &q)?;
+        let mut touching = Vec::new();
+        for &l in &digit.links {
+            if probe.min_link_distance(&object_in_palm, &poses, &[l])? < TOUCH_DISTANCE {
+                touching.push(l);
+            }
+        }
+        touching_links.push(touching);
+    }
+    let digits_touching = touching_links.iter().filter(|t| !t.is_empty()).count();
+    if digits_touching == 0 {
+        return Err(Error::invalid(
+            "placement",
+            format!(
+                "auto-grasp: no digit of hand '{}' reaches object '{}' when closed: {fix}",
+                hand.name, object.name
+            ),
+        ));
+    }
+    Ok(Grasp {
+        object_in_palm,
+        q,
+        digits_touching,
+        touching_links,
+        closing_limit,
+        layout,
+    })
+}
+
+/// True when `link` is `ancestor` or below it in the tree.
+fn link_below(hand: &HandModel, link: usize, ancestor: usize) -> bool {
+    let mut current = link;
+    loop {
+        if current == ancestor {
+            return true;
+        }
+        match hand.links[current].parent_joint {
+            Some(j) => current = hand.joints[j].parent,
+            None => return false,
+        }
+    }
+}

@@ -1,0 +1,197 @@
+//! Errors of an estimated object trajectory against the truth (paper IV.A, Fig. 11, 13).
+//!
+//! - Per-axis errors in the TRUE object frame about the object centroid: position
+//!   `R_trueᵀ(T_est·c − T_true·c)` in millimetres, rotation the rotation vector of
+//!   `R_trueᵀ R_est` in degrees. (About the centroid, so a rotation error does not show up as a
+//!   translation error when the mesh origin is far from the object, as in the YCB scans.)
+//! - Observable coordinates: for an object symmetric about an axis (a bottle), translation
+//!   along and rotation about that axis cannot be observed from contacts (paper IV.A); the
+//!   RMS figures `rms_position_mm` / `rms_rotation_deg` leave them out. The axis is found
+//!   from the object's principal moments (two within [`SYMMETRY_TOLERANCE`] of each other).
+//! - ADD: mean distance of model points under the two poses; ADD-S: mean distance from each
+//!   estimated model point to the nearest true model point (symmetric objects).
+//! - Convergence time: the first time from which ADD-S stays below the threshold.
+
+use glam::Vec3;
+use serde::Serialize;
+
+use super::digits::principal_axes;
+use crate::object::ObjectModel;
+use crate::pose::Pose;
+
+/// Two principal moments within this relative difference make the object symmetric about the
+/// third axis.
+pub const SYMMETRY_TOLERANCE: f32 = 0.08;
+
+/// Model points used for ADD / ADD-S (a deterministic subset of the mesh vertices).
+pub const ADD_POINTS: usize = 400;
+
+/// Facts about the object the metrics need.
+#[derive(Clone, Debug)]
+pub struct ErrorModel {
+    /// Volume centroid, object frame.
+    pub centroid: Vec3,
+    /// Unit symmetry axis in the object frame, if the object has one.
+    pub symmetry_axis: Option<Vec3>,
+    /// Model points, object frame.
+    pub points: Vec<Vec3>,
+}
+
+/// One step's errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StepError {
+    /// Position error per object axis, mm.
+    pub position_mm: [f32; 3],
+    /// Rotation error per object axis, degrees.
+    pub rotation_deg: [f32; 3],
+    /// Position error norm on the observable coordinates, mm.
+    pub observable_position_mm: f32,
+    /// Rotation error norm on the observable coordinates, degrees.
+    pub observable_rotation_deg: f32,
+    /// ADD, mm.
+    pub add_mm: f32,
+    /// ADD-S, mm.
+    pub add_s_mm: f32,
+}
+
+impl ErrorModel {
+    /// Derives the error model of an object.
+    pub fn new(object: &ObjectModel) -> Self {
+        let positions = &object.mesh.positions;
+        let (_, axes, moments) = principal_axes(positions);
+        let close = |a: f32, b: f32| (a - b).abs() <= SYMMETRY_TOLERANCE * a.max(b);
+        let symmetry_axis = if close(moments[0], moments[1]) && !close(moments[1], moments[2]) {
+            Some(axes[2])
+        } else if close(moments[1], moments[2]) && !close(moments[0], moments[1]) {
+            Some(axes[0])
+        } else {
+            None
+        };
+        let stride = (positions.len() / ADD_POINTS).max(1);
+        let points = positions.iter().step_by(stride).copied().collect();
+        Self {
+            centroid: object.centroid,
+            symmetry_axis,
+            points,
+        }
+    }
+
+    /// The errors of `estimate` against `truth` (object poses in the world).
+    pub fn error(&self, truth: &Pose, estimate: &Pose) -> StepError {
+        let to_object = truth.rotation.conjugate();
+        let dp = to_object
+            * (estimate.transform_point(self.centroid) - truth.transform_point(self.centroid));
+        let dr = (to_object * estimate.rotation).normalize();
+        let dr = if dr.w < 0.0 { -dr } else { dr };
+        let rv = dr.to_scaled_axis();
+        let (op, or) = match self.symmetry_axis {
+            Some(a) => (
+                (dp - dp.dot(a) * a).length(),
+                (rv - rv.dot(a) * a).length(),
+            ),
+            None => (dp.length(), rv.length()),
+        };
+        let mut add = 0.0f64;
+        let mut add_s = 0.0f64;
+        let true_points: Vec<Vec3> = self.points.iter().map(|p| truth.transform_point(*p)).collect();
+        for p in &self.points {
+            let e = estimate.transform_point(*p);
+            add += (e - truth.transform_point(*p)).length() as f64;
+            let nearest = true_points
+                .iter()
+                .map(|t| (*t - e).length_squared())
+                .fold(f32::INFINITY, f32::min);
+            add_s += nearest.sqrt() as f64;
+        }
+        let n = self.points.len().max(1) as f64;
+        StepError {
+            position_mm: (dp * 1e3).to_array(),
+            rotation_deg: (rv * (180.0 / std::f32::consts::PI)).to_array(),
+            observable_position_mm: op * 1e3,
+            observable_rotation_deg: or.to_degrees(),
+            add_mm: (add / n * 1e3) as f32,
+            add_s_mm: (add_s / n * 1e3) as f32,
+        }
+    }
+}
+
+/// Summary of a series of step errors.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ErrorSummary {
+    /// RMS per object axis of the position error, mm.
+    pub rms_position_axes_mm: [f32; 3],
+    /// RMS per object axis of the rotation error, degrees.
+    pub rms_rotation_axes_deg: [f32; 3],
+    /// RMS of the observable position error, mm.
+    pub rms_position_mm: f32,
+    /// RMS of the observable rotation error, degrees.
+    pub rms_rotation_deg: f32,
+    /// Mean ADD, mm.
+    pub add_mm: f32,
+    /// Mean ADD-S, mm.
+    pub add_s_mm: f32,
+    /// ADD-S of the last evaluated step, mm.
+    pub final_add_s_mm: f32,
+    /// First time (s) from which ADD-S stays below the threshold; `None` if it never settles.
+    pub convergence_s: Option<f32>,
+}
+
+/// Summarises errors at times `t` (seconds); `threshold_mm` is the convergence threshold.
+pub fn summarize(times: &[f32], errors: &[StepError], threshold_mm: f32) -> ErrorSummary {
+    let n = errors.len().max(1) as f64;
+    let rms = |f: &dyn Fn(&StepError) -> f32| {
+        (errors.iter().map(|e| (f(e) as f64).powi(2)).sum::<f64>() / n).sqrt() as f32
+    };
+    let mean = |f: &dyn Fn(&StepError) -> f32| {
+        (errors.iter().map(|e| f(e) as f64).sum::<f64>() / n) as f32
+    };
+    let mut convergence_s = None;
+    for (t, e) in times.iter().zip(errors).rev() {
+        if e.add_s_mm <= threshold_mm {
+            convergence_s = Some(*t);
+        } else {
+            break;
+        }
+    }
+    ErrorSummary {
+        rms_position_axes_mm: [0, 1, 2].map(|k| rms(&|e| e.position_mm[k])),
+        rms_rotation_axes_deg: [0, 1, 2].map(|k| rms(&|e| e.rotation_deg[k])),
+        rms_position_mm: rms(&|e| e.observable_position_mm),
+        rms_rotation_deg: rms(&|e| e.observable_rotation_deg),
+        add_mm: mean(&|e| e.add_mm),
+        add_s_mm: mean(&|e| e.add_s_mm),
+        final_add_s_mm: errors.last().map_or(0.0, |e| e.add_s_mm),
+        convergence_s,
+    }
+}
+
+/// Anomaly flags against the truth.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct AnomalySummary {
+    /// Steps flagged implausible.
+    pub anomaly_steps: usize,
+    /// Time of the first flag, seconds.
+    pub first_anomaly_s: Option<f32>,
+    /// Flags raised while the object was truly held (false alarms).
+    pub false_alarm_steps: usize,
+    /// Steps from the removal of the object to the first flag at or after it (grasp-failure).
+    pub detection_latency_steps: Option<usize>,
+}
+
+/// Counts anomaly flags: `plausible[k]` from the tracker, `held[k]` the truth, `removal_step`
+/// the first step without the object (grasp-failure).
+pub fn anomalies(
+    times: &[f32],
+    plausible: &[bool],
+    held: &[bool],
+    removal_step: Option<usize>,
+) -> AnomalySummary {
+    let flagged: Vec<usize> = (0..plausible.len()).filter(|&k| !plausible[k]).collect();
+    AnomalySummary {
+        anomaly_steps: flagged.len(),
+        first_anomaly_s: flagged.first().map(|&k| times[k]),
+        false_alarm_steps: flagged.iter().filter(|&&k| held[k]).count(),
+        detection_latency_steps: removal_step
+            .and_then(|r| flagged.iter().find(|&&k| k >= r).map(|&k| k - r)),
+    }
+}

@@ -1,0 +1,337 @@
+//! Aggregate figures of a simulation over its runs, the JSON document of
+//! `inhand simulate --json`, the readable summary and the per-step trajectory lines.
+
+use std::io::Write;
+
+use serde::Serialize;
+
+use super::run::{RunResult, SimSetup};
+use crate::pose::Pose;
+use crate::{Error, Result};
+
+/// Mean and standard deviation (population) of a series.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Spread {
+    /// Mean.
+    pub mean: f32,
+    /// Standard deviation over runs.
+    pub std: f32,
+}
+
+/// Mean and std of `values`.
+pub fn spread(values: impl IntoIterator<Item = f32>) -> Spread {
+    let v: Vec<f64> = values.into_iter().map(f64::from).collect();
+    if v.is_empty() {
+        return Spread::default();
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    Spread {
+        mean: mean as f32,
+        std: var.sqrt() as f32,
+    }
+}
+
+/// One run's figures in the JSON document.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunFigures {
+    /// Run index.
+    pub run: usize,
+    /// Seed of the run.
+    pub seed: u64,
+    /// RMS observable position error, mm.
+    pub rms_position_mm: f32,
+    /// RMS observable rotation error, degrees.
+    pub rms_rotation_deg: f32,
+    /// RMS position error per object axis, mm.
+    pub rms_position_axes_mm: [f32; 3],
+    /// RMS rotation error per object axis, degrees.
+    pub rms_rotation_axes_deg: [f32; 3],
+    /// Mean ADD, mm.
+    pub add_mm: f32,
+    /// Mean ADD-S, mm.
+    pub add_s_mm: f32,
+    /// Last ADD-S, mm.
+    pub final_add_s_mm: f32,
+    /// Time from which ADD-S stays below the threshold, s.
+    pub convergence_s: Option<f32>,
+    /// "No filter" mean ADD-S, mm.
+    pub baseline_static_add_s_mm: f32,
+    /// "Attached to the palm" mean ADD-S, mm.
+    pub baseline_palm_add_s_mm: f32,
+    /// Steps flagged implausible.
+    pub anomaly_steps: usize,
+    /// First flag, s.
+    pub first_anomaly_s: Option<f32>,
+    /// Flags while the object was held.
+    pub false_alarm_steps: usize,
+    /// Steps from removal to the first flag (grasp-failure).
+    pub detection_latency_steps: Option<usize>,
+    /// Tracker steps per second.
+    pub steps_per_second: f32,
+}
+
+impl From<&RunResult> for RunFigures {
+    fn from(r: &RunResult) -> Self {
+        Self {
+            run: r.run,
+            seed: r.seed,
+            rms_position_mm: r.tracker.rms_position_mm,
+            rms_rotation_deg: r.tracker.rms_rotation_deg,
+            rms_position_axes_mm: r.tracker.rms_position_axes_mm,
+            rms_rotation_axes_deg: r.tracker.rms_rotation_axes_deg,
+            add_mm: r.tracker.add_mm,
+            add_s_mm: r.tracker.add_s_mm,
+            final_add_s_mm: r.tracker.final_add_s_mm,
+            convergence_s: r.tracker.convergence_s,
+            baseline_static_add_s_mm: r.baseline_static.add_s_mm,
+            baseline_palm_add_s_mm: r.baseline_palm.add_s_mm,
+            anomaly_steps: r.anomalies.anomaly_steps,
+            first_anomaly_s: r.anomalies.first_anomaly_s,
+            false_alarm_steps: r.anomalies.false_alarm_steps,
+            detection_latency_steps: r.anomalies.detection_latency_steps,
+            steps_per_second: r.steps_per_second,
+        }
+    }
+}
+
+/// The JSON document: configuration, grasp facts, aggregates (means over runs, with `_std`
+/// companions) and the per-run figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct SimReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// Hand name.
+    pub hand: String,
+    /// Object name.
+    pub object: String,
+    /// Number of runs.
+    pub runs: usize,
+    /// Particles per tracker.
+    pub particles: usize,
+    /// Backend description.
+    pub backend: String,
+    /// Steps per run.
+    pub steps: usize,
+    /// Seconds simulated.
+    pub seconds: f32,
+    /// Measurement rate, Hz.
+    pub rate_hz: f32,
+    /// Joint bias σ, degrees.
+    pub joint_bias_deg: f32,
+    /// Joint noise σ, degrees.
+    pub joint_noise_deg: f32,
+    /// Initial error, mm.
+    pub init_error_mm: f32,
+    /// Initial error, degrees.
+    pub init_error_deg: f32,
+    /// Master seed.
+    pub seed: u64,
+    /// Digits touching the object after the auto-grasp.
+    pub digits_touching: usize,
+    /// Contact points the IK follows.
+    pub contacts: usize,
+    /// Largest IK residual over the truth, mm.
+    pub max_ik_residual_mm: f32,
+    /// Deepest true link penetration over the held steps, mm (0 if none).
+    pub max_true_penetration_mm: f32,
+    /// Symmetry axis of the object (object frame), if any: its translation and rotation are
+    /// left out of the observable figures.
+    pub symmetry_axis: Option<[f32; 3]>,
+    /// Mean over runs of the RMS observable position error, mm.
+    pub rms_position_mm: f32,
+    /// Std over runs of it.
+    pub rms_position_mm_std: f32,
+    /// Mean over runs of the RMS observable rotation error, degrees.
+    pub rms_rotation_deg: f32,
+    /// Std over runs of it.
+    pub rms_rotation_deg_std: f32,
+    /// Mean ADD, mm.
+    pub add_mm: f32,
+    /// Mean ADD-S, mm.
+    pub add_s_mm: f32,
+    /// Std over runs of the mean ADD-S.
+    pub add_s_mm_std: f32,
+    /// Mean final ADD-S, mm.
+    pub final_add_s_mm: f32,
+    /// Std over runs of the final ADD-S, mm.
+    pub final_add_s_mm_std: f32,
+    /// Mean convergence time over the runs that converged, s.
+    pub convergence_s: Option<f32>,
+    /// Runs that converged.
+    pub converged_runs: usize,
+    /// "No filter" baseline mean ADD-S, mm.
+    pub baseline_static_add_s_mm: f32,
+    /// "Attached to the palm" baseline mean ADD-S, mm.
+    pub baseline_palm_add_s_mm: f32,
+    /// Flagged steps over all runs.
+    pub anomaly_steps: usize,
+    /// Earliest first flag over the runs, s.
+    pub first_anomaly_s: Option<f32>,
+    /// Flags while the object was held, over all runs.
+    pub false_alarm_steps: usize,
+    /// Worst detection latency over the runs (grasp-failure), steps; `None` if not detected
+    /// in some run or not a grasp failure.
+    pub detection_latency_steps: Option<usize>,
+    /// Mean tracker steps per second.
+    pub steps_per_second: f32,
+    /// Per-run figures.
+    pub per_run: Vec<RunFigures>,
+}
+
+impl SimReport {
+    /// Aggregates the runs of a simulation.
+    pub fn new(setup: &SimSetup, backend: String, results: &[RunResult]) -> SimReport {
+        let c = &setup.config;
+        let figures: Vec<RunFigures> = results.iter().map(RunFigures::from).collect();
+        let s = |f: &dyn Fn(&RunFigures) -> f32| spread(figures.iter().map(f));
+        let converged: Vec<f32> = figures.iter().filter_map(|f| f.convergence_s).collect();
+        let truth = &setup.truth;
+        let latency = if truth.removal_step.is_some() {
+            figures
+                .iter()
+                .map(|f| f.detection_latency_steps)
+                .collect::<Option<Vec<usize>>>()
+                .and_then(|v| v.into_iter().max())
+        } else {
+            None
+        };
+        SimReport {
+            scenario: c.scenario.name().to_string(),
+            hand: setup.hand.name.clone(),
+            object: setup.object.name.clone(),
+            runs: results.len(),
+            particles: c.particles,
+            backend,
+            steps: c.steps(),
+            seconds: c.seconds,
+            rate_hz: c.rate_hz,
+            joint_bias_deg: c.joint_bias_deg,
+            joint_noise_deg: c.joint_noise_deg,
+            init_error_mm: c.init_error_mm,
+            init_error_deg: c.init_error_deg,
+            seed: c.seed,
+            digits_touching: truth.grasp.digits_touching,
+            contacts: truth.contacts.len(),
+            max_ik_residual_mm: truth.steps.iter().map(|s| s.ik_residual).fold(0.0, f32::max)
+                * 1e3,
+            max_true_penetration_mm: truth
+                .steps
+                .iter()
+                .filter(|s| s.held)
+                .map(|s| -s.min_link_distance)
+                .fold(0.0, f32::max)
+                * 1e3,
+            symmetry_axis: setup.error_model.symmetry_axis.map(|a| a.to_array()),
+            rms_position_mm: s(&|f| f.rms_position_mm).mean,
+            rms_position_mm_std: s(&|f| f.rms_position_mm).std,
+            rms_rotation_deg: s(&|f| f.rms_rotation_deg).mean,
+            rms_rotation_deg_std: s(&|f| f.rms_rotation_deg).std,
+            add_mm: s(&|f| f.add_mm).mean,
+            add_s_mm: s(&|f| f.add_s_mm).mean,
+            add_s_mm_std: s(&|f| f.add_s_mm).std,
+            final_add_s_mm: s(&|f| f.final_add_s_mm).mean,
+            final_add_s_mm_std: s(&|f| f.final_add_s_mm).std,
+            convergence_s: (!converged.is_empty()).then(|| spread(converged.clone()).mean),
+            converged_runs: converged.len(),
+            baseline_static_add_s_mm: s(&|f| f.baseline_static_add_s_mm).mean,
+            baseline_palm_add_s_mm: s(&|f| f.baseline_palm_add_s_mm).mean,
+            anomaly_steps: figures.iter().map(|f| f.anomaly_steps).sum(),
+            first_anomaly_s: figures
+                .iter()
+                .filter_map(|f| f.first_anomaly_s)
+                .reduce(f32::min),
+            false_alarm_steps: figures.iter().map(|f| f.false_alarm_steps).sum(),
+            detection_latency_steps: latency,
+            steps_per_second: s(&|f| f.steps_per_second).mean,
+            per_run: figures,
+        }
+    }
+
+    /// The readable summary printed without `--json`.
+    pub fn summary(&self) -> String {
+        let opt = |v: Option<f32>, unit: &str| {
+            v.map_or("never".to_string(), |x| format!("{x:.2} {unit}"))
+        };
+        let mut s = String::new();
+        s += &format!(
+            "simulate {}: hand '{}', object '{}', {} run(s) x {} steps ({} s at {} Hz), {} particles, backend {}\n",
+            self.scenario, self.hand, self.object, self.runs, self.steps, self.seconds,
+            self.rate_hz, self.particles, self.backend
+        );
+        s += &format!(
+            "  noise: joint bias σ {}°, joint noise σ {}°, initial error {} mm / {}°, seed {}\n",
+            self.joint_bias_deg, self.joint_noise_deg, self.init_error_mm, self.init_error_deg,
+            self.seed
+        );
+        s += &format!(
+            "  grasp: {} digits touching, {} contact points; truth: IK residual <= {:.2} mm, link penetration <= {:.2} mm\n",
+            self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_true_penetration_mm
+        );
+        let axis = self.symmetry_axis.map_or("none (all 6 coordinates)".to_string(), |a| {
+            format!("[{:.2}, {:.2}, {:.2}] (its translation and rotation left out)", a[0], a[1], a[2])
+        });
+        s += &format!("  observable coordinates: symmetry axis {axis}\n");
+        s += &format!(
+            "  tracker:  RMS {:.2} ± {:.2} mm, {:.2} ± {:.2}°; ADD {:.2} mm; ADD-S {:.2} ± {:.2} mm, final {:.2} mm; converged ({} runs) at {}\n",
+            self.rms_position_mm, self.rms_position_mm_std, self.rms_rotation_deg,
+            self.rms_rotation_deg_std, self.add_mm, self.add_s_mm, self.add_s_mm_std,
+            self.final_add_s_mm, self.converged_runs, opt(self.convergence_s, "s")
+        );
+        s += &format!(
+            "  baselines: no filter ADD-S {:.2} mm, attached to the palm ADD-S {:.2} mm\n",
+            self.baseline_static_add_s_mm, self.baseline_palm_add_s_mm
+        );
+        s += &format!(
+            "  anomalies: {} flagged steps ({} while held), first at {}, detection latency {}\n",
+            self.anomaly_steps,
+            self.false_alarm_steps,
+            opt(self.first_anomaly_s, "s"),
+            self.detection_latency_steps
+                .map_or("n/a".to_string(), |l| format!("{l} steps"))
+        );
+        s += &format!("  speed: {:.1} steps/s\n", self.steps_per_second);
+        s
+    }
+}
+
+#[derive(Serialize)]
+struct PoseLine {
+    p: [f32; 3],
+    q: [f32; 4],
+}
+
+#[derive(Serialize)]
+struct TrajectoryLine {
+    t: f32,
+    truth: PoseLine,
+    estimate: PoseLine,
+    plausible: bool,
+}
+
+fn pose_line(p: &Pose) -> PoseLine {
+    PoseLine {
+        p: p.translation.to_array(),
+        q: p.rotation.to_array(),
+    }
+}
+
+/// Writes one JSON line per step of `run`: time, true and estimated object poses in the
+/// world (metres, quaternion `[x, y, z, w]`) and the plausibility flag.
+pub fn write_trajectory(path: &std::path::Path, setup: &SimSetup, run: &RunResult) -> Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut out = std::io::BufWriter::new(file);
+    for (truth, step) in setup.truth.steps.iter().zip(&run.steps) {
+        let line = TrajectoryLine {
+            t: step.t,
+            truth: pose_line(&truth.object_world),
+            estimate: pose_line(&step.estimate),
+            plausible: step.plausible,
+        };
+        let text = serde_json::to_string(&line)
+            .map_err(|e| Error::invalid("--trajectory", e.to_string()))?;
+        writeln!(out, "{text}").map_err(|e| Error::io(path, e))?;
+    }
+    out.flush().map_err(|e| Error::io(path, e))
+}

@@ -1,0 +1,238 @@
+//! The simulated experiments of paper IV.A and their configuration.
+//!
+//! A [`SimConfig`] is everything `inhand simulate` accepts; [`SimConfig::validate`] refuses
+//! out-of-range values with an error naming the flag, so a bad command line never reaches
+//! the simulation.
+
+use serde::Serialize;
+
+use crate::{Error, Result};
+
+/// Which experiment to simulate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scenario {
+    /// The paper's simulation (Fig. 10, 11): the object lies against the palm, every digit
+    /// closes on it, then it tilts and slides slowly within the grasp while the fingers follow.
+    PowerGrasp,
+    /// The object is held away from the palm, pinched between the fingertips (Fig. 14).
+    PrecisionGrasp,
+    /// The paper's video: approach, close, lift and carry by arm motion, release.
+    PickPlace,
+    /// A power grasp whose object is taken out of the hand at a known time; the fingers keep
+    /// closing on nothing, which the tracker must flag.
+    GraspFailure,
+}
+
+impl Scenario {
+    /// The name used on the command line and in JSON.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Scenario::PowerGrasp => "power-grasp",
+            Scenario::PrecisionGrasp => "precision-grasp",
+            Scenario::PickPlace => "pick-place",
+            Scenario::GraspFailure => "grasp-failure",
+        }
+    }
+
+    /// Whether the object is held in the hand for the whole run (the nominal scenarios, in
+    /// which any anomaly flag is a false alarm).
+    pub fn always_held(&self) -> bool {
+        matches!(self, Scenario::PowerGrasp | Scenario::PrecisionGrasp)
+    }
+}
+
+/// Overrides of the automatic object placement (see [`crate::sim::grasp`]); every field is
+/// optional and in the palm frame the placement computes (metres, degrees).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PlacementOverride {
+    /// Extra offset of the object centre along the palm normal, metres (positive: away from
+    /// the palm).
+    pub normal_offset_m: f32,
+    /// Extra offset along the finger direction, metres (positive: towards the fingertips).
+    pub finger_offset_m: f32,
+    /// Extra offset along the palm width (normal × finger direction), metres.
+    pub width_offset_m: f32,
+    /// Extra rotation of the object about the palm normal, degrees.
+    pub yaw_deg: f32,
+    /// A full object pose in the palm frame that replaces the automatic placement.
+    pub object_in_palm: Option<crate::Pose>,
+}
+
+/// The within-grasp object motion (paper IV.A: "an object motion is given"), relative to the
+/// palm: a tilt about the palm normal and a slide along the finger direction and the normal.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MotionSpec {
+    /// Peak tilt about the palm normal, degrees.
+    pub tilt_deg: f32,
+    /// Peak slide along the finger direction, millimetres.
+    pub slide_mm: f32,
+    /// Peak lift away from the palm (along its normal), millimetres.
+    pub lift_mm: f32,
+}
+
+impl Default for MotionSpec {
+    fn default() -> Self {
+        Self {
+            tilt_deg: 8.0,
+            slide_mm: 4.0,
+            lift_mm: 2.0,
+        }
+    }
+}
+
+/// Everything one simulation needs besides the hand and object files.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimConfig {
+    /// The experiment.
+    pub scenario: Scenario,
+    /// Particles of the tracker.
+    pub particles: usize,
+    /// Simulated duration, seconds.
+    pub seconds: f32,
+    /// Measurement rate, Hz (the tracker steps once per measurement).
+    pub rate_hz: f32,
+    /// σ of the constant per-joint bias, drawn once per run from N(0, b), degrees.
+    pub joint_bias_deg: f32,
+    /// σ of the white joint noise, degrees.
+    pub joint_noise_deg: f32,
+    /// Initial guess position error (a random direction of this length), millimetres.
+    pub init_error_mm: f32,
+    /// Initial guess rotation error (about a random axis), degrees.
+    pub init_error_deg: f32,
+    /// Number of runs; each draws its own bias, noise and tracker seed from `seed` and its index.
+    pub runs: usize,
+    /// Master seed.
+    pub seed: u64,
+    /// A tactile sensor reports contact when its true pair distance is below this, metres.
+    pub tactile_threshold_m: f32,
+    /// Within-grasp motion.
+    pub motion: MotionSpec,
+    /// Placement overrides.
+    pub placement: PlacementOverride,
+    /// For grasp-failure: the time the object is taken out of the hand, as a fraction of the run.
+    pub removal_fraction: f32,
+    /// ADD-S below this (metres) counts as converged.
+    pub convergence_threshold_m: f32,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            scenario: Scenario::PowerGrasp,
+            particles: 200,
+            seconds: 30.0,
+            rate_hz: 20.0,
+            joint_bias_deg: 0.0,
+            joint_noise_deg: 0.0,
+            init_error_mm: 0.0,
+            init_error_deg: 0.0,
+            runs: 1,
+            seed: 1,
+            tactile_threshold_m: 0.001,
+            motion: MotionSpec::default(),
+            placement: PlacementOverride::default(),
+            removal_fraction: 0.5,
+            convergence_threshold_m: 0.003,
+        }
+    }
+}
+
+fn finite_non_negative(flag: &str, value: f32) -> Result<()> {
+    if !value.is_finite() || value < 0.0 {
+        return Err(Error::invalid(
+            flag,
+            format!("must be a finite number >= 0, got {value}"),
+        ));
+    }
+    Ok(())
+}
+
+impl SimConfig {
+    /// Number of measurements (tracker steps) in one run: one at t = 0 and one every 1/rate.
+    pub fn steps(&self) -> usize {
+        (self.seconds * self.rate_hz).floor() as usize + 1
+    }
+
+    /// Seconds between two measurements.
+    pub fn dt(&self) -> f32 {
+        1.0 / self.rate_hz
+    }
+
+    /// Refuses values out of range, naming the command-line flag.
+    pub fn validate(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(Error::invalid("--particles", "must be at least 1, got 0"));
+        }
+        if !self.seconds.is_finite() || self.seconds <= 0.0 {
+            return Err(Error::invalid(
+                "--seconds",
+                format!("must be a finite duration > 0 s, got {}", self.seconds),
+            ));
+        }
+        if !self.rate_hz.is_finite() || self.rate_hz <= 0.0 {
+            return Err(Error::invalid(
+                "--rate",
+                format!("must be a finite rate > 0 Hz, got {}", self.rate_hz),
+            ));
+        }
+        if self.steps() < 2 {
+            return Err(Error::invalid(
+                "--seconds",
+                format!(
+                    "{} s at {} Hz gives fewer than 2 measurements: make the run longer or the rate higher",
+                    self.seconds, self.rate_hz
+                ),
+            ));
+        }
+        if self.steps() > 10_000_000 {
+            return Err(Error::invalid(
+                "--seconds",
+                format!("{} steps is too many", self.steps()),
+            ));
+        }
+        if self.runs == 0 {
+            return Err(Error::invalid("--runs", "must be at least 1, got 0"));
+        }
+        finite_non_negative("--joint-bias-deg", self.joint_bias_deg)?;
+        finite_non_negative("--joint-noise-deg", self.joint_noise_deg)?;
+        finite_non_negative("--init-error-mm", self.init_error_mm)?;
+        finite_non_negative("--init-error-deg", self.init_error_deg)?;
+        finite_non_negative("--tactile-threshold-mm", self.tactile_threshold_m)?;
+        if self.init_error_deg > 180.0 {
+            return Err(Error::invalid(
+                "--init-error-deg",
+                format!("must be <= 180, got {}", self.init_error_deg),
+            ));
+        }
+        for (flag, v) in [
+            ("--tilt-deg", self.motion.tilt_deg),
+            ("--slide-mm", self.motion.slide_mm),
+            ("--lift-mm", self.motion.lift_mm),
+            ("--normal-offset-mm", self.placement.normal_offset_m),
+            ("--finger-offset-mm", self.placement.finger_offset_m),
+            ("--width-offset-mm", self.placement.width_offset_m),
+            ("--yaw-deg", self.placement.yaw_deg),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::invalid(flag, format!("must be finite, got {v}")));
+            }
+        }
+        if !(self.removal_fraction > 0.0 && self.removal_fraction < 1.0) {
+            return Err(Error::invalid(
+                "--removal-at",
+                format!(
+                    "must be a fraction of the run strictly between 0 and 1, got {}",
+                    self.removal_fraction
+                ),
+            ));
+        }
+        if !(self.convergence_threshold_m.is_finite() && self.convergence_threshold_m > 0.0) {
+            return Err(Error::invalid(
+                "convergence_threshold_m",
+                format!("must be > 0, got {}", self.convergence_threshold_m),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,75 @@
+//! The bridge from simulated measurements to the [`crate::filter::Tracker`]: the tracker
+//! configuration of a run and the conversion of each measurement.
+
+use std::collections::BTreeMap;
+
+use glam::{Quat, Vec3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use super::measure::SimMeasurement;
+use super::scenario::SimConfig;
+use crate::filter::{InitialGuess, JointReading, Measurement, Spread, TrackerConfig};
+use crate::pose::Pose;
+
+/// Smallest per-axis σ of the initial cloud, metres: even a perfect guess gets a cloud.
+pub const MIN_INIT_SIGMA_M: f32 = 0.001;
+/// Smallest per-axis σ of the initial cloud, radians (1°).
+pub const MIN_INIT_SIGMA_RAD: f32 = 0.017_453_3;
+
+/// A unit vector drawn uniformly on the sphere.
+fn random_unit(rng: &mut StdRng) -> Vec3 {
+    loop {
+        let v = Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        let l = v.length();
+        if l > 1e-3 && l <= 1.0 {
+            return v / l;
+        }
+    }
+}
+
+/// The initial guess of a run: the true initial pose moved by exactly `init_error_mm` along a
+/// random direction and turned by exactly `init_error_deg` about a random axis through the
+/// object centroid (seeded).
+pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64) -> Pose {
+    let mut rng = StdRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let shift = random_unit(&mut rng) * (config.init_error_mm * 1e-3);
+    let turn = Quat::from_axis_angle(random_unit(&mut rng), config.init_error_deg.to_radians());
+    let c = truth.transform_point(centroid);
+    // Turn about the world centroid, then shift.
+    let about = Pose::new(turn, c - turn * c);
+    Pose::from_translation(shift) * about * *truth
+}
+
+/// The tracker configuration of a run: the config's particles, a seed of its own, a cloud
+/// around the guess with per-axis σ = 0.6 × the initial error (the norm of a 3-D Gaussian
+/// with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
+/// everything else at the tracker's defaults.
+pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
+    let sigma_m = (0.6e-3 * config.init_error_mm).max(MIN_INIT_SIGMA_M);
+    let sigma_rad = (0.6 * config.init_error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
+    TrackerConfig {
+        particles: config.particles,
+        seed,
+        init: InitialGuess::single(guess, Spread::isotropic(sigma_m, sigma_rad)),
+        ..TrackerConfig::default()
+    }
+}
+
+/// The tracker's form of a simulated measurement.
+pub fn to_measurement(m: &SimMeasurement) -> Measurement {
+    Measurement {
+        t: m.t as f64,
+        joints: JointReading::Ordered(m.joints.clone()),
+        palm_world: m.palm_world,
+        tactile: m
+            .tactile
+            .iter()
+            .cloned()
+            .collect::<BTreeMap<String, bool>>(),
+    }
+}

@@ -1,0 +1,280 @@
+//! The GPU backend's buffers: the scene's (built once) and the per-particle ones (grown when
+//! N grows, reused otherwise; nothing is allocated per step).
+
+use bytemuck::Zeroable;
+
+use super::layout::{
+    DispatchParams, SceneParams, SetRecord, MAX_LINKS, MAX_SETS, SET_KIND_LINK, SET_KIND_SENSOR,
+};
+use crate::pose::GpuPose;
+use crate::weigh::{PairDistance, SetKind, WeighScene};
+use crate::{Error, Result};
+
+/// Byte stride of the per-chunk `DispatchParams` entries: the largest uniform offset
+/// alignment WebGPU allows, so any device accepts it.
+pub(super) const DISPATCH_STRIDE: u64 = 256;
+/// Bytes per particle pose, pair and log-weight.
+pub(super) const POSE_BYTES: u64 = std::mem::size_of::<GpuPose>() as u64;
+/// Bytes per pair.
+pub(super) const PAIR_BYTES: u64 = std::mem::size_of::<PairDistance>() as u64;
+/// Bytes per log-weight.
+pub(super) const WEIGHT_BYTES: u64 = 4;
+/// The f32 quiet NaN written over outputs before a dispatch in NaN-fill mode; as a
+/// `sample_index` it is no valid index and not `NO_SAMPLE` either.
+pub(super) const NAN_BITS: u32 = 0x7fc0_0000;
+
+/// Buffers that depend only on the scene.
+pub(super) struct SceneBuffers {
+    pub scene: wgpu::Buffer,
+    pub sets: wgpu::Buffer,
+    pub link_poses: wgpu::Buffer,
+    pub set_active: wgpu::Buffer,
+    pub nodes: wgpu::Buffer,
+    pub triangles: wgpu::Buffer,
+    pub grid_values: wgpu::Buffer,
+    pub points: wgpu::Buffer,
+    /// One `atomic<u32>` of error bits, cleared in every recording.
+    pub status: wgpu::Buffer,
+    /// Readback of `status`.
+    pub status_staging: wgpu::Buffer,
+}
+
+fn init_buffer(
+    device: &wgpu::Device,
+    label: &str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> Result<wgpu::Buffer> {
+    // Storage bindings must not be empty: at least one 16-byte element.
+    let size = (contents.len() as u64).max(16).next_multiple_of(4);
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: true,
+    });
+    {
+        let mut view = buffer
+            .slice(..)
+            .get_mapped_range_mut()
+            .map_err(|e| Error::Gpu(format!("cannot write {label} at creation: {e}")))?;
+        view.slice(..contents.len()).copy_from_slice(contents);
+    }
+    buffer.unmap();
+    Ok(buffer)
+}
+
+fn check_binding(label: &str, bytes: u64, limits: &wgpu::Limits) -> Result<()> {
+    if bytes > limits.max_storage_buffer_binding_size as u64 {
+        return Err(Error::Gpu(format!(
+            "{label} needs {bytes} bytes in one storage binding; this device's \
+             max_storage_buffer_binding_size is {}",
+            limits.max_storage_buffer_binding_size
+        )));
+    }
+    Ok(())
+}
+
+impl SceneBuffers {
+    /// Uploads the scene's distance field, sets and parameters.
+    pub fn new(device: &wgpu::Device, scene: &WeighScene) -> Result<Self> {
+        let limits = device.limits();
+        let field = &scene.field;
+        let mut set_records = vec![SetRecord::zeroed(); MAX_SETS];
+        let mut points: Vec<[f32; 4]> = Vec::new();
+        for (record, set) in set_records.iter_mut().zip(&scene.sets) {
+            *record = SetRecord {
+                centre: set.centre.to_array(),
+                radius: set.radius,
+                link: set.link as u32,
+                kind: match set.kind {
+                    SetKind::Link => SET_KIND_LINK,
+                    SetKind::Sensor => SET_KIND_SENSOR,
+                },
+                point_first: points.len() as u32,
+                point_count: set.points.len() as u32,
+            };
+            points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
+        }
+        let params = SceneParams {
+            grid: field.grid,
+            aabb_min: field.aabb_min.to_array(),
+            _pad_min: 0.0,
+            aabb_max: field.aabb_max.to_array(),
+            _pad_max: 0.0,
+            d_max: scene.params.d_max,
+            sigma_link: scene.params.sigma_link,
+            sigma_sensor: scene.params.sigma_sensor,
+            set_count: scene.sets.len() as u32,
+        };
+        let nodes = bytemuck::cast_slice(&field.nodes);
+        let triangles = bytemuck::cast_slice(&field.triangles);
+        let grid_values = bytemuck::cast_slice(&field.grid_values);
+        let point_bytes = bytemuck::cast_slice(&points);
+        check_binding("the BVH nodes", nodes.len() as u64, &limits)?;
+        check_binding("the triangle records", triangles.len() as u64, &limits)?;
+        check_binding("the bounds grid", grid_values.len() as u64, &limits)?;
+        check_binding("the sample points", point_bytes.len() as u64, &limits)?;
+        let uniform = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
+        let storage = wgpu::BufferUsages::STORAGE;
+        let zero_links = vec![GpuPose::zeroed(); MAX_LINKS];
+        let zero_active = vec![[0u32; 4]; MAX_SETS / 4];
+        Ok(Self {
+            scene: init_buffer(device, "inhand scene", bytemuck::bytes_of(&params), uniform)?,
+            sets: init_buffer(
+                device,
+                "inhand sets",
+                bytemuck::cast_slice(&set_records),
+                uniform,
+            )?,
+            link_poses: init_buffer(
+                device,
+                "inhand link poses",
+                bytemuck::cast_slice(&zero_links),
+                uniform,
+            )?,
+            set_active: init_buffer(
+                device,
+                "inhand set flags",
+                bytemuck::cast_slice(&zero_active),
+                uniform,
+            )?,
+            nodes: init_buffer(device, "inhand bvh nodes", nodes, storage)?,
+            triangles: init_buffer(device, "inhand triangles", triangles, storage)?,
+            grid_values: init_buffer(device, "inhand grid", grid_values, storage)?,
+            points: init_buffer(device, "inhand points", point_bytes, storage)?,
+            status: init_buffer(
+                device,
+                "inhand status",
+                &[0; 4],
+                storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            )?,
+            status_staging: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("inhand status readback"),
+                size: 16,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        })
+    }
+}
+
+/// Buffers sized by the particle capacity, with the per-chunk bind groups that range over them.
+pub(super) struct ParticleBuffers {
+    /// Particles the buffers hold.
+    pub capacity: u32,
+    pub particles: wgpu::Buffer,
+    pub pairs: wgpu::Buffer,
+    pub log_weights: wgpu::Buffer,
+    /// NaN words copied over the outputs before a dispatch in NaN-fill mode.
+    pub nan: wgpu::Buffer,
+    pub pairs_staging: wgpu::Buffer,
+    pub log_weights_staging: wgpu::Buffer,
+    /// One `DispatchParams` per chunk at [`DISPATCH_STRIDE`].
+    pub dispatch: wgpu::Buffer,
+    pub pair_groups: Vec<wgpu::BindGroup>,
+    pub weight_groups: Vec<wgpu::BindGroup>,
+}
+
+/// The particle range `[first, first + count)` of chunk `k` for a given capacity.
+pub(super) fn chunk_range(k: u32, chunk_particles: u32, total: u32) -> (u32, u32) {
+    let first = k * chunk_particles;
+    (first, chunk_particles.min(total - first))
+}
+
+impl ParticleBuffers {
+    /// Allocates buffers for `capacity` particles of `set_count` pairs each, in chunks of
+    /// `chunk_particles`, or says which device limit forbids it.
+    pub fn new(
+        device: &wgpu::Device,
+        capacity: u32,
+        set_count: u32,
+        chunk_particles: u32,
+        bind: impl Fn(&Self, u32, u32, u32) -> (wgpu::BindGroup, wgpu::BindGroup),
+    ) -> Result<Self> {
+        let limits = device.limits();
+        let pair_bytes = capacity as u64 * set_count as u64 * PAIR_BYTES;
+        let biggest = pair_bytes.max(capacity as u64 * POSE_BYTES);
+        if biggest > limits.max_buffer_size {
+            return Err(Error::Gpu(format!(
+                "too many particles for this device: {capacity} particles x {set_count} sets \
+                 need a {biggest}-byte buffer; max_buffer_size is {}",
+                limits.max_buffer_size
+            )));
+        }
+        let storage = wgpu::BufferUsages::STORAGE;
+        let create = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let weight_bytes = capacity as u64 * WEIGHT_BYTES;
+        let nan_words = vec![NAN_BITS; (pair_bytes.max(weight_bytes) / 4) as usize];
+        let nan = init_buffer(
+            device,
+            "inhand nan fill",
+            bytemuck::cast_slice(&nan_words),
+            wgpu::BufferUsages::COPY_SRC,
+        )?;
+        let chunks = capacity.div_ceil(chunk_particles);
+        let out = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let readback = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+        let mut buffers = Self {
+            capacity,
+            particles: create(
+                "inhand particles",
+                capacity as u64 * POSE_BYTES,
+                storage | wgpu::BufferUsages::COPY_DST,
+            ),
+            pairs: create("inhand pairs", pair_bytes, storage | out),
+            log_weights: create("inhand log-weights", weight_bytes, storage | out),
+            nan,
+            pairs_staging: create("inhand pairs readback", pair_bytes, readback),
+            log_weights_staging: create("inhand log-weights readback", weight_bytes, readback),
+            dispatch: create(
+                "inhand dispatch params",
+                chunks as u64 * DISPATCH_STRIDE,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            pair_groups: Vec::with_capacity(chunks as usize),
+            weight_groups: Vec::with_capacity(chunks as usize),
+        };
+        for k in 0..chunks {
+            let (first, count) = chunk_range(k, chunk_particles, capacity);
+            let (pair_group, weight_group) = bind(&buffers, k, first, count);
+            buffers.pair_groups.push(pair_group);
+            buffers.weight_groups.push(weight_group);
+        }
+        Ok(buffers)
+    }
+}
+
+/// The `DispatchParams` bytes of every chunk for `n` particles, written into `bytes`
+/// (reused between steps).
+pub(super) fn write_dispatch_params(
+    bytes: &mut Vec<u8>,
+    n: u32,
+    set_count: u32,
+    chunk_particles: u32,
+) {
+    bytes.clear();
+    for k in 0..n.div_ceil(chunk_particles) {
+        let (_, count) = chunk_range(k, chunk_particles, n);
+        let params = DispatchParams {
+            particle_count: count,
+            pair_count: count * set_count,
+            _pad0: 0,
+            _pad1: 0,
+        };
+        bytes.extend_from_slice(bytemuck::bytes_of(&params));
+        bytes.resize(
+            bytes.len() + DISPATCH_STRIDE as usize - DISPATCH_BINDING_BYTES,
+            0,
+        );
+    }
+}
+
+const DISPATCH_BINDING_BYTES: usize = std::mem::size_of::<DispatchParams>();
