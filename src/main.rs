@@ -14,6 +14,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Print the GPU adapter the library would use (backend from WGPU_BACKEND).
+    Adapter(cli::adapter::Args),
     /// Load a URDF hand (and optionally an object) and report links, joints and meshes.
     Inspect(cli::inspect::Args),
     /// Weigh random particles on the GPU and the parry reference and compare.
@@ -29,6 +31,7 @@ enum Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Adapter(args) => cli::adapter::run(args),
         Command::Inspect(args) => cli::inspect::run(args),
         Command::Crosscheck(args) => cli::crosscheck::run(args),
         Command::Bench(args) => cli::bench::run(args),

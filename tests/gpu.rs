@@ -5,4 +5,5 @@ mod gpu {
     pub mod common;
     pub mod crosscheck;
     pub mod layout;
+    pub mod zz_debug;
 }

@@ -37,3 +37,24 @@ fn debug_truth() {
         eprintln!("t {} res {} min {} per {:?} q {:?}", s.t, s.ik_residual, s.min_link_distance, r, s.q);
     }
 }
+
+#[test]
+fn debug_ik() {
+    let (hand, object) = bundled();
+    let config = SimConfig { seconds: 1.0, particles: 10, ..SimConfig::default() };
+    let setup = SimSetup::new(hand.clone(), object, config).unwrap();
+    let g = &setup.truth.grasp;
+    let contacts = &setup.truth.contacts;
+    let palm = inhand::Pose::IDENTITY;
+    let obj = inhand::Pose::from_translation(g.layout.normal * 0.001) * g.object_in_palm;
+    for (c, d) in g.layout.digits.iter().enumerate() {
+        let mine: Vec<_> = contacts.iter().copied().filter(|k| d.links.contains(&k.link)).collect();
+        let mut q = g.q.clone();
+        for it in 0..6 {
+            let r = inhand::sim::ik::follow_contacts(&hand, &palm, &obj, &mine, &d.joints, &mut q, &inhand::sim::ik::IkOptions { iterations: 1, ..Default::default() }).unwrap();
+            eprintln!("digit {c} it {it} residual {r} q {:?}", d.joints.iter().map(|&j| q[j]).collect::<Vec<_>>());
+        }
+        let lim = hand.joint_limits();
+        eprintln!("limits {:?}", d.joints.iter().map(|&j| lim[j]).collect::<Vec<_>>());
+    }
+}

@@ -99,6 +99,12 @@ struct ObjectReport {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    if !(args.spacing.is_finite() && args.spacing > 0.0) {
+        return Err(inhand::Error::invalid(
+            "--spacing",
+            format!("{} m: must be a finite distance > 0", args.spacing),
+        ));
+    }
     let options = HandOptions {
         sample_spacing: args.spacing,
         ..HandOptions::default()

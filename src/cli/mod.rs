@@ -1,5 +1,6 @@
 //! One module per subcommand; each holds its clap `Args` and a `run` returning the exit code.
 
+pub mod adapter;
 pub mod bench;
 pub mod crosscheck;
 pub mod generate_assets;

@@ -47,8 +47,10 @@ impl ProcessNoise {
     }
 }
 
-/// Everything the tracker needs besides the hand, the object and the backend.
+/// Everything the tracker needs besides the hand, the object and the backend. Fields missing
+/// from a serialised config take their defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct TrackerConfig {
     /// Number of particles N, constant over the run. Default 500 (the paper found 20 enough
     /// on its CPU; the GPU backend makes thousands cheap).
@@ -64,6 +66,9 @@ pub struct TrackerConfig {
     /// δ_contact: a link pair closer than this (metres; penetrations included) is a sticking
     /// contact for the grasp-matrix prediction. Default 2 mm.
     pub contact_distance: f32,
+    /// Drop link contacts that move away from the object (see [`super::predict`]): without
+    /// it a palm backing off after a release drags the object along. Default true.
+    pub unilateral_contacts: bool,
     /// Process noise. Default 0.5 mm and 0.005 rad per step.
     pub process_noise: ProcessNoise,
     /// The "update" fact: the reported pose moves to a new best particle only when its
@@ -95,6 +100,7 @@ impl Default for TrackerConfig {
             init: InitialGuess::single(Pose::IDENTITY, Spread::isotropic(0.005, 0.1)),
             model: ModelParams::default(),
             contact_distance: 0.002,
+            unilateral_contacts: true,
             process_noise: ProcessNoise {
                 position_m: 0.0005,
                 rotation_rad: 0.005,

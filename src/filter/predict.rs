@@ -9,6 +9,14 @@
 //! about the particle's object centre. A particle without contacts stays where it is in the
 //! world: after a release the object stays put (paper IV.B).
 //!
+//! Contacts are unilateral (an addition to the paper, on by default: `unilateral`): a link
+//! contact whose point moves away from the object along the surface normal (more than
+//! [`SEPARATION_SLOPE`] of its displacement) is separating, not sticking, and is dropped.
+//! Without this a palm that backs off after a release, or fingers that open, would drag the
+//! object with them, since a sticking contact pulls as well as pushes. The normal is the
+//! object's pseudo-normal at the closest surface feature. An active tactile sensor is kept
+//! whatever its motion: it still touches the object now, so the object went with it.
+//!
 //! [`StaticPredictor`] never moves anything; [`GivenMotionPredictor`] applies a planner's
 //! expected object trajectory. Process noise is added by the tracker afterwards, to the
 //! particles only: the kept estimate is predicted without noise.
@@ -17,15 +25,24 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::grasp::{ContactMotion, GraspSolver};
+use crate::distance::DistanceField;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SampleSet, SetKind};
 use crate::{Error, Result};
+
+/// A link contact is separating when its displacement's component along the outward normal
+/// exceeds this fraction of its length (about 6° out of the tangent plane).
+pub const SEPARATION_SLOPE: f32 = 0.1;
 
 /// Everything a predictor may use for one step.
 #[derive(Clone, Copy, Debug)]
 pub struct PredictContext<'a> {
     /// The scene's sample sets (links first, then sensors).
     pub sets: &'a [SampleSet],
+    /// The object's distance field (surface normals for the separation test).
+    pub field: &'a DistanceField,
+    /// Drop separating link contacts (module docs).
+    pub unilateral: bool,
     /// Link poses in the world at the previous step, `T_WL(t−1)`.
     pub link_poses_before: &'a [Pose],
     /// Link poses in the world now, `T_WL(t)`.
@@ -33,7 +50,8 @@ pub struct PredictContext<'a> {
     /// The previous weighing's pairs, particle-major (`particles × sets`); empty when unknown
     /// (then no particle has contacts).
     pub pairs: &'a [PairDistance],
-    /// Active flag per sensor set (in set order), this step's reading.
+    /// Active flag per sensor set (in set order), this step's reading: a sensor active now is
+    /// a contact that moved with its link.
     pub active_sensors: &'a [bool],
     /// δ_contact, metres.
     pub contact_distance: f32,
@@ -102,8 +120,8 @@ impl PredictContext<'_> {
         Ok(())
     }
 
-    /// The contacts of particle `i` (module docs), appended to `out`.
-    pub fn contacts_of(&self, i: usize, out: &mut Vec<ContactMotion>) {
+    /// The contacts of particle `i`, whose pose (the weighed one) is `pose`, appended to `out`.
+    pub fn contacts_of(&self, i: usize, pose: &Pose, out: &mut Vec<ContactMotion>) {
         if self.pairs.is_empty() {
             return;
         }
@@ -131,12 +149,39 @@ impl PredictContext<'_> {
                 }
             };
             if let Some(p) = point_link {
-                out.push(ContactMotion {
+                let contact = ContactMotion {
                     point_before_world: self.link_poses_before[set.link].transform_point(p),
                     point_after_world: self.link_poses_now[set.link].transform_point(p),
-                });
+                };
+                let separating = set.kind == SetKind::Link
+                    && self.unilateral
+                    && self.is_separating(pose, &contact, pair.distance);
+                if !separating {
+                    out.push(contact);
+                }
             }
         }
+    }
+
+    /// Whether a link contact of the object at `pose` moves out along the surface normal.
+    fn is_separating(&self, pose: &Pose, contact: &ContactMotion, distance: f32) -> bool {
+        let motion = contact.point_after_world - contact.point_before_world;
+        let length = motion.length();
+        if length == 0.0 {
+            return false;
+        }
+        let point_object = pose.inverse().transform_point(contact.point_before_world);
+        // The pair distance bounds the search: the closest feature lies within |d| (+ slack).
+        let radius = distance.abs() + self.contact_distance.max(1e-4) + 1e-3;
+        let Some((_, triangle)) = self.field.closest(point_object, radius) else {
+            return false;
+        };
+        let Some(record) = self.field.triangles.get(triangle as usize) else {
+            return false;
+        };
+        let (_, feature) = record.closest_point(point_object);
+        let normal_world = pose.transform_vector(record.feature_normal(feature));
+        motion.dot(normal_world) > SEPARATION_SLOPE * length
     }
 }
 
@@ -193,7 +238,7 @@ impl Predictor for GraspMatrixPredictor {
             .enumerate()
             .for_each_init(Vec::new, |buffer, (i, (pose, count))| {
                 buffer.clear();
-                ctx.contacts_of(i, buffer);
+                ctx.contacts_of(i, pose, buffer);
                 *count = buffer.len() as u32;
                 if buffer.is_empty() {
                     return;

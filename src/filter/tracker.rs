@@ -48,8 +48,6 @@ const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
 struct Previous {
     t: f64,
     link_poses_world: Vec<Pose>,
-    /// The sensors active then: a contact that existed at t−1 is what moved the object.
-    active_sensors: Vec<bool>,
 }
 
 /// The particle filter for one hand and one object.
@@ -239,10 +237,12 @@ impl Tracker {
             }
             let ctx = PredictContext {
                 sets: &self.scene.sets,
+                field: &self.scene.field,
+                unilateral: self.config.unilateral_contacts,
                 link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
                 pairs: &self.pairs,
-                active_sensors: &prev.active_sensors,
+                active_sensors: &self.active,
                 contact_distance: self.config.contact_distance,
                 centroid_object: self.object.centroid,
                 t_before: prev.t,
@@ -338,7 +338,6 @@ impl Tracker {
         self.previous = Some(Previous {
             t: m.t,
             link_poses_world: link_poses,
-            active_sensors: self.active.clone(),
         });
         Ok(Estimate {
             t: m.t,

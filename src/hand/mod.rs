@@ -98,11 +98,11 @@ pub struct Joint {
     pub child: usize,
     /// `<origin>`: child joint frame in the parent link frame at q = 0.
     pub origin: Pose,
-    /// Unit axis in the joint frame.
+    /// Unit axis in the joint frame (`+x` for fixed joints, where it is unused).
     pub axis: Vec3,
-    /// Lower limit (rad or m); `-inf` for continuous.
+    /// Lower limit (rad or m); `-inf` for continuous, 0 for fixed.
     pub lower: f32,
-    /// Upper limit (rad or m); `+inf` for continuous.
+    /// Upper limit (rad or m); `+inf` for continuous, 0 for fixed.
     pub upper: f32,
     /// `<mimic>`: this joint's position is `multiplier * q[joint] + offset`.
     pub mimic: Option<Mimic>,
@@ -122,7 +122,7 @@ pub struct Mimic {
 /// A tactile sensor: a named patch of points on one link that reports contact on/off.
 #[derive(Clone, Debug)]
 pub struct TactileSensor {
-    /// Sensor name, e.g. "index_tip".
+    /// Sensor name; the default sensors are named after their link, e.g. "link_3.0_tip".
     pub name: String,
     /// Index of the link that carries it.
     pub link: usize,

@@ -5,13 +5,20 @@
 //! the link. A fingertip link is a leaf of the tree (no child joints) other than the root;
 //! a leaf without geometry (e.g. a tool frame) is replaced by its nearest ancestor with
 //! geometry (never the root). Each patch is the link's surface samples on its "inner"
-//! face — the half facing the hand's grasp centre: with every actuated joint at the middle
-//! of its range (continuous: 0), the grasp centre is the centroid of the fingertip links'
-//! bounding-sphere centres; a sample belongs to the inner face when its offset from its
-//! link's bounding-sphere centre points towards the grasp centre (positive dot product).
-//! Opposing digits thus get their facing pads. With a single fingertip (no opposition) the
-//! centroid of all link samples replaces the grasp centre; if the rule selects nothing the
-//! patch is all samples of the link, so a patch is never empty.
+//! face, the pad that meets a grasped object, chosen in a reference posture with every
+//! actuated joint at the middle of its range (continuous: 0), where the fingers are half
+//! closed:
+//! - the inner direction is the direction in which the link's bounding-sphere centre moves
+//!   when its nearest moving ancestor joint (the distal flexion joint of a finger) moves:
+//!   `axis × (centre − joint position)` for a revolute joint, the axis for a prismatic one;
+//! - its sign (closing, not opening) is the one pointing towards the grasp centre: the
+//!   centroid of all fingertip centres (two or more fingertips: opposing digits), else the
+//!   centroid of all link samples; if the motion is perpendicular to that, or the link has
+//!   no moving ancestor, the direction towards the grasp centre itself is used;
+//! - a sample is on the pad when its offset from the bounding-sphere centre has a positive
+//!   dot product with the inner direction (a half-space through the centre).
+//!
+//! If that selects nothing the patch is all samples of the link, so a patch is never empty.
 //!
 //! Sensor file ([`load_sensor_file`]): UTF-8 text, one point per line,
 //! `name link_name x y z` (metres, link frame), whitespace separated; `#` starts a comment;

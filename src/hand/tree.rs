@@ -168,10 +168,8 @@ fn find_cycle(
     // `link` is on the cycle: walk it once more, collecting names child to parent.
     let mut names = vec![raw.links[link].name.as_str()];
     let first = link;
-    loop {
-        let Some(j) = parent_joint[link] else {
-            break; // unreachable: every link on the cycle has a parent
-        };
+    // Every link on the cycle has a parent, so this only stops back at `first`.
+    while let Some(j) = parent_joint[link] {
         link = joint_links[j].0;
         names.push(raw.links[link].name.as_str());
         if link == first {

@@ -24,7 +24,7 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
             "not UTF-8 text: is this really an OBJ file?",
         )
     })?;
-    check_obj_text(path, text)?;
+    let vertex_count = check_obj_text(path, text)?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -60,12 +60,21 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
                 .push([tri[0] + offset, tri[1] + offset, tri[2] + offset]);
         }
     }
+    if mesh.triangles.is_empty() {
+        // tobj drops the vertices of a file without faces: report what the file holds.
+        return Err(format_error(
+            path,
+            None,
+            format!("no triangles ({vertex_count} vertices, no faces)"),
+        ));
+    }
     Ok(mesh)
 }
 
 /// Our own pass over the text: every `v` line has three finite coordinates, every `f` line
-/// at least three vertex references, each naming a vertex defined above it.
-fn check_obj_text(path: &Path, text: &str) -> Result<()> {
+/// at least three vertex references, each naming a vertex defined above it. Returns the
+/// vertex count.
+fn check_obj_text(path: &Path, text: &str) -> Result<i64> {
     let mut vertices_so_far: i64 = 0;
     for (index, raw_line) in text.lines().enumerate() {
         let line_number = index + 1;
@@ -120,5 +129,5 @@ fn check_obj_text(path: &Path, text: &str) -> Result<()> {
             _ => {}
         }
     }
-    Ok(())
+    Ok(vertices_so_far)
 }

@@ -9,7 +9,8 @@
 //!   vertices), signed towards the side the fingertips reach when their joints sweep their
 //!   ranges (fingers flex towards the palm side, far more than they hyper-extend).
 //! - Finger direction `f`: the mean direction from the palm centre to the fingertips at the
-//!   reference (open) configuration, made orthogonal to `n`; the width axis is `w = n × f`.
+//!   reference (open) configuration, in the plane orthogonal to `n`, leaving out digits more
+//!   than 30° off the others (an opposed thumb); the width axis is `w = n × f`.
 //!
 //! The open configuration is every actuated joint at 0 clamped into its limits.
 
@@ -150,13 +151,30 @@ impl HandLayout {
             -thin_axis
         };
 
-        let mut finger_sum = Vec3::ZERO;
-        for digit in &digits {
-            let d = link_poses[digit.tip_link].translation - palm_centre;
-            let d = d - d.dot(normal) * normal;
-            finger_sum += d.normalize_or_zero();
+        // Mean tip direction in the palm plane; digits more than 30° off the mean of the
+        // others (an opposed thumb) are dropped one by one while two or more remain.
+        let mut directions: Vec<Vec3> = digits
+            .iter()
+            .map(|digit| {
+                let d = link_poses[digit.tip_link].translation - palm_centre;
+                (d - d.dot(normal) * normal).normalize_or_zero()
+            })
+            .filter(|d| *d != Vec3::ZERO)
+            .collect();
+        let mean_of = |v: &[Vec3]| v.iter().fold(Vec3::ZERO, |a, d| a + *d).normalize_or_zero();
+        while directions.len() > 2 {
+            let mean = mean_of(&directions);
+            let (worst, cos) = directions
+                .iter()
+                .enumerate()
+                .map(|(i, d)| (i, d.dot(mean)))
+                .fold((0, f32::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            if cos >= 30f32.to_radians().cos() {
+                break;
+            }
+            directions.remove(worst);
         }
-        let mut finger_dir = (finger_sum - finger_sum.dot(normal) * normal).normalize_or_zero();
+        let mut finger_dir = mean_of(&directions);
         if finger_dir == Vec3::ZERO {
             finger_dir = axes[2];
         }

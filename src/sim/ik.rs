@@ -160,12 +160,37 @@ pub fn follow_contacts(
             error[3 * i + 1] = e.y as f64;
             error[3 * i + 2] = e.z as f64;
         }
-        let jt = jacobian.transpose();
-        let normal = &jt * &jacobian
-            + nalgebra::DMatrix::<f64>::identity(k, k) * options.damping * options.damping;
-        let Some(step) = normal.cholesky().map(|c| c.solve(&(&jt * &error))) else {
-            break;
-        };
+        // Active set: a joint on a limit whose step points out of range is frozen (its column
+        // zeroed) and the step solved again, so the other joints take up its share.
+        let mut frozen = vec![false; k];
+        let mut step = nalgebra::DVector::<f64>::zeros(k);
+        for _ in 0..=k {
+            let mut active = jacobian.clone();
+            for (col, &f) in frozen.iter().enumerate() {
+                if f {
+                    active.column_mut(col).fill(0.0);
+                }
+            }
+            let jt = active.transpose();
+            let normal = &jt * &active
+                + nalgebra::DMatrix::<f64>::identity(k, k) * options.damping * options.damping;
+            let Some(solved) = normal.cholesky().map(|c| c.solve(&(&jt * &error))) else {
+                break;
+            };
+            step = solved;
+            let mut changed = false;
+            for (col, &j) in movable.iter().enumerate() {
+                let out_low = q[j] <= limits[j].0 && step[col] < 0.0;
+                let out_high = q[j] >= limits[j].1 && step[col] > 0.0;
+                if !frozen[col] && (out_low || out_high) {
+                    frozen[col] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
         // Backtracking: accept the step (or a fraction) only if it lowers the squared error.
         let before = cost(&base);
         let saved: Vec<f32> = movable.iter().map(|&j| q[j]).collect();

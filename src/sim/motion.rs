@@ -5,7 +5,8 @@
 //! centroid, over a run of length `T`:
 //! tilt about the palm normal `θ(t) = tilt · sin(2πt/T)`, slide along the finger direction
 //! `s(t) = slide · (1 − cos(2πt/T))/2`, lift away from the palm `h(t) = lift · sin(πt/T)`:
-//! smooth, slow (8° and a few millimetres over 30 s by default) and zero at t = 0.
+//! smooth, slow (4° and 3 mm over 30 s by default: what the bundled hand's fingers can follow
+//! within their joint limits with a contact residual of a few millimetres) and zero at t = 0.
 //!
 //! Pick-place phases (fractions of `T`): approach 0-15 % (the palm comes 8 cm along its
 //! normal towards the resting object, fingers open), close 15-30 % (fingers go from open to

@@ -74,9 +74,9 @@ pub struct MotionSpec {
 impl Default for MotionSpec {
     fn default() -> Self {
         Self {
-            tilt_deg: 8.0,
-            slide_mm: 4.0,
-            lift_mm: 2.0,
+            tilt_deg: 4.0,
+            slide_mm: 3.0,
+            lift_mm: 0.0,
         }
     }
 }

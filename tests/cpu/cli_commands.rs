@@ -200,6 +200,10 @@ fn inspect_missing_files_fail_and_name_them() {
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("missing_object.obj"), "{stderr}");
+
+    let out = inhand(&["inspect", "--hand", BUNDLED_HAND, "--spacing", "0"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--spacing"));
 }
 
 #[test]

@@ -330,6 +330,232 @@ fn close_fingers(rig: &Rig, palm: &Pose, object: &Pose, open: &[f32]) -> Vec<f32
     q
 }
 
+/// Tactile threshold of the simulated sensors: a patch closer than this to the true object
+/// reports contact, metres.
+const TOUCH_M: f32 = 0.001;
+
+/// The test grasp: palm at the world origin, the bottle lying across the palm (its axis,
+/// object z, along world y) with 1.5 mm clearance, its shoulder under the ring finger.
+fn grasp_setup(rig: &Rig) -> (Pose, Pose, Vec<f32>, Vec<f32>) {
+    let palm = Pose::IDENTITY;
+    let object = Pose::new(
+        Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+        Vec3::new(0.02, 0.0, 0.045),
+    );
+    let open = vec![0.0; rig.hand.dof()];
+    let closed = close_fingers(rig, &palm, &object, &open);
+    (palm, object, open, closed)
+}
+
+/// The measurement of the true scene: joints, palm, and the sensors within [`TOUCH_M`].
+fn measure(rig: &Rig, t: f64, q: &[f32], palm: &Pose, object: &Pose) -> Measurement {
+    let pairs = true_pairs(rig, q, palm, object);
+    let links = rig.scene.link_sets().len();
+    let tactile = rig
+        .scene
+        .sensor_sets()
+        .iter()
+        .zip(&pairs[links..])
+        .map(|(s, p)| (s.name.clone(), p.distance < TOUCH_M))
+        .collect();
+    Measurement {
+        t,
+        joints: JointReading::Ordered(q.to_vec()),
+        palm_world: *palm,
+        tactile,
+    }
+}
+
+/// Errors of an estimate against the truth: the centroid's distance across the bottle axis
+/// and along it (metres), and the tilt of the axis (radians). Translation along the axis and
+/// rotation about it are unobservable for a body of revolution (paper IV.A).
+fn errors(rig: &Rig, estimate: &Pose, truth: &Pose) -> (f32, f32, f32) {
+    let c = rig.object.centroid;
+    let delta = estimate.transform_point(c) - truth.transform_point(c);
+    let axis = truth.transform_vector(Vec3::Z);
+    let along = delta.dot(axis);
+    let across = (delta - along * axis).length();
+    let tilt = estimate.transform_vector(Vec3::Z).angle_between(axis);
+    (across, along.abs(), tilt)
+}
+
+/// Linear interpolation of joint vectors.
+fn lerp_q(a: &[f32], b: &[f32], s: f32) -> Vec<f32> {
+    a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
+}
+
+fn config_around(guess: Pose, spread: Spread, particles: usize, seed: u64) -> TrackerConfig {
+    TrackerConfig {
+        particles,
+        seed,
+        init: InitialGuess::single(guess, spread),
+        ..TrackerConfig::default()
+    }
+}
+
+fn cpu_tracker(config: TrackerConfig) -> Tracker {
+    let rig = rig();
+    Tracker::with_scene(
+        rig.hand.clone(),
+        rig.object.clone(),
+        rig.scene.clone(),
+        config,
+        BackendChoice::Cpu,
+    )
+    .expect("tracker")
+}
+
+/// The held-still run: fingers close from open onto the still bottle over `close_steps`,
+/// then hold for `hold_steps`; returns every estimate and the truth.
+fn run_closing(
+    tracker: &mut Tracker,
+    close_steps: usize,
+    hold_steps: usize,
+) -> (Vec<Estimate>, Pose) {
+    let rig = rig();
+    let (palm, object, open, closed) = grasp_setup(rig);
+    let mut estimates = Vec::new();
+    for k in 0..=close_steps + hold_steps {
+        let s = (k as f32 / close_steps as f32).min(1.0);
+        let q = lerp_q(&open, &closed, s);
+        let m = measure(rig, k as f64 * 0.05, &q, &palm, &object);
+        estimates.push(tracker.step(&m).expect("step"));
+    }
+    (estimates, object)
+}
+
+#[test]
+fn explore_tracking() {
+    let rig = rig();
+    let (_, truth, _, _) = grasp_setup(rig);
+    let offset = inhand::filter::particles::perturb_about(
+        &truth,
+        rig.object.centroid,
+        [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
+    );
+    println!("initial {:?}", errors(rig, &offset, &truth));
+    let mut tracker = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
+    let t0 = std::time::Instant::now();
+    let (est, truth) = run_closing(&mut tracker, 10, 20);
+    for e in &est {
+        let (a, b, c) = errors(rig, &e.pose, &truth);
+        println!("t {:.2} across {:.4} along {:.4} tilt {:.3} ll {:.2} best {:.2} sw {} ess {:.1} contacts {} pl {}", e.t, a, b, c, e.log_likelihood, e.best_log_likelihood, e.switched, e.ess, e.contacts, e.plausible);
+    }
+    println!("{:?}", t0.elapsed());
+}
+
+#[test]
+fn explore_seeds() {
+    let rig = rig();
+    let (_, truth, _, _) = grasp_setup(rig);
+    let env = |k: &str, d: f32| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let n = env("N", 300.0) as usize;
+    let hold = env("HOLD", 20.0) as usize;
+    let margin = env("MARGIN", 1.0);
+    let noise = env("NOISE", 0.0005);
+    let rnoise = env("RNOISE", 0.005);
+    let sp = env("SP", 0.006);
+    let sr = env("SR", 0.1);
+    let t0 = std::time::Instant::now();
+    for seed in 0..8 {
+        let offset = inhand::filter::particles::perturb_about(
+            &truth,
+            rig.object.centroid,
+            [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
+        );
+        let mut config = config_around(offset, Spread::isotropic(sp, sr), n, seed);
+        config.hysteresis_margin = margin;
+        config.process_noise.position_m = noise;
+        config.process_noise.rotation_rad = rnoise;
+        let mut tracker = cpu_tracker(config);
+        let (est, truth) = run_closing(&mut tracker, 10, hold);
+        let e = est.last().unwrap();
+        let (a, b, c) = errors(rig, &e.pose, &truth);
+        let (ma, _, mc) = errors(rig, &e.mean, &truth);
+        println!("seed {seed} across {:.4} along {:.4} tilt {:.3} ll {:.2} mean across {ma:.4} tilt {mc:.3}", a, b, c, e.log_likelihood);
+    }
+    println!("took {:?}", t0.elapsed());
+}
+
+#[test]
+fn explore_carry() {
+    let rig = rig();
+    let (palm0, object0, open, closed) = grasp_setup(rig);
+    let guess = inhand::filter::particles::perturb_about(
+        &object0,
+        rig.object.centroid,
+        [0.001, -0.001, 0.001, 0.01, 0.0, 0.01],
+    );
+    let mut tracker = cpu_tracker(config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3));
+    let dir = Vec3::new(0.3, 0.2, 0.93).normalize();
+    let mut t = 0.0;
+    let mut run = |q: &[f32], palm: &Pose, truth: &Pose, tracker: &mut Tracker, label: &str| {
+        let m = measure(rig, t, q, palm, truth);
+        let e = tracker.step(&m).unwrap();
+        let (a, b, c) = errors(rig, &e.pose, truth);
+        let full = (e.pose.transform_point(rig.object.centroid)
+            - truth.transform_point(rig.object.centroid))
+        .length();
+        println!("{label} t {t:.2} full {full:.4} across {a:.4} along {b:.4} tilt {c:.3} ll {:.2} contacts {} sw {} tactile {:?}", e.log_likelihood, e.contacts, e.switched, m.tactile.values().filter(|v| **v).count());
+        t += 0.05;
+    };
+    for _ in 0..3 {
+        run(&closed, &palm0, &object0, &mut tracker, "hold");
+    }
+    let mut palm = palm0;
+    let mut truth = object0;
+    for k in 1..=20 {
+        let shift = Pose::from_translation(dir * 0.1 * k as f32 / 20.0);
+        palm = shift * palm0;
+        truth = shift * object0;
+        run(&closed, &palm, &truth, &mut tracker, "carry");
+    }
+    for k in 1..=5 {
+        let q = lerp_q(&closed, &open, k as f32 / 5.0);
+        run(&q, &palm, &truth, &mut tracker, "open");
+    }
+    let palm_released = palm;
+    for k in 1..=10 {
+        palm = Pose::from_translation(Vec3::new(0.0, 0.0, -0.05 * k as f32 / 10.0)) * palm_released;
+        run(&open, &palm, &truth, &mut tracker, "retreat");
+    }
+}
+
+#[test]
+fn explore_determinism() {
+    let rig = rig();
+    let (palm, truth, open, closed) = grasp_setup(rig);
+    let offset = inhand::filter::particles::perturb_about(
+        &truth,
+        rig.object.centroid,
+        [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
+    );
+    let mut a = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
+    let mut b = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
+    assert_eq!(a.particles(), b.particles());
+    for k in 0..=15 {
+        let s = (k as f32 / 10.0).min(1.0);
+        let q = lerp_q(&open, &closed, s);
+        let m = measure(rig, k as f64 * 0.05, &q, &palm, &truth);
+        let m2 = measure(rig, k as f64 * 0.05, &q, &palm, &truth);
+        assert_eq!(m, m2, "measurement {k}");
+        let ea = a.step(&m).unwrap();
+        let same_before = a.particles() == b.particles();
+        let eb = b.step(&m).unwrap();
+        println!(
+            "step {k}: particles equal {} estimates equal {}",
+            a.particles() == b.particles(),
+            ea == eb
+        );
+        let _ = same_before;
+    }
+}
+
 #[test]
 fn explore_grasp() {
     let rig = rig();

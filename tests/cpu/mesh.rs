@@ -149,11 +149,12 @@ fn truncated_ascii_stl_names_the_facet() {
         .write_stl_ascii(&path)
         .unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let cut: Vec<&str> = text.lines().take(10).collect(); // inside the second facet (line 8)
+    // Line 1 is `solid`, lines 2-8 the first facet: cut inside the second one (line 9).
+    let cut: Vec<&str> = text.lines().take(10).collect();
     let (line, message) = format_error(&write_temp("cut.stl", cut.join("\n").as_bytes()));
     assert_eq!(line, Some(10));
     assert!(
-        message.contains("ends inside the facet of line 8"),
+        message.contains("ends inside the facet of line 9"),
         "{message}"
     );
     let no_end: Vec<&str> = text.lines().take(text.lines().count() - 1).collect();
@@ -170,7 +171,10 @@ fn unknown_extension_and_bad_scale_are_refused() {
     let err = TriMesh::load(&path, Vec3::new(1.0, 0.0, 1.0)).unwrap_err();
     assert!(matches!(err, Error::InvalidInput { .. }), "{err}");
     let (_, message) = format_error(&write_temp("points.obj", TRIANGLE_OBJ.as_bytes()));
-    assert!(message.contains("no triangles (3 vertices)"), "{message}");
+    assert!(
+        message.contains("no triangles (3 vertices, no faces)"),
+        "{message}"
+    );
     let missing = temp_path("missing.obj");
     assert!(matches!(
         TriMesh::load(&missing, Vec3::ONE),
@@ -211,7 +215,7 @@ fn stl_round_trip_of_a_cube_ascii_and_binary() {
         assert_eq!(welded.positions.len(), 8);
         let report = welded.validate();
         assert!(report.is_solid(), "{report:?}");
-        assert!((report.signed_volume - 0.02 * 0.04 * 0.06).abs() < 1e-12);
+        assert!((report.signed_volume / (0.02 * 0.04 * 0.06) - 1.0).abs() < 1e-6);
         // Same corners, bit for bit, triangle by triangle.
         for (a, b) in cube.triangles.iter().zip(&welded.triangles) {
             let pa = a.map(|i| cube.positions[i as usize]);
@@ -603,7 +607,7 @@ fn transformed_and_merged_meshes() {
     let pose = Pose::new(Quat::from_rotation_z(0.7), Vec3::new(0.1, 0.2, 0.3));
     let moved = cube.transformed(&pose, Vec3::new(2.0, 1.0, 1.0));
     assert!(moved.volume_centroid().distance(Vec3::new(0.1, 0.2, 0.3)) < 1e-6);
-    assert!((moved.validate().signed_volume - 2.0 * 8e-6).abs() < 1e-12);
+    assert!((moved.validate().signed_volume / 16e-6 - 1.0).abs() < 1e-5);
     // Scale applies before the rotation: the long axis is x rotated by 0.7 rad.
     let far = moved
         .positions

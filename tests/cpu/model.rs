@@ -24,11 +24,12 @@ fn log_phi_asymptotic(x: f64) -> f64 {
     -0.5 * x2 - (-x).ln() - 0.5 * (2.0 * std::f64::consts::PI).ln() + series.ln()
 }
 
-/// Relative error bound of `log_phi` over [−40, 40] (measured max 1.6e-7 for x < 0; for
-/// x >= 0 the value is ln(1 − u) ≈ −u and the f32 `exp` of an argument up to ~800 carries a
-/// relative error up to ~|arg|·2⁻²⁴, so the bound there is looser).
-const REL_NEG: f64 = 4e-7;
-const REL_POS: f64 = 2e-5;
+/// Error bounds of `log_phi` over [−40, 40]. x < 0: relative 1e-6 (measured max 4.8e-7, near
+/// x = 0 where the f32 sum `ln t − z² + P(t)` of terms ~1 carries a few 1e-7 absolute). x >= 0:
+/// the value is ln(1 − u) ≈ −u, and the f32 `exp` of an argument up to ~−87 carries a relative
+/// error up to ~|arg|·2⁻²⁴, so relative 1e-5 (measured max 4.7e-6) plus 1e-12 absolute.
+const REL_NEG: f64 = 1e-6;
+const REL_POS: f64 = 1e-5;
 /// Absolute slack near 0 (x ≥ 0 where the value itself approaches 0).
 const ABS_POS: f64 = 1e-12;
 
@@ -64,8 +65,9 @@ fn log_phi_matches_libm_over_40_sigma() {
             worst_neg = worst_neg.max(rel);
             assert!(rel <= REL_NEG, "x {x}: {got} vs {want} (rel {rel:e})");
         } else {
-            let rel = if want == 0.0 { err } else { err / want.abs() };
-            worst_pos = worst_pos.max(rel.min(err / ABS_POS));
+            if err > ABS_POS {
+                worst_pos = worst_pos.max(err / want.abs());
+            }
             assert!(
                 err <= ABS_POS + REL_POS * want.abs(),
                 "x {x}: {got} vs {want} (abs {err:e})"

@@ -227,7 +227,7 @@ impl ParticleBuffers {
             particles: create(
                 "inhand particles",
                 capacity as u64 * POSE_BYTES,
-                storage | wgpu::BufferUsages::COPY_DST,
+                storage | out,
             ),
             pairs: create("inhand pairs", pair_bytes, storage | out),
             log_weights: create("inhand log-weights", weight_bytes, storage | out),

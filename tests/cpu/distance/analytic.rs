@@ -26,14 +26,21 @@ fn points(
 ) -> Vec<Vec3> {
     let mut r = rng(seed);
     let pad = Vec3::splat(0.03);
-    let mut out: Vec<Vec3> = (0..3000).map(|_| random_in_box(&mut r, lo - pad, hi + pad)).collect();
+    let mut out: Vec<Vec3> = (0..3000)
+        .map(|_| random_in_box(&mut r, lo - pad, hi + pad))
+        .collect();
     out.extend((0..3000).map(|_| near(&mut r)));
     out
 }
 
 /// Checks every point against `[sd_out, sd_in]` on both paths and the two paths against each
 /// other; returns the largest band actually used (for the message).
-fn check(object: &ObjectModel, pts: &[Vec3], sd_out: impl Fn(Vec3) -> f32, sd_in: impl Fn(Vec3) -> f32) {
+fn check(
+    object: &ObjectModel,
+    pts: &[Vec3],
+    sd_out: impl Fn(Vec3) -> f32,
+    sd_in: impl Fn(Vec3) -> f32,
+) {
     let scene = scene_with_sets(object, vec![vec![Vec3::ZERO]], ModelParams::default());
     let parry = ParryWeigher::new(scene.clone(), object).unwrap();
     let (mut inside, mut outside) = (0, 0);
@@ -48,7 +55,10 @@ fn check(object: &ObjectModel, pts: &[Vec3], sd_out: impl Fn(Vec3) -> f32, sd_in
                 object.name
             );
         }
-        assert!((fast - reference).abs() <= ROUNDING, "{p}: field {fast} vs parry {reference}");
+        assert!(
+            (fast - reference).abs() <= ROUNDING,
+            "{p}: field {fast} vs parry {reference}"
+        );
         if hi < -ROUNDING {
             inside += 1;
         } else if lo > ROUNDING {
@@ -56,7 +66,10 @@ fn check(object: &ObjectModel, pts: &[Vec3], sd_out: impl Fn(Vec3) -> f32, sd_in
         }
     }
     // The point sets really cover both sides.
-    assert!(inside > 500 && outside > 500, "{inside} inside, {outside} outside");
+    assert!(
+        inside > 500 && outside > 500,
+        "{inside} inside, {outside} outside"
+    );
 }
 
 #[test]
@@ -133,7 +146,12 @@ fn cylinder_within_polygon_sag() {
         };
         Vec3::new(rho * phi.cos(), rho * phi.sin(), z)
     });
-    check(&obj, &pts, |p| cylinder_sd(p, r, half), |p| cylinder_sd(p, r_in, half));
+    check(
+        &obj,
+        &pts,
+        |p| cylinder_sd(p, r, half),
+        |p| cylinder_sd(p, r_in, half),
+    );
     println!("cylinder r {r}, {segments} sides: sag {:.3e} m", r - r_in);
 }
 
@@ -148,25 +166,41 @@ fn bounded_search_and_grid_bounds() {
         // Points well beyond the grid box too (the grid pads by d_max + 2 cells).
         let p = random_in_box(&mut g, -h - 0.1, h + 0.1);
         let exact = box_sd(p, h);
-        let radius = g.random_range(0.0..0.05f32);
+        // Around the true distance, so about half the searches find it.
+        let radius = exact.abs() * g.random_range(0.5..1.5f32);
         match field.closest(p, radius) {
             Some((sd, tri)) => {
-                assert!(exact.abs() < radius + ROUNDING, "{p}: found {sd} beyond radius {radius}");
+                assert!(
+                    exact.abs() < radius + ROUNDING,
+                    "{p}: found {sd} beyond radius {radius}"
+                );
                 assert!((sd - exact).abs() <= ROUNDING, "{p}: {sd} vs {exact}");
                 assert!((tri as usize) < field.triangles.len());
                 found += 1;
             }
             None => {
-                assert!(exact.abs() >= radius - ROUNDING, "{p}: missed {exact} within {radius}");
+                assert!(
+                    exact.abs() >= radius - ROUNDING,
+                    "{p}: missed {exact} within {radius}"
+                );
                 missed += 1;
             }
         }
         let (lo, hi) = field.bounds(p);
-        assert!(lo <= exact + ROUNDING && exact <= hi + ROUNDING, "{p}: {exact} not in [{lo}, {hi}]");
+        assert!(
+            lo <= exact + ROUNDING && exact <= hi + ROUNDING,
+            "{p}: {exact} not in [{lo}, {hi}]"
+        );
         // Inside the grid the bounds are tight: within a cell diagonal.
         if hi.is_finite() {
-            assert!(hi - lo <= 3f32.sqrt() * field.grid.cell + 3e-6, "[{lo}, {hi}]");
+            assert!(
+                hi - lo <= 3f32.sqrt() * field.grid.cell + 3e-6,
+                "[{lo}, {hi}]"
+            );
         }
     }
-    assert!(found > 500 && missed > 500, "{found} found, {missed} missed");
+    assert!(
+        found > 500 && missed > 500,
+        "{found} found, {missed} missed"
+    );
 }

@@ -48,7 +48,9 @@ fn buried_set_gives_its_deepest_sample() {
     let obj = object(TriMesh::cuboid(H));
     let params = ModelParams::default();
     // A line of samples through the box centre, all inside, most deeper than d_max.
-    let line: Vec<Vec3> = (0..13).map(|i| Vec3::new(-0.03 + 0.005 * i as f32, 0.0, 0.0)).collect();
+    let line: Vec<Vec3> = (0..13)
+        .map(|i| Vec3::new(-0.03 + 0.005 * i as f32, 0.0, 0.0))
+        .collect();
     let scene = scene_with_sets(&obj, vec![line.clone()], params);
     let parry = ParryWeigher::new(scene.clone(), &obj).unwrap();
     let set = &scene.sets[0];
@@ -58,14 +60,24 @@ fn buried_set_gives_its_deepest_sample() {
         pose(Quat::from_rotation_z(0.3), Vec3::new(0.0, 0.002, 0.0)),
     ] {
         let want = brute(&t, &line, params.d_max);
-        assert!(want.distance < -params.d_max, "set not deep enough: {want:?}");
+        assert!(
+            want.distance < -params.d_max,
+            "set not deep enough: {want:?}"
+        );
         for (path, got) in [
             ("field", pair_distance(&scene.field, &t, set, params.d_max)),
             ("parry", parry.pair_distance(&t, set, params.d_max)),
         ] {
-            assert!((got.distance - want.distance).abs() < 2e-6, "{path}: {got:?} vs {want:?}");
+            assert!(
+                (got.distance - want.distance).abs() < 2e-6,
+                "{path}: {got:?} vs {want:?}"
+            );
             let at = box_sd(t.transform_point(line[got.sample_index as usize]));
-            assert!((at - want.distance).abs() < 2e-6, "{path}: sample {} gives {at}", got.sample_index);
+            assert!(
+                (at - want.distance).abs() < 2e-6,
+                "{path}: sample {} gives {at}",
+                got.sample_index
+            );
         }
     }
 }
@@ -82,13 +94,19 @@ fn random_pairs_match_brute_force_and_culling_is_exact() {
     let mut g = rng(21);
     let (mut culled, mut clear, mut touching, mut deep) = (0, 0, 0, 0);
     for _ in 0..3000 {
-        let t = pose(random_rotation(&mut g), random_in_box(&mut g, -H - 0.04, H + 0.04));
+        let t = pose(
+            random_rotation(&mut g),
+            random_in_box(&mut g, -H - 0.04, H + 0.04),
+        );
         let want = brute(&t, &points, params.d_max);
         let mut stats = QueryStats::default();
         let fast = pair_distance_counted(&scene.field, &t, set, params.d_max, &mut stats);
         let reference = parry.pair_distance(&t, set, params.d_max);
         for (path, got) in [("field", fast), ("parry", reference)] {
-            assert!((got.distance - want.distance).abs() < 2e-6, "{path} {t:?}: {got:?} vs {want:?}");
+            assert!(
+                (got.distance - want.distance).abs() < 2e-6,
+                "{path} {t:?}: {got:?} vs {want:?}"
+            );
             assert_eq!(
                 got.sample_index == PairDistance::NO_SAMPLE,
                 want.sample_index == PairDistance::NO_SAMPLE,
@@ -99,7 +117,9 @@ fn random_pairs_match_brute_force_and_culling_is_exact() {
             culled += 1;
             // Exact culling: every sample is beyond d_max.
             assert_eq!(fast.sample_index, PairDistance::NO_SAMPLE);
-            assert!(points.iter().all(|&p| box_sd(t.transform_point(p)) > params.d_max));
+            assert!(points
+                .iter()
+                .all(|&p| box_sd(t.transform_point(p)) > params.d_max));
         } else if want.distance >= params.d_max {
             clear += 1;
         } else if want.distance > -params.d_max {
@@ -108,7 +128,9 @@ fn random_pairs_match_brute_force_and_culling_is_exact() {
             deep += 1;
         }
     }
-    println!("box pairs: {culled} culled, {clear} clear, {touching} near, {deep} deeper than d_max");
+    println!(
+        "box pairs: {culled} culled, {clear} clear, {touching} near, {deep} deeper than d_max"
+    );
     assert!(culled > 100 && clear > 100 && touching > 300 && deep > 100);
 }
 
@@ -122,15 +144,23 @@ fn sphere_pairs_match_unbounded_queries() {
     let set = &scene.sets[0];
     let mut g = rng(22);
     for _ in 0..1000 {
-        let t = pose(random_rotation(&mut g), random_in_box(&mut g, Vec3::splat(-0.07), Vec3::splat(0.07)));
+        let t = pose(
+            random_rotation(&mut g),
+            random_in_box(&mut g, Vec3::splat(-0.07), Vec3::splat(0.07)),
+        );
         let got = pair_distance(&scene.field, &t, set, params.d_max);
         let want = points
             .iter()
             .map(|&p| scene.field.signed_distance(t.transform_point(p)))
             .fold(params.d_max, f32::min);
-        assert!((got.distance - want).abs() <= 1e-7, "{t:?}: {got:?} vs {want}");
+        assert!(
+            (got.distance - want).abs() <= 1e-7,
+            "{t:?}: {got:?} vs {want}"
+        );
         if got.sample_index != PairDistance::NO_SAMPLE {
-            let at = scene.field.signed_distance(t.transform_point(points[got.sample_index as usize]));
+            let at = scene
+                .field
+                .signed_distance(t.transform_point(points[got.sample_index as usize]));
             assert!((at - got.distance).abs() <= 1e-7, "{at} vs {got:?}");
         }
     }

@@ -32,7 +32,10 @@ fn check_layout(field: &DistanceField) -> (usize, u32) {
             for child in [c, c + 1] {
                 referenced[child] += 1;
                 let n = &nodes[child];
-                assert!(contains(node, Vec3::from(n.min), Vec3::from(n.max)), "child box escapes");
+                assert!(
+                    contains(node, Vec3::from(n.min), Vec3::from(n.max)),
+                    "child box escapes"
+                );
                 stack.push((child, level + 1));
             }
         } else {
@@ -43,17 +46,34 @@ fn check_layout(field: &DistanceField) -> (usize, u32) {
                 seen[t as usize] += 1;
                 for v in [tri.a, tri.b, tri.c] {
                     let v = Vec3::new(v[0], v[1], v[2]);
-                    assert!(contains(node, v, v), "leaf {i} box misses a vertex of triangle {t}");
+                    assert!(
+                        contains(node, v, v),
+                        "leaf {i} box misses a vertex of triangle {t}"
+                    );
                 }
-                assert_eq!([tri.a[3], tri.normal_face[3], tri.normal_c[3]], [0.0; 3], "padding");
+                assert_eq!(
+                    [tri.a[3], tri.normal_face[3], tri.normal_c[3]],
+                    [0.0; 3],
+                    "padding"
+                );
             }
         }
     }
-    assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one leaf");
+    assert!(
+        seen.iter().all(|&s| s == 1),
+        "every triangle in exactly one leaf"
+    );
     assert_eq!(referenced[0], 0, "the root is nobody's child");
-    assert!(referenced[1..].iter().all(|&r| r == 1), "every other node has one parent");
+    assert!(
+        referenced[1..].iter().all(|&r| r == 1),
+        "every other node has one parent"
+    );
     assert_eq!(depth, field.depth, "reported depth");
-    assert!((field.depth as usize) < MAX_STACK, "depth {} vs stack {MAX_STACK}", field.depth);
+    assert!(
+        (field.depth as usize) < MAX_STACK,
+        "depth {} vs stack {MAX_STACK}",
+        field.depth
+    );
     (leaves, max_leaf)
 }
 
@@ -71,16 +91,28 @@ fn mustard_bvh_layout_and_grid() {
     // The grid box covers the object box padded by d_max + 2 cells.
     let g = &field.grid;
     let origin = Vec3::from(g.origin);
-    let top = origin + g.cell * Vec3::new(g.dims[0] as f32 - 1.0, g.dims[1] as f32 - 1.0, g.dims[2] as f32 - 1.0);
+    let top = origin
+        + g.cell
+            * Vec3::new(
+                g.dims[0] as f32 - 1.0,
+                g.dims[1] as f32 - 1.0,
+                g.dims[2] as f32 - 1.0,
+            );
     let pad = 0.012 + 2.0 * g.cell;
     assert!(origin.cmple(lo - pad + 1e-6).all() && top.cmpge(hi + pad - 1e-6).all());
     let longest = *g.dims.iter().max().unwrap();
     assert!((40..=64).contains(&longest), "dims {:?}", g.dims);
-    assert_eq!(field.grid_values.len(), (g.dims[0] * g.dims[1] * g.dims[2]) as usize);
+    assert_eq!(
+        field.grid_values.len(),
+        (g.dims[0] * g.dims[1] * g.dims[2]) as usize
+    );
     // Grid values are exact signed distances: spot-check against the unbounded query, and the
     // sign pattern (corners outside, some nodes inside).
     assert!(field.grid_values[0] > 0.012);
-    assert!(field.grid_values.iter().any(|&v| v < -0.01), "no node deep inside");
+    assert!(
+        field.grid_values.iter().any(|&v| v < -0.01),
+        "no node deep inside"
+    );
     println!(
         "mustard: {} triangles ({zero_area} zero-area left out), {} nodes, {leaves} leaves (max {max_leaf}), depth {}, grid {:?} cell {:.4} m",
         field.triangles.len(),
@@ -113,9 +145,10 @@ fn box_with_sliver(h: Vec3) -> TriMesh {
     for (i, &t1) in tris.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t1[k], t1[(k + 1) % 3]);
-            let Some(j) = tris.iter().position(|t2| {
-                (0..3).any(|l| t2[l] == b && t2[(l + 1) % 3] == a)
-            }) else {
+            let Some(j) = tris
+                .iter()
+                .position(|t2| (0..3).any(|l| t2[l] == b && t2[(l + 1) % 3] == a))
+            else {
                 continue;
             };
             if j == i || normal(tris[j]).dot(normal(t1)) > 0.5 {
