@@ -29,21 +29,38 @@ fn pair_distance(particle: Pose, sample_set: SetRecord) -> PairDistance {
         return result;
     }
     var m = d_max;
-    for (var k = 0u; k < sample_set.point_count; k = k + 1u) {
-        let p = pose_apply(t, points[sample_set.point_first + k].xyz);
-        let b = distance_bounds(p);
-        let lo = b.x;
-        let hi = b.y;
-        if (lo >= m) {
-            continue;
-        }
-        // Surely outside: only distances below m matter. Maybe inside: the bound
-        // guarantees a triangle within max(-lo, hi), so the sign is never lost.
-        let r = select(max(-lo, hi), min(m, hi), lo >= 0.0);
-        let hit = closest(p, r);
-        if (hit.found && hit.signed_distance < m) {
-            m = hit.signed_distance;
-            result.sample_index = k;
+    // One flat loop over samples and traversal steps (see common/bvh.wgsl for why).
+    var k = 0u;
+    var searching = false;
+    var q: Query;
+    loop {
+        if (searching) {
+            if (!query_step(&q)) {
+                let hit = query_hit(&q);
+                if (hit.found && hit.signed_distance < m) {
+                    m = hit.signed_distance;
+                    result.sample_index = k;
+                }
+                searching = false;
+                k = k + 1u;
+            }
+        } else {
+            if (k >= sample_set.point_count) {
+                break;
+            }
+            let p = pose_apply(t, points[sample_set.point_first + k].xyz);
+            let b = distance_bounds(p);
+            let lo = b.x;
+            let hi = b.y;
+            if (lo >= m) {
+                // Cannot lower the minimum.
+                k = k + 1u;
+            } else {
+                // Surely outside: only distances below m matter. Maybe inside: the bound
+                // guarantees a triangle within max(-lo, hi), so the sign is never lost.
+                q = query_begin(p, select(max(-lo, hi), min(m, hi), lo >= 0.0));
+                searching = true;
+            }
         }
     }
     result.distance = m;

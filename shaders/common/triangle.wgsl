@@ -14,46 +14,41 @@ struct ClosestOnTriangle {
     region: u32,
 }
 
+// Ericson's region tests in his order, written as one if/else chain with a single exit.
 fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> ClosestOnTriangle {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
     let d1 = dot(ab, ap);
     let d2 = dot(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) {
-        return ClosestOnTriangle(a, REGION_A);
-    }
     let bp = p - b;
     let d3 = dot(ab, bp);
     let d4 = dot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) {
-        return ClosestOnTriangle(b, REGION_B);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        let v = d1 / (d1 - d3);
-        return ClosestOnTriangle(a + v * ab, REGION_AB);
-    }
     let cp = p - c;
     let d5 = dot(ab, cp);
     let d6 = dot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) {
-        return ClosestOnTriangle(c, REGION_C);
-    }
+    let vc = d1 * d4 - d3 * d2;
     let vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        let w = d2 / (d2 - d6);
-        return ClosestOnTriangle(a + w * ac, REGION_CA);
-    }
     let va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+    var out: ClosestOnTriangle;
+    if (d1 <= 0.0 && d2 <= 0.0) {
+        out = ClosestOnTriangle(a, REGION_A);
+    } else if (d3 >= 0.0 && d4 <= d3) {
+        out = ClosestOnTriangle(b, REGION_B);
+    } else if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        out = ClosestOnTriangle(a + (d1 / (d1 - d3)) * ab, REGION_AB);
+    } else if (d6 >= 0.0 && d5 <= d6) {
+        out = ClosestOnTriangle(c, REGION_C);
+    } else if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        out = ClosestOnTriangle(a + (d2 / (d2 - d6)) * ac, REGION_CA);
+    } else if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
         let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return ClosestOnTriangle(b + w * (c - b), REGION_BC);
+        out = ClosestOnTriangle(b + w * (c - b), REGION_BC);
+    } else {
+        let denom = 1.0 / (va + vb + vc);
+        out = ClosestOnTriangle(a + ab * (vb * denom) + ac * (vc * denom), REGION_FACE);
     }
-    let denom = 1.0 / (va + vb + vc);
-    let v = vb * denom;
-    let w = vc * denom;
-    return ClosestOnTriangle(a + ab * v + ac * w, REGION_FACE);
+    return out;
 }
 
 // The pseudo-normal of a triangle's feature.

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use inhand::sim::report::{write_trajectory, SimReport};
 use inhand::sim::run::{run_all, SimBackend, SimSetup};
-use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig};
+use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};
 use inhand::Error;
 
 /// Bundled hand, relative to the crate root.
@@ -74,6 +74,9 @@ pub struct Args {
     /// Plot the estimated vs true trajectory per axis (PNG; shaded: spread over the runs).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Tactile sensors of the simulated hand: a skin on every phalanx, or the hand's own.
+    #[arg(long, value_enum, default_value = "skin")]
+    tactile: TactileMode,
     /// Tactile contact threshold, millimetres.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     tactile_threshold_mm: f32,
@@ -129,6 +132,7 @@ impl Args {
                 yaw_deg: self.yaw_deg,
                 object_in_palm: None,
             },
+            tactile: self.tactile,
             removal_fraction: self.removal_at,
             ..SimConfig::default()
         }

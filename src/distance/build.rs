@@ -20,6 +20,9 @@ use crate::{Error, Result};
 /// `MAX_STACK − 1` is refused at build time (the shader could not traverse it).
 pub const MAX_STACK: usize = 32;
 
+/// Most triangles per BVH leaf.
+const LEAF_TRIANGLES: u32 = 8;
+
 fn pad(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
 }
@@ -166,7 +169,10 @@ fn build_bvh(triangles: Vec<TriangleRecord>) -> Result<(Vec<BvhNode>, Vec<Triang
         .collect();
     let bvh = build_bvh2_from_tris(
         &tris,
-        BvhBuildParams::medium_build(),
+        BvhBuildParams {
+            max_prims_per_leaf: LEAF_TRIANGLES,
+            ..BvhBuildParams::medium_build()
+        },
         &mut Duration::default(),
     );
     if bvh.nodes.is_empty() {

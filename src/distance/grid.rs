@@ -12,7 +12,7 @@ use super::DistanceField;
 use crate::{Error, Result};
 
 /// Nodes on the longest side of the grid with the default cell.
-pub const GRID_NODES_LONGEST_SIDE: u32 = 48;
+pub const GRID_NODES_LONGEST_SIDE: u32 = 64;
 
 /// Refuse grids larger than this (memory and build time): 16.7 M nodes.
 const MAX_GRID_NODES: u64 = 1 << 24;

@@ -18,6 +18,8 @@
 //! `lo < 0` it may be inside and `max(−lo, hi) >= |sd(p)|`, so the search surely finds the
 //! surface and the sign is never lost, however deep the point.
 
+use std::cell::RefCell;
+
 use super::query::QueryStats;
 use super::{box_distance_squared, DistanceField};
 use crate::pose::Pose;
@@ -59,26 +61,49 @@ pub fn pair_distance_counted(
         return culled;
     }
     stats.pairs_evaluated += 1;
-    let mut m = d_max;
-    let mut best = PairDistance::NO_SAMPLE;
-    for (k, &point) in set.points.iter().enumerate() {
-        stats.samples += 1;
-        let p = link_to_object.transform_point(point);
-        let (lo, hi) = field.bounds(p);
-        if lo >= m {
-            stats.samples_skipped += 1;
-            continue;
+    BOUNDS.with(|cell| {
+        let mut bounds = cell.borrow_mut();
+        bounds.clear();
+        // Pass 1: every sample's bounds; the smallest upper bound caps the pair's minimum
+        // (strictly below it: hi carries EPS slack), so pass 2 skips more samples.
+        let (mut lowest, mut m) = (f32::INFINITY, d_max);
+        for &point in &set.points {
+            let (lo, hi) = field.bounds(link_to_object.transform_point(point));
+            lowest = lowest.min(lo);
+            m = m.min(hi);
+            bounds.push((lo, hi));
         }
-        let radius = if lo >= 0.0 { m.min(hi) } else { (-lo).max(hi) };
-        if let Some((sd, _)) = field.closest_counted(p, radius, stats) {
-            if sd < m {
-                m = sd;
-                best = k as u32;
+        stats.samples += set.points.len() as u64;
+        if lowest >= m {
+            // Only possible with m == d_max: no sample can come below the cutoff.
+            stats.samples_skipped += set.points.len() as u64;
+            return culled;
+        }
+        // Pass 2: the reference loop in sample order, from that cap.
+        let mut best = PairDistance::NO_SAMPLE;
+        for (k, (&point, &(lo, hi))) in set.points.iter().zip(bounds.iter()).enumerate() {
+            if lo >= m {
+                stats.samples_skipped += 1;
+                continue;
+            }
+            let p = link_to_object.transform_point(point);
+            let radius = if lo >= 0.0 { m.min(hi) } else { (-lo).max(hi) };
+            if let Some((sd, _)) = field.closest_counted(p, radius, stats) {
+                if sd < m {
+                    stats.improvements += 1;
+                    m = sd;
+                    best = k as u32;
+                }
             }
         }
-    }
-    PairDistance {
-        distance: m,
-        sample_index: best,
-    }
+        PairDistance {
+            distance: m,
+            sample_index: best,
+        }
+    })
+}
+
+thread_local! {
+    /// Per-thread scratch of sample bounds: grows to the largest set once, then is reused.
+    static BOUNDS: RefCell<Vec<(f32, f32)>> = const { RefCell::new(Vec::new()) };
 }

@@ -5,11 +5,14 @@
 use glam::Vec3;
 
 use super::build::MAX_STACK;
-use super::triangle::{sign_by_feature, Feature};
+use super::triangle::{sign_by_feature, xyz, Feature};
 use super::{box_distance_squared, DistanceField};
 
 /// Slack added to both grid bounds, metres: covers the f32 rounding of `g` and `|p − node|`.
 pub const BOUNDS_EPS: f32 = 1e-6;
+
+/// A triangle whose plane is farther than `sqrt(best_d2 · margin)` is skipped unseen.
+const PLANE_REJECT_MARGIN: f32 = 1.0 + 1e-4;
 
 /// Work counters of queries, summed (for reports; the results do not depend on them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -26,6 +29,8 @@ pub struct QueryStats {
     pub leaves: u64,
     /// Point-triangle tests.
     pub triangle_tests: u64,
+    /// Searches that lowered the running minimum of their pair.
+    pub improvements: u64,
     /// Pairs culled by the bounding-sphere test.
     pub pairs_culled: u64,
     /// Pairs evaluated (not culled, not inactive).
@@ -38,6 +43,7 @@ impl QueryStats {
         self.samples += other.samples;
         self.samples_skipped += other.samples_skipped;
         self.searches += other.searches;
+        self.improvements += other.improvements;
         self.inner_nodes += other.inner_nodes;
         self.leaves += other.leaves;
         self.triangle_tests += other.triangle_tests;
@@ -111,6 +117,14 @@ impl DistanceField {
                     .iter()
                     .enumerate()
                 {
+                    // The plane is never farther than the triangle: a cheap rejection, with
+                    // a margin far above rounding so it only skips triangles the exact test
+                    // would reject too (results stay identical to the shader's, which has none).
+                    let a = xyz(&tri.a);
+                    let plane = (p - a).dot(xyz(&tri.normal_face));
+                    if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
+                        continue;
+                    }
                     stats.triangle_tests += 1;
                     let (q, feature) = tri.closest_point(p);
                     let d2 = (p - q).length_squared();
@@ -155,8 +169,11 @@ impl DistanceField {
             let lo = box_distance_squared(p, self.aabb_min, self.aabb_max).sqrt();
             return (lo, f32::INFINITY);
         }
-        let node = (rel + 0.5).floor().min(top).max(Vec3::ZERO);
-        let (i, j, k) = (node.x as u32, node.y as u32, node.z as u32);
+        // rel >= 0 here, so the truncating cast is floor (and avoids a libm call without
+        // SSE4.1); the shader's floor(rel + 0.5) picks the same node.
+        let r = (rel + 0.5).min(top);
+        let (i, j, k) = (r.x as u32, r.y as u32, r.z as u32);
+        let node = Vec3::new(i as f32, j as f32, k as f32);
         let g = self.grid_values[(i + dims[0] * (j + dims[1] * k)) as usize];
         let e = (p - (origin + node * grid.cell)).length();
         (g - e - BOUNDS_EPS, g + e + BOUNDS_EPS)

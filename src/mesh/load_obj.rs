@@ -30,7 +30,6 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     // Materials are irrelevant to geometry: never open the `.mtl` (it is often missing).
     let (models, _materials) =

@@ -62,6 +62,13 @@ fn binary_count(bytes: &[u8]) -> Option<u32> {
 }
 
 fn parse_binary(path: &Path, bytes: &[u8], count: usize) -> Result<TriMesh> {
+    if count > (u32::MAX / 3) as usize {
+        return Err(format_error(
+            path,
+            None,
+            format!("binary STL with {count} triangles: more vertices than u32 indices address"),
+        ));
+    }
     let mut mesh = TriMesh {
         positions: Vec::with_capacity(3 * count),
         triangles: Vec::with_capacity(count),

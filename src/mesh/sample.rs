@@ -17,6 +17,7 @@
 //! upgrade may change which samples a seed gives but not the guarantees above.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::Vec3;
 use rand::{Rng, SeedableRng};
@@ -29,6 +30,9 @@ const FILL_COVER: f32 = 0.125;
 /// Minimum distance between kept samples, as a fraction of the spacing
 /// (`1 - FILL_COVER`, so that coverage stays within one spacing).
 const MIN_SEPARATION: f32 = 1.0 - FILL_COVER;
+/// Mean spacing of the random candidates, as a fraction of the spacing: dense enough that
+/// they, not the fill grid, pick most samples (one random point per (spacing/4)²).
+const RANDOM_SPACING: f32 = 0.25;
 /// Refuse spacings that would need more candidates than this (memory, seconds).
 const MAX_CANDIDATES: usize = 20_000_000;
 
@@ -57,7 +61,8 @@ impl TriMesh {
         let fill_steps: Vec<usize> = proper.iter().map(|&t| self.fill_steps(t, cover)).collect();
         let fill_count: usize = fill_steps.iter().map(|&n| (n + 1) * (n + 2) / 2).sum();
         let area: f64 = proper.iter().map(|&t| self.triangle_area(t)).sum();
-        let random_count = (area / f64::from(cover * cover)).ceil();
+        let random_spacing = RANDOM_SPACING * spacing;
+        let random_count = (area / f64::from(random_spacing * random_spacing)).ceil();
         if fill_count as f64 + random_count > MAX_CANDIDATES as f64 {
             return Err(Error::invalid(
                 "spacing",
@@ -136,10 +141,35 @@ impl TriMesh {
     }
 }
 
+/// A fast hasher for grid cells (SipHash dominated the run time; the keys are not
+/// adversarial): multiply-rotate per written word.
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_i64(&mut self, value: i64) {
+        self.write_u64(value as u64);
+    }
+    fn write_u64(&mut self, value: u64) {
+        self.0 = (self.0.rotate_left(23) ^ value).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+/// Grid cell → indices of the kept samples in it.
+type CellMap = HashMap<(i64, i64, i64), Vec<u32>, BuildHasherDefault<CellHasher>>;
+
 /// Greedy thinning on a hash grid: keeps a point unless a kept one is closer than `radius`.
 struct Thinning {
     radius: f32,
-    grid: HashMap<(i64, i64, i64), Vec<u32>>,
+    grid: CellMap,
     kept: Vec<Vec3>,
 }
 
@@ -147,7 +177,7 @@ impl Thinning {
     fn new(radius: f32) -> Self {
         Thinning {
             radius,
-            grid: HashMap::new(),
+            grid: CellMap::default(),
             kept: Vec::new(),
         }
     }

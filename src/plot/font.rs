@@ -14,16 +14,15 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 pub fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font(
-            FONT_FAMILY,
-            plotters::style::FontStyle::Normal,
-            FONT_BYTES,
-        )
-        .is_ok()
+        plotters::style::register_font(FONT_FAMILY, plotters::style::FontStyle::Normal, FONT_BYTES)
+            .is_ok()
     });
     if ok {
         Ok(())
     } else {
-        Err(Error::invalid("--plot", "the bundled font assets/fonts/DejaVuSans.ttf is not a valid TrueType font"))
+        Err(Error::invalid(
+            "--plot",
+            "the bundled font assets/fonts/DejaVuSans.ttf is not a valid TrueType font",
+        ))
     }
 }

@@ -52,7 +52,9 @@ pub fn trajectory_series(setup: &SimSetup, results: &[RunResult]) -> Vec<AxisSer
     let truth = &setup.truth.steps;
     let reference = truth[0].object_world;
     let centroid = setup.object.centroid;
-    let labels = ["x (mm)", "y (mm)", "z (mm)", "rx (deg)", "ry (deg)", "rz (deg)"];
+    let labels = [
+        "x (mm)", "y (mm)", "z (mm)", "rx (deg)", "ry (deg)", "rz (deg)",
+    ];
     let t: Vec<f32> = truth.iter().map(|s| s.t).collect();
     let true_coords: Vec<[f32; 6]> = truth
         .iter()
@@ -93,7 +95,12 @@ pub fn plot_trajectories(path: &Path, setup: &SimSetup, results: &[RunResult]) -
     let title = format!(
         "{} — {} in {} ({} runs, joint bias σ {}°)",
         setup.config.scenario.name(),
-        setup.object.name.rsplit('/').next().unwrap_or(&setup.object.name),
+        setup
+            .object
+            .name
+            .rsplit('/')
+            .next()
+            .unwrap_or(&setup.object.name),
         setup.hand.name,
         results.len(),
         setup.config.joint_bias_deg
@@ -120,9 +127,7 @@ fn draw_panel<'a>(area: &Area<'a>, s: &AxisSeries) -> std::result::Result<(), Dr
         .map(|k| s.runs.iter().map(|r| r[k]).sum::<f32>() / runs)
         .collect();
     let std: Vec<f32> = (0..steps)
-        .map(|k| {
-            (s.runs.iter().map(|r| (r[k] - mean[k]).powi(2)).sum::<f32>() / runs).sqrt()
-        })
+        .map(|k| (s.runs.iter().map(|r| (r[k] - mean[k]).powi(2)).sum::<f32>() / runs).sqrt())
         .collect();
     let mut lo = f32::INFINITY;
     let mut hi = f32::NEG_INFINITY;
@@ -152,7 +157,10 @@ fn draw_panel<'a>(area: &Area<'a>, s: &AxisSeries) -> std::result::Result<(), Dr
     if s.runs.len() > 1 {
         let mut band: Vec<(f32, f32)> = (0..steps).map(|k| (s.t[k], mean[k] + std[k])).collect();
         band.extend((0..steps).rev().map(|k| (s.t[k], mean[k] - std[k])));
-        chart.draw_series(std::iter::once(Polygon::new(band, colour.mix(0.25).filled())))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            band,
+            colour.mix(0.25).filled(),
+        )))?;
     }
     if let Some(first) = s.runs.first() {
         chart.draw_series(LineSeries::new(

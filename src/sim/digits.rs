@@ -55,7 +55,10 @@ pub struct HandLayout {
 /// Principal axes (columns, ascending variance) of a point set about its mean.
 pub fn principal_axes(points: &[Vec3]) -> (Vec3, [Vec3; 3], [f32; 3]) {
     let n = points.len().max(1) as f64;
-    let mean = points.iter().fold(glam::DVec3::ZERO, |a, p| a + p.as_dvec3()) / n;
+    let mean = points
+        .iter()
+        .fold(glam::DVec3::ZERO, |a, p| a + p.as_dvec3())
+        / n;
     let mut c = nalgebra::Matrix3::<f64>::zeros();
     for p in points {
         let d = p.as_dvec3() - mean;
@@ -101,7 +104,10 @@ impl HandLayout {
 
         let palm_link = Self::find_palm(hand)?;
         let palm_points: Vec<Vec3> = {
-            let geometry = hand.links[palm_link].geometry.as_ref().expect("palm has geometry");
+            let geometry = hand.links[palm_link]
+                .geometry
+                .as_ref()
+                .expect("palm has geometry");
             geometry
                 .mesh
                 .positions
@@ -134,7 +140,10 @@ impl HandLayout {
         for digit in &digits {
             for &j in &digit.joints {
                 let (lower, upper) = limits[j];
-                let (lower, upper) = (lower.max(-std::f32::consts::PI), upper.min(std::f32::consts::PI));
+                let (lower, upper) = (
+                    lower.max(-std::f32::consts::PI),
+                    upper.min(std::f32::consts::PI),
+                );
                 for k in 0..=8 {
                     let mut q = q_open.clone();
                     q[j] = lower + (upper - lower) * k as f32 / 8.0;
@@ -260,7 +269,11 @@ impl HandLayout {
     /// The rotation whose columns are (finger_dir, width_dir, normal): palm-layout axes in the
     /// palm frame.
     pub fn basis(&self) -> Quat {
-        Quat::from_mat3(&Mat3::from_cols(self.finger_dir, self.width_dir, self.normal))
+        Quat::from_mat3(&Mat3::from_cols(
+            self.finger_dir,
+            self.width_dir,
+            self.normal,
+        ))
     }
 
     /// A point given in layout coordinates (along f, w, n from the palm centre) in the palm frame.

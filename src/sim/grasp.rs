@@ -13,12 +13,13 @@
 //! - [`PlacementOverride`] shifts or replaces the result (`--normal-offset-mm`,
 //!   `--finger-offset-mm`, `--width-offset-mm`, `--yaw-deg`).
 //!
-//! Closing: each digit's actuated joints close one after the other, proximal first (the
-//! closing sign of a joint is the one that brings the fingertip nearer the object). A joint
-//! turns until any link below it first touches the object (a coarse sweep, then bisection
-//! on the true pair distance down to [`CONTACT_TOLERANCE`]), stopping on the free side; if
-//! nothing below it touches within its range it stays at its limit. The next joint then
-//! wraps the links beyond it on, so a digit ends with up to one contact per phalanx. Joints whose axis is nearly parallel to the palm
+//! Closing: a digit's closing joints (the closing sign of a joint is the one that brings the
+//! fingertip nearer the object) turn together, each from its value to its limit in
+//! proportion, until a link first touches the object (a coarse sweep, then bisection on the
+//! true pair distance down to [`CONTACT_TOLERANCE`], stopping on the free side). Then the
+//! joints beyond the touching link wrap on the same way, until the fingertip touches or the
+//! joints reach their limits: a digit ends with its tip (where the tactile sensors are) and
+//! often more phalanges on the object. Joints whose axis is nearly parallel to the palm
 //! normal (abduction) are not closed.
 
 use glam::{Quat, Vec3};
@@ -168,87 +169,116 @@ pub fn auto_grasp(
 
     let mut touching_links = Vec::new();
     for digit in &layout.digits {
-        for (k, &j) in digit.joints.iter().enumerate() {
+        // The closing joints of this digit, proximal first, with the limit each closes to.
+        let mut closing: Vec<(usize, f32)> = Vec::new();
+        let poses_open = hand.forward_kinematics(&q)?;
+        for &j in &digit.joints {
             let joint = &hand.joints[actuated[j]];
-            let axis_palm = hand.forward_kinematics(&q)?[joint.parent].rotation
-                * joint.origin.rotation
-                * joint.axis;
+            let axis_palm = poses_open[joint.parent].rotation * joint.origin.rotation * joint.axis;
             if axis_palm.dot(layout.normal).abs() > 0.7 {
                 continue; // abduction: keep open
             }
-            // Links moved by this joint: the digit's links from the joint's child on.
-            let below: Vec<usize> = digit
-                .links
-                .iter()
-                .copied()
-                .filter(|&l| link_below(hand, l, joint.child))
-                .collect();
-            if below.is_empty() {
-                continue;
-            }
             let (lower, upper) = limits[j];
-            let step = 1e-3;
             let tip_distance = |value: f32| -> Result<f32> {
                 let mut qq = q.clone();
                 qq[j] = value;
                 let poses = hand.forward_kinematics(&qq)?;
                 Ok((poses[digit.tip_link].translation - centre).length())
             };
+            let step = 1e-3;
             let q0 = q[j];
-            let closing_up = tip_distance((q0 + step).min(upper))? <= tip_distance((q0 - step).max(lower))?;
-            let target = if closing_up { upper } else { lower };
+            let up = tip_distance((q0 + step).min(upper))?;
+            let down = tip_distance((q0 - step).max(lower))?;
+            let target = if up <= down { upper } else { lower };
             let target = target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI);
             closing_limit[j] = target;
-            let mut distance_at = |value: f32| -> Result<f32> {
+            closing.push((j, target));
+        }
+        let mut first = 0;
+        while first < closing.len() {
+            let moving = &closing[first..];
+            let first_joint = &hand.joints[actuated[moving[0].0]];
+            let below: Vec<usize> = digit
+                .links
+                .iter()
+                .copied()
+                .filter(|&l| link_below(hand, l, first_joint.child))
+                .collect();
+            if below.is_empty() {
+                break;
+            }
+            let from: Vec<f32> = moving.iter().map(|&(j, _)| q[j]).collect();
+            let at = |s: f32| -> Vec<f32> {
                 let mut qq = q.clone();
-                qq[j] = value;
-                let poses = hand.link_poses_world(&palm, &qq)?;
+                for (&(j, target), &start) in moving.iter().zip(&from) {
+                    qq[j] = start + s * (target - start);
+                }
+                qq
+            };
+            let mut distance_at = |s: f32| -> Result<f32> {
+                let poses = hand.link_poses_world(&palm, &at(s))?;
                 probe.min_link_distance(&object_in_palm, &poses, &below)
             };
-            let d_start = distance_at(q0)?;
+            let d_start = distance_at(0.0)?;
             if d_start <= 0.0 {
-                if k == 0 {
+                if first == 0 {
                     return Err(Error::invalid(
                         "placement",
                         format!(
                             "the placed object already penetrates link '{}' of the open hand ({:.1} mm): {fix}",
-                            hand.links[digit.links[0]].name,
+                            hand.links[below[0]].name,
                             -d_start * 1e3
                         ),
                     ));
                 }
-                break; // already touching: the digit is closed
+                break;
             }
             // Coarse sweep for the first touch, then bisection inside that bracket.
             const SWEEP: usize = 32;
             let mut bracket = None;
-            let mut previous = q0;
-            for s in 1..=SWEEP {
-                let value = q0 + (target - q0) * s as f32 / SWEEP as f32;
-                if distance_at(value)? <= 0.0 {
-                    bracket = Some((previous, value));
+            let mut previous = 0.0;
+            for k in 1..=SWEEP {
+                let s = k as f32 / SWEEP as f32;
+                if distance_at(s)? <= 0.0 {
+                    bracket = Some((previous, s));
                     break;
                 }
-                previous = value;
+                previous = s;
             }
-            match bracket {
-                None => q[j] = target,
-                Some((mut free, mut hit)) => {
-                    for _ in 0..40 {
-                        let mid = 0.5 * (free + hit);
-                        let d = distance_at(mid)?;
-                        if d <= 0.0 {
-                            hit = mid;
-                        } else {
-                            free = mid;
-                            if d < CONTACT_TOLERANCE {
-                                break;
-                            }
-                        }
+            let Some((mut free, mut hit)) = bracket else {
+                q = at(1.0);
+                break; // closed to the limits without touching
+            };
+            for _ in 0..40 {
+                let mid = 0.5 * (free + hit);
+                let d = distance_at(mid)?;
+                if d <= 0.0 {
+                    hit = mid;
+                } else {
+                    free = mid;
+                    if d < CONTACT_TOLERANCE {
+                        break;
                     }
-                    // Touching: the joints further out wrap the rest of the digit on.
-                    q[j] = free;
                 }
+            }
+            q = at(free);
+            // Wrap on: the joints beyond the link that touched keep closing.
+            let poses = hand.link_poses_world(&palm, &q)?;
+            let mut touched = below[0];
+            let mut nearest = f32::INFINITY;
+            for &l in &below {
+                let d = probe.min_link_distance(&object_in_palm, &poses, &[l])?;
+                if d < nearest {
+                    nearest = d;
+                    touched = l;
+                }
+            }
+            match closing[first..]
+                .iter()
+                .position(|&(j, _)| link_below(hand, hand.joints[actuated[j]].parent, touched))
+            {
+                Some(offset) => first += offset,
+                None => break,
             }
         }
         let poses = hand.link_poses_world(&palm, &q)?;

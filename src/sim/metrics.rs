@@ -85,15 +85,16 @@ impl ErrorModel {
         let dr = if dr.w < 0.0 { -dr } else { dr };
         let rv = dr.to_scaled_axis();
         let (op, or) = match self.symmetry_axis {
-            Some(a) => (
-                (dp - dp.dot(a) * a).length(),
-                (rv - rv.dot(a) * a).length(),
-            ),
+            Some(a) => ((dp - dp.dot(a) * a).length(), (rv - rv.dot(a) * a).length()),
             None => (dp.length(), rv.length()),
         };
         let mut add = 0.0f64;
         let mut add_s = 0.0f64;
-        let true_points: Vec<Vec3> = self.points.iter().map(|p| truth.transform_point(*p)).collect();
+        let true_points: Vec<Vec3> = self
+            .points
+            .iter()
+            .map(|p| truth.transform_point(*p))
+            .collect();
         for p in &self.points {
             let e = estimate.transform_point(*p);
             add += (e - truth.transform_point(*p)).length() as f64;

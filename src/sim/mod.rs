@@ -28,4 +28,4 @@ pub mod track;
 pub mod truth;
 pub mod truth_run;
 
-pub use scenario::{MotionSpec, PlacementOverride, Scenario, SimConfig};
+pub use scenario::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};

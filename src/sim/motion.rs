@@ -155,7 +155,8 @@ impl Script {
             Pose::from_translation(up * lift + across * side) * self.grasp_palm_world
         };
         let carried = |s: f32| {
-            carry_palm(s) * self.in_grasp(s * (carry_end - close_end), carry_end - close_end)
+            carry_palm(s)
+                * self.in_grasp(s * (carry_end - close_end), carry_end - close_end)
                 * self.object_in_palm
         };
         if t < approach_end {

@@ -214,7 +214,11 @@ impl SimReport {
             seed: c.seed,
             digits_touching: truth.grasp.digits_touching,
             contacts: truth.contacts.len(),
-            max_ik_residual_mm: truth.steps.iter().map(|s| s.ik_residual).fold(0.0, f32::max)
+            max_ik_residual_mm: truth
+                .steps
+                .iter()
+                .map(|s| s.ik_residual)
+                .fold(0.0, f32::max)
                 * 1e3,
             max_true_penetration_mm: truth
                 .steps
@@ -260,7 +264,8 @@ impl SimReport {
             self.scenario, self.hand, self.object, self.runs, self.steps, self.seconds,
             self.rate_hz, self.particles, self.backend
         );
-        s += &format!(
+        s +=
+            &format!(
             "  noise: joint bias σ {}°, joint noise σ {}°, initial error {} mm / {}°, seed {}\n",
             self.joint_bias_deg, self.joint_noise_deg, self.init_error_mm, self.init_error_deg,
             self.seed
@@ -269,9 +274,14 @@ impl SimReport {
             "  grasp: {} digits touching, {} contact points; truth: IK residual <= {:.2} mm, link penetration <= {:.2} mm\n",
             self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_true_penetration_mm
         );
-        let axis = self.symmetry_axis.map_or("none (all 6 coordinates)".to_string(), |a| {
-            format!("[{:.2}, {:.2}, {:.2}] (its translation and rotation left out)", a[0], a[1], a[2])
-        });
+        let axis = self
+            .symmetry_axis
+            .map_or("none (all 6 coordinates)".to_string(), |a| {
+                format!(
+                    "[{:.2}, {:.2}, {:.2}] (its translation and rotation left out)",
+                    a[0], a[1], a[2]
+                )
+            });
         s += &format!("  observable coordinates: symmetry axis {axis}\n");
         s += &format!(
             "  tracker:  RMS {:.2} ± {:.2} mm, {:.2} ± {:.2}°; ADD {:.2} mm; ADD-S {:.2} ± {:.2} mm, final {:.2} mm; converged ({} runs) at {}\n",

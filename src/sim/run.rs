@@ -11,13 +11,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use super::digits::HandLayout;
 use super::measure::{JointSensor, SimMeasurement};
 use super::metrics::{anomalies, summarize, AnomalySummary, ErrorModel, ErrorSummary, StepError};
-use super::scenario::SimConfig;
+use super::scenario::{SimConfig, TactileMode};
 use super::track::{initial_guess, to_measurement, tracker_config};
 use super::truth_run::{true_trajectory, TrueTrajectory};
 use crate::filter::{BackendChoice, Tracker, TrackerConfig};
-use crate::hand::{HandModel, HandOptions};
+use crate::hand::{HandModel, HandOptions, TactileSensor};
 use crate::object::ObjectModel;
 use crate::pose::Pose;
 use crate::weigh::WeighScene;
@@ -48,9 +49,34 @@ impl SimSetup {
         Self::new(Arc::new(hand), Arc::new(object), config)
     }
 
-    /// Computes the truth for a loaded hand and object.
+    /// `hand` with the sensors `mode` asks for (see [`TactileMode`]).
+    pub fn with_tactile(hand: HandModel, mode: TactileMode) -> Result<HandModel> {
+        match mode {
+            TactileMode::Hand => Ok(hand),
+            TactileMode::Skin => {
+                let layout = HandLayout::infer(&hand)?;
+                let mut sensors = Vec::new();
+                for digit in &layout.digits {
+                    for &link in &digit.links {
+                        if let Some(geometry) = &hand.links[link].geometry {
+                            sensors.push(TactileSensor::from_points(
+                                format!("skin:{}", hand.links[link].name),
+                                link,
+                                geometry.samples.clone(),
+                            )?);
+                        }
+                    }
+                }
+                hand.with_sensors(sensors)
+            }
+        }
+    }
+
+    /// Computes the truth for a loaded hand and object; the hand's sensors are replaced as
+    /// `config.tactile` says.
     pub fn new(hand: Arc<HandModel>, object: Arc<ObjectModel>, config: SimConfig) -> Result<Self> {
         config.validate()?;
+        let hand = Arc::new(Self::with_tactile((*hand).clone(), config.tactile)?);
         let model = TrackerConfig::default().model;
         let scene = Arc::new(WeighScene::new(&hand, &object, model)?);
         let truth = true_trajectory(&hand, &object, &scene, &config)?;
@@ -130,8 +156,7 @@ pub struct RunResult {
 
 /// The seed of run `index` from the master seed (SplitMix64 of both).
 pub fn run_seed(master: u64, index: usize) -> u64 {
-    let mut z = master
-        .wrapping_add((index as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let mut z = master.wrapping_add((index as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
@@ -178,7 +203,9 @@ pub fn run_once(
         let estimate = tracker.step(&to_measurement(&measurement))?;
         step_seconds += start.elapsed().as_secs_f64();
         on_step();
-        let error = setup.error_model.error(&true_step.object_world, &estimate.pose);
+        let error = setup
+            .error_model
+            .error(&true_step.object_world, &estimate.pose);
         steps.push(TrackedStep {
             t: true_step.t,
             estimate: estimate.pose,

@@ -42,6 +42,20 @@ impl Scenario {
     }
 }
 
+/// Where the simulated hand senses touch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum TactileMode {
+    /// A tactile skin on every phalanx: one sensor per digit link, its patch all of the link's
+    /// surface samples, named `skin:<link>` (like the phalanx sensors of the DLR hands). A
+    /// phalanx that touches the object reports it wherever the contact is.
+    Skin,
+    /// The hand's own sensors (by default its fingertip pads): a contact outside a pad is
+    /// not reported, so a grasp touching with the sides of the fingers tells the tracker
+    /// only where the object is not.
+    Hand,
+}
+
 /// Overrides of the automatic object placement (see [`crate::sim::grasp`]); every field is
 /// optional and in the palm frame the placement computes (metres, degrees).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -110,6 +124,8 @@ pub struct SimConfig {
     pub motion: MotionSpec,
     /// Placement overrides.
     pub placement: PlacementOverride,
+    /// Which tactile sensors the simulated hand has.
+    pub tactile: TactileMode,
     /// For grasp-failure: the time the object is taken out of the hand, as a fraction of the run.
     pub removal_fraction: f32,
     /// ADD-S below this (metres) counts as converged.
@@ -132,6 +148,7 @@ impl Default for SimConfig {
             tactile_threshold_m: 0.001,
             motion: MotionSpec::default(),
             placement: PlacementOverride::default(),
+            tactile: TactileMode::Skin,
             removal_fraction: 0.5,
             convergence_threshold_m: 0.003,
         }

@@ -18,7 +18,7 @@ pub struct TruthProbe {
     scene: Arc<WeighScene>,
     weigher: FastCpuWeigher,
     out: WeighOutput,
-    no_sensors: Vec<bool>,
+    all_sensors: Vec<bool>,
 }
 
 impl TruthProbe {
@@ -33,7 +33,7 @@ impl TruthProbe {
             weigher: FastCpuWeigher::new(scene.clone()),
             scene,
             out: WeighOutput::default(),
-            no_sensors: vec![false; sensors],
+            all_sensors: vec![true; sensors],
         }
     }
 
@@ -53,7 +53,8 @@ impl TruthProbe {
         let input = WeighInput {
             particles: &particles,
             link_poses_world,
-            active_sensors: &self.no_sensors,
+            // Every sensor set "active": backends may skip the distances of inactive ones.
+            active_sensors: &self.all_sensors,
         };
         self.weigher.weigh(&input, true, &mut self.out)?;
         Ok(&self.out.pairs)

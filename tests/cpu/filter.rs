@@ -2,19 +2,22 @@
 //! runs on the bundled hand and bottle (fast CPU backend).
 
 use std::path::Path;
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
 use inhand::filter::grasp::{ContactMotion, GraspSolver};
+use inhand::filter::particles::perturb_about;
 use inhand::filter::resample::{normalize_log_weights, resample_systematic, Resampled};
 use inhand::filter::{
     BackendChoice, Estimate, InitialGuess, JointReading, Measurement, Spread, Tracker,
     TrackerConfig,
 };
+use inhand::filter::{ResamplePolicy, StaticPredictor};
 use inhand::hand::{HandModel, HandOptions};
+use inhand::model::ModelParams;
 use inhand::object::ObjectModel;
 use inhand::weigh::fast_cpu::FastCpuWeigher;
 use inhand::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
@@ -287,6 +290,7 @@ fn close_fingers(rig: &Rig, palm: &Pose, object: &Pose, open: &[f32]) -> Vec<f32
     let mut q = open.to_vec();
     for finger in ["thumb", "index", "middle", "ring"] {
         let joints: Vec<usize> = (0..names.len())
+            // The thumb opposes by abduction: it closes with all its joints.
             .filter(|&j| names[j].starts_with(finger) && !names[j].ends_with("_abd"))
             .collect();
         let at = |s: f32, q: &mut Vec<f32>| {
@@ -424,158 +428,496 @@ fn run_closing(
     (estimates, object)
 }
 
+/// The test's measurement model: σ_l = σ_s = 1 mm. The σ set the precision the filter can
+/// reach: in this grasp a pose 2 mm off costs only ~0.5 nats at the default 2 mm, less than
+/// the hysteresis margin, so the default leaves ~5 mm of slack across the bottle axis.
+fn tight_model() -> ModelParams {
+    ModelParams {
+        sigma_link: 0.001,
+        sigma_sensor: 0.001,
+        d_max: 0.006,
+    }
+}
+
+/// The guess 10 mm (across the bottle axis) and 10° (tilting the axis) from the truth.
+fn offset_guess(truth: &Pose) -> Pose {
+    let s = 0.01 / 2f64.sqrt();
+    perturb_about(
+        truth,
+        rig().object.centroid,
+        [s, s, 0.0, 10f64.to_radians(), 0.0, 0.0],
+    )
+}
+
+/// Held still while the fingers close: from 10 mm / 10° the estimate converges to within
+/// 3 mm across the bottle axis. (Along the axis and about it a body of revolution is
+/// unobservable, paper IV.A: those are bounded, not asserted to converge.) Seeds 0-7 all
+/// end within 2.5 mm; this runs seed 0.
 #[test]
-fn explore_tracking() {
+fn tracking_converges_while_fingers_close() {
     let rig = rig();
     let (_, truth, _, _) = grasp_setup(rig);
-    let offset = inhand::filter::particles::perturb_about(
-        &truth,
-        rig.object.centroid,
-        [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
+    let guess = offset_guess(&truth);
+    let (across0, _, tilt0) = errors(rig, &guess, &truth);
+    assert!((across0 - 0.01).abs() < 1e-4 && (tilt0 - 10f32.to_radians()).abs() < 1e-3);
+    let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    let seed: u64 = std::env::var("SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    let mut config = config_around(guess, Spread::isotropic(0.006, 0.1), n, seed);
+    config.model = tight_model();
+    let mut tracker = Tracker::new(
+        rig.hand.clone(),
+        rig.object.clone(),
+        config,
+        BackendChoice::Cpu,
+    )
+    .expect("tracker");
+    let (estimates, truth) = run_closing(&mut tracker, 10, 20);
+    let last = estimates.last().unwrap();
+    let (across, along, tilt) = errors(rig, &last.pose, &truth);
+    println!(
+        "final: across {across:.4} m, along {along:.4} m, tilt {tilt:.3} rad, ll {}",
+        last.log_likelihood
     );
-    println!("initial {:?}", errors(rig, &offset, &truth));
-    let mut tracker = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
-    let t0 = std::time::Instant::now();
-    let (est, truth) = run_closing(&mut tracker, 10, 20);
-    for e in &est {
-        let (a, b, c) = errors(rig, &e.pose, &truth);
-        println!("t {:.2} across {:.4} along {:.4} tilt {:.3} ll {:.2} best {:.2} sw {} ess {:.1} contacts {} pl {}", e.t, a, b, c, e.log_likelihood, e.best_log_likelihood, e.switched, e.ess, e.contacts, e.plausible);
-    }
-    println!("{:?}", t0.elapsed());
+    assert!(
+        across <= 0.003,
+        "across-axis error {across} m after convergence"
+    );
+    assert!(along <= 0.01, "along-axis drift {along} m");
+    assert!(tilt < tilt0, "tilt {tilt} rad did not improve on {tilt0}");
+    assert!(last.plausible && last.contacts >= 3, "{last:?}");
+    // Before any finger touched, the guess was not corrected: the fingers did it.
+    let (early, _, _) = errors(rig, &estimates[3].pose, &truth);
+    assert!(early > 0.005, "converged before contact ({early} m)");
 }
 
+/// Pick and carry: with the bottle grasped the palm moves 10 cm; the estimate follows the
+/// object within 2 mm. After the fingers open and the palm backs away, it stays put.
 #[test]
-fn explore_seeds() {
-    let rig = rig();
-    let (_, truth, _, _) = grasp_setup(rig);
-    let env = |k: &str, d: f32| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    let n = env("N", 300.0) as usize;
-    let hold = env("HOLD", 20.0) as usize;
-    let margin = env("MARGIN", 1.0);
-    let noise = env("NOISE", 0.0005);
-    let rnoise = env("RNOISE", 0.005);
-    let sp = env("SP", 0.006);
-    let sr = env("SR", 0.1);
-    let t0 = std::time::Instant::now();
-    for seed in 0..8 {
-        let offset = inhand::filter::particles::perturb_about(
-            &truth,
-            rig.object.centroid,
-            [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
-        );
-        let mut config = config_around(offset, Spread::isotropic(sp, sr), n, seed);
-        config.hysteresis_margin = margin;
-        config.process_noise.position_m = noise;
-        config.process_noise.rotation_rad = rnoise;
-        let mut tracker = cpu_tracker(config);
-        let (est, truth) = run_closing(&mut tracker, 10, hold);
-        let e = est.last().unwrap();
-        let (a, b, c) = errors(rig, &e.pose, &truth);
-        let (ma, _, mc) = errors(rig, &e.mean, &truth);
-        println!("seed {seed} across {:.4} along {:.4} tilt {:.3} ll {:.2} mean across {ma:.4} tilt {mc:.3}", a, b, c, e.log_likelihood);
-    }
-    println!("took {:?}", t0.elapsed());
-}
-
-#[test]
-fn explore_carry() {
+fn pick_carry_and_release() {
     let rig = rig();
     let (palm0, object0, open, closed) = grasp_setup(rig);
-    let guess = inhand::filter::particles::perturb_about(
+    let guess = perturb_about(
         &object0,
         rig.object.centroid,
-        [0.001, -0.001, 0.001, 0.01, 0.0, 0.01],
+        [0.0005, -0.0005, 0.0005, 0.005, 0.0, 0.005],
     );
     let mut tracker = cpu_tracker(config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3));
-    let dir = Vec3::new(0.3, 0.2, 0.93).normalize();
+    let centre = |p: &Pose| p.transform_point(rig.object.centroid);
     let mut t = 0.0;
-    let mut run = |q: &[f32], palm: &Pose, truth: &Pose, tracker: &mut Tracker, label: &str| {
-        let m = measure(rig, t, q, palm, truth);
-        let e = tracker.step(&m).unwrap();
-        let (a, b, c) = errors(rig, &e.pose, truth);
-        let full = (e.pose.transform_point(rig.object.centroid)
-            - truth.transform_point(rig.object.centroid))
-        .length();
-        println!("{label} t {t:.2} full {full:.4} across {a:.4} along {b:.4} tilt {c:.3} ll {:.2} contacts {} sw {} tactile {:?}", e.log_likelihood, e.contacts, e.switched, m.tactile.values().filter(|v| **v).count());
+    let mut step = |q: &[f32], palm: &Pose, truth: &Pose, tracker: &mut Tracker| {
+        let e = tracker
+            .step(&measure(rig, t, q, palm, truth))
+            .expect("step");
         t += 0.05;
+        e
     };
     for _ in 0..3 {
-        run(&closed, &palm0, &object0, &mut tracker, "hold");
+        step(&closed, &palm0, &object0, &mut tracker);
     }
-    let mut palm = palm0;
-    let mut truth = object0;
+    let direction = Vec3::new(0.3, 0.2, 0.93).normalize();
+    let (mut palm, mut truth) = (palm0, object0);
+    let mut worst = 0.0f32;
+    let start_error = centre(&tracker.estimate_pose()) - centre(&object0);
     for k in 1..=20 {
-        let shift = Pose::from_translation(dir * 0.1 * k as f32 / 20.0);
+        let shift = Pose::from_translation(direction * (0.1 * k as f32 / 20.0));
         palm = shift * palm0;
         truth = shift * object0;
-        run(&closed, &palm, &truth, &mut tracker, "carry");
+        let e = step(&closed, &palm, &truth, &mut tracker);
+        // Following: the estimate moves as the object does (its initial error aside).
+        let error = centre(&e.pose) - centre(&truth);
+        worst = worst.max((error - start_error).length());
+        assert!(e.contacts > 0, "carried without contacts at step {k}");
     }
+    println!(
+        "carry: start error {:.4} m, worst change {worst:.4} m",
+        start_error.length()
+    );
+    assert!(start_error.length() < 0.004);
+    assert!(
+        worst <= 0.002,
+        "estimate lagged the carried object by {worst} m"
+    );
+    assert!((centre(&truth) - centre(&object0)).length() > 0.099);
     for k in 1..=5 {
-        let q = lerp_q(&closed, &open, k as f32 / 5.0);
-        run(&q, &palm, &truth, &mut tracker, "open");
+        step(
+            &lerp_q(&closed, &open, k as f32 / 5.0),
+            &palm,
+            &truth,
+            &mut tracker,
+        );
     }
+    let released = tracker.estimate_pose();
+    let error = centre(&released) - centre(&truth);
+    assert!(
+        (error - start_error).length() <= 0.002,
+        "after opening: {error}"
+    );
     let palm_released = palm;
     for k in 1..=10 {
-        palm = Pose::from_translation(Vec3::new(0.0, 0.0, -0.05 * k as f32 / 10.0)) * palm_released;
-        run(&open, &palm, &truth, &mut tracker, "retreat");
+        palm = Pose::from_translation(Vec3::new(0.0, 0.0, -0.005 * k as f32)) * palm_released;
+        let e = step(&open, &palm, &truth, &mut tracker);
+        assert_eq!(e.contacts, 0, "the retreating hand still moves the object");
     }
+    let moved = (centre(&tracker.estimate_pose()) - centre(&released)).length();
+    println!("release: estimate moved {moved:.5} m while the palm backed off 5 cm");
+    assert!(
+        moved <= 0.0005,
+        "estimate followed the retreating hand by {moved} m"
+    );
 }
 
+/// Same seed and CPU backend: bit-identical estimates; another seed differs.
 #[test]
-fn explore_determinism() {
+fn same_seed_gives_identical_estimates() {
     let rig = rig();
-    let (palm, truth, open, closed) = grasp_setup(rig);
-    let offset = inhand::filter::particles::perturb_about(
-        &truth,
-        rig.object.centroid,
-        [0.00707, 0.00707, 0.0, 10f64.to_radians(), 0.0, 0.0],
-    );
-    let mut a = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
-    let mut b = cpu_tracker(config_around(offset, Spread::isotropic(0.006, 0.1), 300, 1));
-    assert_eq!(a.particles(), b.particles());
-    for k in 0..=15 {
-        let s = (k as f32 / 10.0).min(1.0);
-        let q = lerp_q(&open, &closed, s);
-        let m = measure(rig, k as f64 * 0.05, &q, &palm, &truth);
-        let m2 = measure(rig, k as f64 * 0.05, &q, &palm, &truth);
-        assert_eq!(m, m2, "measurement {k}");
-        let ea = a.step(&m).unwrap();
-        let same_before = a.particles() == b.particles();
-        let eb = b.step(&m).unwrap();
-        println!(
-            "step {k}: particles equal {} estimates equal {}",
-            a.particles() == b.particles(),
-            ea == eb
-        );
-        let _ = same_before;
-    }
+    let (_, truth, _, _) = grasp_setup(rig);
+    let run = |seed| {
+        let mut tracker = cpu_tracker(config_around(
+            offset_guess(&truth),
+            Spread::isotropic(0.006, 0.1),
+            100,
+            seed,
+        ));
+        run_closing(&mut tracker, 6, 2).0
+    };
+    let a = run(11);
+    let b = run(11);
+    assert_eq!(a, b);
+    let c = run(12);
+    assert_ne!(a, c);
 }
 
-#[test]
-fn explore_grasp() {
-    let rig = rig();
-    let object = Pose::new(
-        Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
-        Vec3::new(0.02, 0.0, 0.045),
-    );
-    let palm = Pose::IDENTITY;
-    for abd in [0.0f32, 0.3, 0.6, 0.9, 1.2, 1.5, 1.745] {
-        let mut open = vec![0.0; rig.hand.dof()];
-        open[0] = abd;
-        let q = close_fingers(rig, &palm, &object, &open);
-        let pairs = true_pairs(rig, &q, &palm, &object);
-        let d: Vec<String> = rig
-            .scene
-            .sets
+// ---------------------------------------------------------------- synthetic weighings
+
+/// What the synthetic backend scores: `−slope · |x − target_x|` for a particle at x.
+#[derive(Clone, Copy, Debug)]
+struct Line {
+    target_x: f32,
+    slope: f32,
+}
+
+/// A backend with a log-weight set by the test through a shared [`Line`]; every particle's
+/// pairs are `distances` (no samples).
+struct LineWeigher {
+    line: Arc<Mutex<Line>>,
+    distances: Vec<f32>,
+}
+
+impl Weigh for LineWeigher {
+    fn name(&self) -> String {
+        "test-line".into()
+    }
+    fn weigh(
+        &mut self,
+        input: &WeighInput<'_>,
+        _pairs: bool,
+        out: &mut WeighOutput,
+    ) -> inhand::Result<()> {
+        let line = *self.line.lock().unwrap();
+        out.log_weights = input
+            .particles
             .iter()
-            .zip(&pairs)
-            .map(|(s, p)| format!("{}={:.4}", s.name, p.distance))
+            .map(|p| -line.slope * (p.translation.x - line.target_x).abs())
             .collect();
-        println!("abd {abd} q {q:?}\n   {}", d.join(" "));
+        out.pairs.clear();
+        for _ in input.particles {
+            out.pairs
+                .extend(self.distances.iter().map(|&d| PairDistance {
+                    distance: d,
+                    sample_index: PairDistance::NO_SAMPLE,
+                }));
+        }
+        Ok(())
     }
+}
+
+fn still_measurement(t: f64) -> Measurement {
+    Measurement {
+        t,
+        joints: JointReading::Ordered(vec![0.0; rig().hand.dof()]),
+        palm_world: Pose::IDENTITY,
+        tactile: Default::default(),
+    }
+}
+
+/// A tracker of 200 particles on the synthetic backend: no motion, no noise, margin 1.
+fn line_tracker(
+    init: InitialGuess,
+    line: Arc<Mutex<Line>>,
+    distances: Vec<f32>,
+    resample: ResamplePolicy,
+) -> Tracker {
+    let rig = rig();
+    let mut config = TrackerConfig {
+        particles: 200,
+        init,
+        resample,
+        hysteresis_margin: 1.0,
+        implausible_steps: 3,
+        ..TrackerConfig::default()
+    };
+    config.process_noise.position_m = 0.0;
+    config.process_noise.rotation_rad = 0.0;
+    Tracker::with_scene(
+        rig.hand.clone(),
+        rig.object.clone(),
+        rig.scene.clone(),
+        config,
+        BackendChoice::Custom(Box::new(LineWeigher { line, distances })),
+    )
+    .expect("tracker")
+    .with_predictor(Box::new(StaticPredictor))
+}
+
+fn line(target_x: f32, slope: f32) -> Arc<Mutex<Line>> {
+    Arc::new(Mutex::new(Line { target_x, slope }))
+}
+
+#[test]
+fn hysteresis_keeps_the_estimate_unless_clearly_beaten() {
+    let shared = line(0.0, 1250.0);
+    let sets = rig().scene.sets.len();
+    let guess = Pose::IDENTITY;
+    let init = InitialGuess::single(guess, Spread::isotropic(0.005, 0.0));
+    // Never resampling keeps the cloud spread, so particles near every target exist.
+    let never = ResamplePolicy::BelowEss(1e-6);
+    let mut tracker = line_tracker(init, shared.clone(), vec![0.01; sets], never);
+    let e0 = tracker.step(&still_measurement(0.0)).unwrap();
+    assert_eq!(e0.pose, guess, "the guess is the best pose at step 0");
+    assert!(!e0.switched);
+    // Marginally better: the target moves 0.4 mm, the kept estimate scores −0.5 and the
+    // best particle better, but by less than the margin.
+    shared.lock().unwrap().target_x = 0.0004;
+    let e1 = tracker.step(&still_measurement(0.05)).unwrap();
+    assert!(e1.best_log_likelihood > e1.log_likelihood + 0.3, "{e1:?}");
+    assert!(e1.best_log_likelihood < e1.log_likelihood + 1.0);
+    assert!(!e1.switched);
+    assert_eq!(
+        e1.pose, guess,
+        "a marginally better particle moved the estimate"
+    );
+    // Clearly better: 4 mm away the kept estimate scores −5; particles near the target win.
+    shared.lock().unwrap().target_x = 0.004;
+    let e2 = tracker.step(&still_measurement(0.1)).unwrap();
+    assert!(e2.switched, "{e2:?}");
+    assert!(
+        (e2.pose.translation.x - 0.004).abs() < 0.001,
+        "{:?}",
+        e2.pose
+    );
+    assert_eq!(e2.log_likelihood, e2.best_log_likelihood);
+    assert!(e2.log_likelihood > -4.0);
+}
+
+#[test]
+fn two_hypotheses_survive_until_one_is_ruled_out() {
+    let shared = line(0.0, 0.0);
+    let sets = rig().scene.sets.len();
+    let flipped = Pose::new(
+        Quat::from_rotation_x(std::f32::consts::PI),
+        Vec3::new(0.02, 0.0, 0.0),
+    );
+    let init = InitialGuess {
+        hypotheses: vec![(Pose::IDENTITY, 3.0), (flipped, 1.0)],
+        spread: Spread::isotropic(0.001, 0.01),
+    };
+    let mut tracker = line_tracker(
+        init,
+        shared.clone(),
+        vec![0.01; sets],
+        ResamplePolicy::Always,
+    );
+    let near = |t: &Tracker, x: f32| {
+        t.particles()
+            .iter()
+            .filter(|p| (p.translation.x - x).abs() < 0.006)
+            .count()
+    };
+    // Shares follow the weights.
+    assert_eq!((near(&tracker, 0.0), near(&tracker, 0.02)), (150, 50));
+    // Slope 0: nothing tells them apart; both survive resampling.
+    for k in 0..5 {
+        tracker.step(&still_measurement(k as f64 * 0.05)).unwrap();
+    }
+    assert_eq!((near(&tracker, 0.0), near(&tracker, 0.02)), (150, 50));
+    // A measurement that rules out the flipped one (−100 at 2 cm).
+    shared.lock().unwrap().slope = 5000.0;
+    let e = tracker.step(&still_measurement(0.3)).unwrap();
+    assert_eq!((near(&tracker, 0.0), near(&tracker, 0.02)), (200, 0));
+    assert!(e.pose.translation.x.abs() < 0.006);
+}
+
+#[test]
+fn implausible_steps_are_flagged_then_recovered() {
+    let shared = line(0.0, 0.0);
+    let sets = rig().scene.sets.len();
+    // Two links penetrate (sets 1 and 3), one sensor set is negative but is not a link.
+    let mut distances = vec![0.01; sets];
+    distances[1] = -0.002;
+    distances[3] = -0.005;
+    *distances.last_mut().unwrap() = -0.009;
+    let guess = Pose::from_translation(Vec3::new(0.1, 0.0, 0.0));
+    let init = InitialGuess::single(guess, Spread::isotropic(0.002, 0.02));
+    let mut tracker = line_tracker(init, shared.clone(), distances, ResamplePolicy::Always);
+    let e = tracker.step(&still_measurement(0.0)).unwrap();
+    assert!(e.plausible && e.plausible_now && !e.recovered);
+    let names = &rig().scene.sets;
+    assert_eq!(
+        e.contradicting_links,
+        vec![
+            (names[3].name.clone(), -0.005),
+            (names[1].name.clone(), -0.002)
+        ]
+    );
+    // Every pose now scores about −1000 (threshold −20): implausible, for k = 3 steps.
+    {
+        let mut l = shared.lock().unwrap();
+        l.slope = 1e4;
+        l.target_x = -0.0;
+    }
+    let mut flags = Vec::new();
+    let mut spread_y = 0.0f32;
+    for k in 1..=4 {
+        let e = tracker.step(&still_measurement(k as f64 * 0.05)).unwrap();
+        assert!(!e.plausible_now && e.log_likelihood < -500.0);
+        flags.push((e.plausible, e.recovered));
+        if e.recovered {
+            // Re-spread with the inflated initial spread (3 × 2 mm) around the estimate.
+            let y2: f32 = tracker
+                .particles()
+                .iter()
+                .map(|p| p.translation.y.powi(2))
+                .sum();
+            spread_y = (y2 / 200.0).sqrt();
+        }
+    }
+    assert_eq!(
+        flags,
+        vec![(true, false), (true, false), (false, true), (true, false)]
+    );
+    assert!(
+        spread_y > 0.0045 && spread_y < 0.0075,
+        "σ_y {spread_y} after recovery"
+    );
+}
+
+#[test]
+fn all_impossible_weights_are_implausible_not_nan() {
+    struct Impossible(usize);
+    impl Weigh for Impossible {
+        fn name(&self) -> String {
+            "impossible".into()
+        }
+        fn weigh(
+            &mut self,
+            input: &WeighInput<'_>,
+            _: bool,
+            out: &mut WeighOutput,
+        ) -> inhand::Result<()> {
+            out.log_weights = vec![f32::NEG_INFINITY; input.particles.len()];
+            out.pairs = vec![PairDistance::default(); input.particles.len() * self.0];
+            Ok(())
+        }
+    }
+    let rig = rig();
+    let config = TrackerConfig {
+        particles: 50,
+        ..TrackerConfig::default()
+    };
+    let mut tracker = Tracker::with_scene(
+        rig.hand.clone(),
+        rig.object.clone(),
+        rig.scene.clone(),
+        config,
+        BackendChoice::Custom(Box::new(Impossible(rig.scene.sets.len()))),
+    )
+    .unwrap();
+    let before = tracker.particles().to_vec();
+    let e = tracker.step(&still_measurement(0.0)).unwrap();
+    assert!(!e.plausible_now);
+    assert_eq!(e.ess, 0.0);
+    assert_eq!(e.log_likelihood, f32::MIN);
+    assert!(e.pose.is_finite() && e.mean.is_finite());
+    assert!(e.covariance.iter().flatten().all(|x| x.is_finite()));
+    assert_eq!(tracker.particles(), &before[..], "nothing to resample from");
+    serde_json::to_string(&e).expect("serialisable");
+}
+
+// ---------------------------------------------------------------- bad input
+
+#[test]
+fn bad_config_and_measurements_are_errors() {
+    let rig = rig();
+    let zero = TrackerConfig {
+        particles: 0,
+        ..TrackerConfig::default()
+    };
+    match Tracker::with_scene(
+        rig.hand.clone(),
+        rig.object.clone(),
+        rig.scene.clone(),
+        zero,
+        BackendChoice::Cpu,
+    ) {
+        Err(Error::InvalidInput { field, .. }) => assert_eq!(field, "particles"),
+        other => panic!(
+            "expected an error naming particles, got {:?}",
+            other.map(|_| ())
+        ),
+    }
+    let mut cov = [[0.0f64; 6]; 6];
+    cov[0][0] = -1.0;
+    let bad_spread = TrackerConfig {
+        init: InitialGuess::single(Pose::IDENTITY, Spread::Covariance(cov)),
+        ..TrackerConfig::default()
+    };
+    assert!(
+        matches!(bad_spread.validate(), Err(Error::InvalidInput { field, .. }) if field == "init.spread")
+    );
+
+    let mut tracker = cpu_tracker(TrackerConfig {
+        particles: 20,
+        ..TrackerConfig::default()
+    });
+    let dof = rig.hand.dof();
+    let ok = still_measurement(1.0);
+    let field_of = |r: inhand::Result<Estimate>| match r {
+        Err(Error::InvalidInput { field, .. }) => field,
+        other => panic!("expected InvalidInput, got {:?}", other.map(|_| ())),
+    };
+    let mut nan = ok.clone();
+    nan.joints = JointReading::Ordered(vec![f32::NAN; dof]);
+    assert!(field_of(tracker.step(&nan)).contains("joint"));
+    let mut short = ok.clone();
+    short.joints = JointReading::Ordered(vec![0.0; dof - 1]);
+    assert_eq!(field_of(tracker.step(&short)), "joint vector");
+    let mut beyond = ok.clone();
+    let mut q = vec![0.0; dof];
+    q[1] = 10.0;
+    beyond.joints = JointReading::Ordered(q);
+    assert!(field_of(tracker.step(&beyond)).contains(rig.hand.joint_names()[1]));
+    let mut unknown = ok.clone();
+    unknown.tactile.insert("no_such_sensor".into(), true);
+    assert!(field_of(tracker.step(&unknown)).contains("no_such_sensor"));
+    let mut palm = ok.clone();
+    palm.palm_world.translation.x = f32::NAN;
+    assert_eq!(field_of(tracker.step(&palm)), "palm_world");
+    let mut named = ok.clone();
+    named.joints = JointReading::Named([("bogus".to_string(), 0.0)].into_iter().collect());
+    assert!(field_of(tracker.step(&named)).contains("bogus"));
+    // Errors changed nothing: the first good step still works, then time may not go back.
+    let particles = tracker.particles().to_vec();
+    tracker
+        .step(&ok)
+        .expect("a good measurement after bad ones");
+    assert_ne!(tracker.particles(), &particles[..]);
+    assert_eq!(field_of(tracker.step(&still_measurement(0.5))), "t");
+    // Measurements round-trip through JSON, joints by order or by name.
+    let json = serde_json::to_string(&ok).unwrap();
+    assert_eq!(serde_json::from_str::<Measurement>(&json).unwrap(), ok);
+    let by_name: Measurement = serde_json::from_str(
+        r#"{"t": 0, "joints": {"a": 1.0}, "palm_world": {"rotation": [0,0,0,1], "translation": [0,0,0]}}"#,
+    )
+    .unwrap();
+    assert!(matches!(by_name.joints, JointReading::Named(_)) && by_name.tactile.is_empty());
 }

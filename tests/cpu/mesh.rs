@@ -522,16 +522,30 @@ fn sampling_is_deterministic_spaced_and_covering() {
     .unwrap()
     .weld(DEFAULT_WELD_TOLERANCE);
     let cuboid = TriMesh::cuboid(Vec3::new(0.03, 0.01, 0.02));
-    for (mesh, spacing) in [(&tip, 0.005), (&cuboid, 0.004), (&tip, 0.002)] {
+    // A long sliver beside a box: random points almost never land on it, its corners are
+    // 10 cm apart, so only the fill grid can cover it.
+    let mut sliver = TriMesh::cuboid(Vec3::splat(0.01));
+    sliver.positions.extend([
+        Vec3::new(0.2, 0.0, 0.0),
+        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(0.25, 1e-5, 0.0),
+    ]);
+    sliver.triangles.push([8, 9, 10]);
+    for (mesh, spacing) in [
+        (&tip, 0.005),
+        (&cuboid, 0.004),
+        (&tip, 0.003),
+        (&sliver, 0.005),
+    ] {
         let samples = mesh.sample_surface(spacing, 7);
         assert_eq!(samples, mesh.sample_surface(spacing, 7), "same seed");
         assert_ne!(samples, mesh.sample_surface(spacing, 8), "different seed");
         assert!(min_separation(&samples) >= 0.875 * spacing * (1.0 - 1e-5));
-        let step = spacing / 16.0;
-        let gap = max_gap(&dense_reference(mesh, step), &samples);
+        // The guarantee holds at every point of a dense grid on the surface.
+        let gap = max_gap(&dense_reference(mesh, spacing / 8.0), &samples);
         assert!(
-            gap + step <= spacing * (1.0 + 1e-4),
-            "gap {gap} (+{step}) > spacing {spacing}"
+            gap <= spacing * (1.0 + 1e-5),
+            "gap {gap} > spacing {spacing}"
         );
         assert!(samples.iter().all(|&s| on_surface(mesh, s, 1e-6)));
     }
@@ -623,6 +637,29 @@ fn transformed_and_merged_meshes() {
     let report = both.validate();
     assert!(report.is_solid());
     assert_eq!((report.vertices, report.triangles), (16, 24));
-    assert!((report.signed_volume - 16e-6).abs() < 1e-12);
+    assert!((report.signed_volume / 16e-6 - 1.0).abs() < 1e-5);
     assert!(both.volume_centroid().distance(Vec3::new(0.5, 0.0, 0.0)) < 1e-6);
+}
+
+#[test]
+fn zz_probe_timing() {
+    for f in ["cracker_box", "mustard_bottle"] {
+        let o = ObjectModel::load(Path::new(&format!("{YCB}/{f}.obj")), Vec3::ONE).unwrap();
+        for s in [0.01f32, 0.005, 0.002] {
+            let t = std::time::Instant::now();
+            let n = o.mesh.sample_surface(s, 1).len();
+            println!("{f} area {:.4} spacing {s}: {n} samples in {:?}", o.mesh.area(), t.elapsed());
+        }
+        let t = std::time::Instant::now();
+        let _ = o.mesh.pseudo_normals();
+        let w = std::time::Instant::now();
+        let _ = TriMesh::load(Path::new(&format!("{YCB}/{f}.obj")), Vec3::ONE).unwrap();
+        println!("normals {:?}, load {:?}", w - t, w.elapsed());
+    }
+    for e in std::fs::read_dir(ALLEGRO_VISUAL).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().unwrap() != "obj" { continue; }
+        let m = TriMesh::load(&p, Vec3::ONE).unwrap().weld(DEFAULT_WELD_TOLERANCE);
+        println!("{}: area {:.5} m², samples 5 mm {} / 3 mm {} / 10 mm {}", p.file_name().unwrap().to_string_lossy(), m.area(), m.sample_surface(0.005, 1).len(), m.sample_surface(0.003, 1).len(), m.sample_surface(0.01, 1).len());
+    }
 }

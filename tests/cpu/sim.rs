@@ -1,35 +1,394 @@
-//! Tests: sim.
+//! Tests of the simulation (src/sim): auto-grasp, IK, metrics, end-to-end runs, bad flags.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::sync::Arc;
 
+use glam::{Quat, Vec3};
 use inhand::hand::{HandModel, HandOptions};
+use inhand::mesh::TriMesh;
 use inhand::object::ObjectModel;
-use inhand::sim::run::SimSetup;
-use inhand::sim::SimConfig;
+use inhand::sim::grasp::auto_grasp;
+use inhand::sim::ik::{contact_residual, follow_contacts, ContactPoint, IkOptions};
+use inhand::sim::metrics::{anomalies, summarize, ErrorModel};
+use inhand::sim::report::SimReport;
+use inhand::sim::run::{run_all, SimBackend, SimSetup};
+use inhand::sim::truth::TruthProbe;
+use inhand::sim::{PlacementOverride, Scenario, SimConfig};
+use inhand::weigh::WeighScene;
+use inhand::{Error, Pose};
 
-fn bundled() -> (Arc<HandModel>, Arc<ObjectModel>) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let hand = HandModel::load_urdf(
-        &root.join("assets/hands/inhand_hand/inhand_hand.urdf"),
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bundled_hand() -> HandModel {
+    HandModel::load_urdf(
+        &root().join("assets/hands/inhand_hand/inhand_hand.urdf"),
         &HandOptions::default(),
     )
-    .unwrap();
-    let object = ObjectModel::load(&root.join("assets/objects/bottle.obj"), glam::Vec3::ONE).unwrap();
-    (Arc::new(hand), Arc::new(object))
+    .expect("bundled hand loads")
+}
+
+fn bundled_object(name: &str) -> ObjectModel {
+    ObjectModel::load(&root().join("assets/objects").join(name), Vec3::ONE).expect("object loads")
+}
+
+fn short_config(seconds: f32) -> SimConfig {
+    SimConfig {
+        seconds,
+        particles: 30,
+        ..SimConfig::default()
+    }
 }
 
 #[test]
-fn debug_truth() {
-    let (hand, object) = bundled();
-    let config = SimConfig { seconds: 2.0, particles: 10, ..SimConfig::default() };
-    let setup = SimSetup::new(hand.clone(), object, config).unwrap();
-    let g = &setup.truth.grasp;
-    eprintln!("layout n {:?} f {:?} w {:?} palm {:?} surf {}", g.layout.normal, g.layout.finger_dir, g.layout.width_dir, g.layout.palm_centre, g.layout.palm_surface);
-    eprintln!("object_in_palm {:?}", g.object_in_palm);
-    for d in &g.layout.digits { eprintln!("digit tip {} links {:?} joints {:?}", hand.links[d.tip_link].name, d.links, d.joints); }
-    eprintln!("q {:?}", g.q);
-    eprintln!("touching {:?}", g.touching_links);
-    for c in &setup.truth.contacts { eprintln!("contact {} {:?}", hand.links[c.link].name, c.point_link); }
-    for s in setup.truth.steps.iter().step_by(5) { eprintln!("t {} res {} min {}", s.t, s.ik_residual, s.min_link_distance); }
+fn auto_grasp_touches_the_bottle_with_three_digits_without_penetrating() {
+    let hand = SimSetup::with_tactile(bundled_hand(), inhand::sim::TactileMode::Skin).unwrap();
+    let object = bundled_object("bottle.obj");
+    let scene = Arc::new(WeighScene::new(&hand, &object, Default::default()).unwrap());
+    let mut probe = TruthProbe::new(scene.clone());
+    let grasp = auto_grasp(
+        &hand,
+        &object,
+        &mut probe,
+        Scenario::PowerGrasp,
+        &PlacementOverride::default(),
+    )
+    .unwrap();
+    assert!(grasp.digits_touching >= 3, "{grasp:?}");
+    let poses = hand.link_poses_world(&Pose::IDENTITY, &grasp.q).unwrap();
+    for (d, links) in grasp.layout.digits.iter().zip(&grasp.touching_links) {
+        if links.is_empty() {
+            continue;
+        }
+        let distance = probe
+            .min_link_distance(&grasp.object_in_palm, &poses, &d.links)
+            .unwrap();
+        // Touching (below 0.5 mm) and never inside the object.
+        assert!((-1e-5..5e-4).contains(&distance), "{distance}");
+    }
+    // The palm normal points to where the object was placed.
+    let centre = grasp.object_in_palm.transform_point(object.centroid);
+    assert!((centre - grasp.layout.palm_centre).dot(grasp.layout.normal) > 0.01);
+}
+
+#[test]
+fn auto_grasp_that_reaches_nothing_names_the_placement_flags() {
+    let config = SimConfig {
+        placement: PlacementOverride {
+            normal_offset_m: 0.5,
+            ..PlacementOverride::default()
+        },
+        ..short_config(1.0)
+    };
+    let err = SimSetup::new(
+        Arc::new(bundled_hand()),
+        Arc::new(bundled_object("bottle.obj")),
+        config,
+    )
+    .err()
+    .expect("a bottle 0.5 m above the palm cannot be grasped");
+    let text = err.to_string();
+    assert!(text.contains("no digit"), "{text}");
+    assert!(text.contains("--normal-offset-mm"), "{text}");
+}
+
+#[test]
+fn ik_reaches_feasible_contact_targets() {
+    // Targets that a known joint vector reaches exactly: the IK must find them from the grasp.
+    let hand = bundled_hand();
+    let object = bundled_object("bottle.obj");
+    let scene = Arc::new(WeighScene::new(&hand, &object, Default::default()).unwrap());
+    let mut probe = TruthProbe::new(scene);
+    let grasp = auto_grasp(
+        &hand,
+        &object,
+        &mut probe,
+        Scenario::PowerGrasp,
+        &PlacementOverride::default(),
+    )
+    .unwrap();
+    let digit = &grasp.layout.digits[1];
+    let mut q_goal = grasp.q.clone();
+    for &j in &digit.joints {
+        q_goal[j] += 0.05;
+    }
+    let q_goal = hand.clamp_to_limits(&q_goal);
+    let goal_poses = hand.link_poses_world(&Pose::IDENTITY, &q_goal).unwrap();
+    let object_world = grasp.object_in_palm;
+    let contacts: Vec<ContactPoint> = digit
+        .links
+        .iter()
+        .map(|&link| {
+            let point_link = hand.links[link].geometry.as_ref().unwrap().samples[0];
+            let world = goal_poses[link].transform_point(point_link);
+            ContactPoint {
+                link,
+                point_link,
+                point_object: object_world.inverse().transform_point(world),
+            }
+        })
+        .collect();
+    let mut q = grasp.q.clone();
+    let start_poses = hand.link_poses_world(&Pose::IDENTITY, &q).unwrap();
+    let before = contact_residual(&contacts, &start_poses, &object_world);
+    assert!(before > 1e-3, "the targets must start away: {before}");
+    let options = IkOptions {
+        iterations: 20,
+        ..IkOptions::default()
+    };
+    let after = follow_contacts(
+        &hand,
+        &Pose::IDENTITY,
+        &object_world,
+        &contacts,
+        &digit.joints,
+        &mut q,
+        &options,
+    )
+    .unwrap();
+    assert!(after < 1e-4, "residual {after} m (from {before} m)");
+}
+
+#[test]
+fn ik_keeps_contacts_on_the_moving_object() {
+    // The default tilt and slide: the fingers follow their contact points. The bundled hand
+    // cannot follow every contact exactly (several per digit, joint limits), so the bound is
+    // the documented few millimetres, and far below not following at all.
+    let setup = SimSetup::new(
+        Arc::new(bundled_hand()),
+        Arc::new(bundled_object("bottle.obj")),
+        short_config(30.0),
+    )
+    .unwrap();
+    let truth = &setup.truth;
+    assert!(!truth.contacts.is_empty());
+    let hand = &setup.hand;
+    let mut worst_followed = 0.0f32;
+    let mut worst_frozen = 0.0f32;
+    for step in &truth.steps {
+        let followed = hand.link_poses_world(&step.palm_world, &step.q).unwrap();
+        let frozen = hand
+            .link_poses_world(&step.palm_world, &truth.grasp.q)
+            .unwrap();
+        worst_followed = worst_followed.max(contact_residual(
+            &truth.contacts,
+            &followed,
+            &step.object_world,
+        ));
+        worst_frozen = worst_frozen.max(contact_residual(
+            &truth.contacts,
+            &frozen,
+            &step.object_world,
+        ));
+    }
+    assert!(worst_followed < 0.004, "{worst_followed}");
+    // Measured: 3.0 mm followed vs 6.0 mm frozen (the worst step of each).
+    assert!(
+        worst_followed < 0.6 * worst_frozen,
+        "{worst_followed} vs {worst_frozen}"
+    );
+    // No link sinks into the true object by more than a millimetre and a half.
+    let deepest = truth
+        .steps
+        .iter()
+        .map(|s| s.min_link_distance)
+        .fold(0.0, f32::min);
+    assert!(deepest > -0.0015, "{deepest}");
+}
+
+fn cylinder_object() -> ObjectModel {
+    ObjectModel::from_mesh(TriMesh::cylinder(0.03, 0.19, 48)).unwrap()
+}
+
+#[test]
+fn metrics_on_a_synthetic_trajectory_with_known_errors() {
+    let object = cylinder_object();
+    let model = ErrorModel::new(&object);
+    let axis = model.symmetry_axis.expect("a cylinder is symmetric");
+    assert!(axis.z.abs() > 0.99, "{axis}");
+
+    let truth = Pose::new(Quat::from_rotation_x(0.3), Vec3::new(0.1, 0.2, 0.3));
+    // 1 mm along object x, 2 mm along object z (the unobservable axis), 10° about z.
+    let shift = truth.rotation * Vec3::new(0.001, 0.0, 0.002);
+    let estimate = Pose::new(
+        truth.rotation * Quat::from_rotation_z(10f32.to_radians()),
+        truth.translation + shift,
+    );
+    let e = model.error(&truth, &estimate);
+    assert!((e.position_mm[0] - 1.0).abs() < 1e-2, "{e:?}");
+    assert!((e.position_mm[2] - 2.0).abs() < 1e-2, "{e:?}");
+    assert!((e.rotation_deg[2] - 10.0).abs() < 1e-2, "{e:?}");
+    // Observable: only the 1 mm across the axis, no rotation.
+    assert!((e.observable_position_mm - 1.0).abs() < 1e-2, "{e:?}");
+    assert!(e.observable_rotation_deg < 1e-2, "{e:?}");
+    // ADD sees the 10° turn (points 30 mm from the axis move ~5 mm); ADD-S barely does.
+    assert!(e.add_mm > 3.0, "{e:?}");
+    assert!(e.add_s_mm < 2.5, "{e:?}");
+
+    // A series: 10 mm error for 1 s, then 1 mm: RMS and convergence time are known.
+    let times: Vec<f32> = (0..40).map(|k| k as f32 * 0.05).collect();
+    let errors: Vec<_> = times
+        .iter()
+        .map(|&t| {
+            let d = if t < 1.0 { 0.010 } else { 0.001 };
+            let est = Pose::new(
+                truth.rotation,
+                truth.translation + truth.rotation * Vec3::new(d, 0.0, 0.0),
+            );
+            model.error(&truth, &est)
+        })
+        .collect();
+    let summary = summarize(&times, &errors, 3.0);
+    let expected_rms = ((20.0 * 100.0 + 20.0 * 1.0) / 40.0f32).sqrt();
+    assert!(
+        (summary.rms_position_mm - expected_rms).abs() < 0.05,
+        "{summary:?}"
+    );
+    assert_eq!(summary.convergence_s, Some(1.0));
+    assert!((summary.final_add_s_mm - 1.0).abs() < 0.3, "{summary:?}");
+
+    // Anomalies: flagged from step 7; the object left at step 5; steps 0-4 held.
+    let plausible: Vec<bool> = (0..10).map(|k| k < 7).collect();
+    let held: Vec<bool> = (0..10).map(|k| k < 5).collect();
+    let a = anomalies(&times[..10], &plausible, &held, Some(5));
+    assert_eq!(a.anomaly_steps, 3);
+    assert_eq!(a.detection_latency_steps, Some(2));
+    assert_eq!(a.false_alarm_steps, 0);
+    assert_eq!(a.first_anomaly_s, Some(times[7]));
+}
+
+#[test]
+fn short_power_grasp_runs_deterministically_and_beats_nothing_by_construction() {
+    let run = || {
+        let setup = SimSetup::new(
+            Arc::new(bundled_hand()),
+            Arc::new(bundled_object("bottle.obj")),
+            SimConfig {
+                runs: 2,
+                joint_bias_deg: 1.0,
+                ..short_config(2.0)
+            },
+        )
+        .unwrap();
+        let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
+        (
+            setup.truth.steps.len(),
+            SimReport::new(&setup, "cpu".into(), &results),
+        )
+    };
+    let (steps, a) = run();
+    let (_, b) = run();
+    assert_eq!(steps, 41);
+    assert_eq!(a.runs, 2);
+    assert_eq!(a.per_run.len(), 2);
+    // Same seed: identical figures (all but the wall-clock speed); the runs differ.
+    let without_timing = |r: &SimReport| {
+        let mut v = serde_json::to_value(r).unwrap();
+        v.as_object_mut().unwrap().remove("steps_per_second");
+        for run in v["per_run"].as_array_mut().unwrap() {
+            run.as_object_mut().unwrap().remove("steps_per_second");
+        }
+        v
+    };
+    assert_eq!(without_timing(&a), without_timing(&b));
+    assert_ne!(a.per_run[0].seed, a.per_run[1].seed);
+    for f in [
+        a.rms_position_mm,
+        a.add_s_mm,
+        a.final_add_s_mm,
+        a.steps_per_second,
+    ] {
+        assert!(f.is_finite() && f >= 0.0, "{a:?}");
+    }
+    // A 2 s run cannot lose the bottle by centimetres.
+    assert!(a.add_s_mm < 10.0, "{a:?}");
+}
+
+fn simulate(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_inhand"))
+        .arg("simulate")
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn bad_flags_are_refused_naming_the_flag() {
+    for (args, flag) in [
+        (&["--rate", "0"][..], "--rate"),
+        (&["--particles", "0"][..], "--particles"),
+        (&["--seconds", "-1"][..], "--seconds"),
+        (&["--runs", "0"][..], "--runs"),
+        (&["--joint-bias-deg", "-2"][..], "--joint-bias-deg"),
+    ] {
+        let out = simulate(&[&["--backend", "cpu"][..], args].concat());
+        assert!(!out.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(flag), "{args:?}: {stderr}");
+    }
+    let err = SimConfig {
+        rate_hz: 0.0,
+        ..SimConfig::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert!(matches!(err, Error::InvalidInput { ref field, .. } if field == "--rate"));
+}
+
+#[test]
+fn cli_json_and_trajectory_file() {
+    let dir = std::env::temp_dir().join(format!("inhand-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trajectory: PathBuf = dir.join("trajectory.jsonl");
+    let out = simulate(&[
+        "--backend",
+        "cpu",
+        "--seconds",
+        "1",
+        "--particles",
+        "20",
+        "--json",
+        "--trajectory",
+        trajectory.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "runs",
+        "rms_position_mm",
+        "rms_rotation_deg",
+        "add_s_mm",
+        "final_add_s_mm",
+        "baseline_static_add_s_mm",
+        "baseline_palm_add_s_mm",
+        "anomaly_steps",
+        "first_anomaly_s",
+        "detection_latency_steps",
+        "steps_per_second",
+        "particles",
+        "backend",
+    ] {
+        assert!(json.get(key).is_some(), "missing {key}: {json}");
+    }
+    assert_eq!(json["particles"], 20);
+    assert_eq!(json["backend"], "cpu");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&trajectory)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 21);
+    let last = &lines[20];
+    assert!((last["t"].as_f64().unwrap() - 1.0).abs() < 1e-4);
+    assert_eq!(last["truth"]["q"].as_array().unwrap().len(), 4);
+    assert_eq!(last["estimate"]["p"].as_array().unwrap().len(), 3);
+    assert!(last["plausible"].is_boolean());
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -66,11 +66,20 @@ fn debug_window() {
     let scene = Arc::new(WeighScene::new(&hand, &object, ModelParams::default()).unwrap());
     let s = random_scenario(&hand, &object, &scene, 5883, 11).unwrap();
     let mut g = inhand::weigh::gpu::GpuWeigher::new(&ctx.device, &ctx.queue, scene.clone()).unwrap();
-    for (a, b) in [(4288usize, 4352usize), (4288, 5883), (0, 4352), (0, 5883), (3200, 4352), (4032, 4800)] {
+    for (a, b) in [(4288usize, 4352usize)] {
         let w = inhand::weigh::gpu::scenario::Scenario { particles: s.particles[a..b].to_vec(), ..s.clone() };
         let mut o = WeighOutput::default();
         g.weigh(&w.input(), true, &mut o).unwrap();
         let p = o.pairs[(4335 - a) * scene.sets.len()];
         eprintln!("window {a}..{b}: {:?}", p);
     }
+}
+
+#[test]
+fn debug_sizes() {
+    let hand = HandModel::load_urdf(Path::new("assets/hands/inhand_hand/inhand_hand.urdf"), &HandOptions::default()).unwrap();
+    let object = ObjectModel::load(Path::new("assets/objects/bottle.obj"), Vec3::ONE).unwrap();
+    let scene = Arc::new(WeighScene::new(&hand, &object, ModelParams::default()).unwrap());
+    let v: Vec<_> = scene.sets.iter().map(|s| (s.name.clone(), s.points.len(), s.link)).collect();
+    eprintln!("sizes {v:?} field depth {} nodes {} tris {}", scene.field.depth, scene.field.nodes.len(), scene.field.triangles.len());
 }

@@ -192,72 +192,68 @@ fn comparison_rejects_perturbed_results() {
     );
 }
 
-/// Timing of one weighing of 1,000 particles (Allegro x mustard), both backends, and the work
-/// per sample. Run alone: `cargo test --release --test cpu -- --ignored --test-threads=1
-/// timing --nocapture`.
+/// Timing of one weighing of 1,000 particles (Allegro x mustard, bundled hand x bottle), both
+/// backends, for the spread-out crosscheck particles and a filter-like cloud, and the work per
+/// sample. Run alone: `cargo test --release --test cpu -- --ignored --test-threads=1 timing
+/// --nocapture`.
 #[test]
 #[ignore = "timing: run alone with --ignored --test-threads=1"]
 fn timing_1000_particles() {
     for (hand, object) in [(ALLEGRO, MUSTARD), (BUNDLED_HAND, BUNDLED_BOTTLE)] {
         let s = setup(hand, object, 1000, 41);
-        let input = s.input();
-        let mut fast = FastCpuWeigher::new(s.scene.clone());
-        let mut parry = ParryWeigher::new(s.scene.clone(), &s.object).unwrap();
-        let (mut out_fast, mut out_parry) = (WeighOutput::default(), WeighOutput::default());
-        fast.weigh(&input, true, &mut out_fast).unwrap();
-        parry.weigh(&input, true, &mut out_parry).unwrap();
-        let best = |w: &mut dyn Weigh, out: &mut WeighOutput| {
-            (0..5)
-                .map(|_| {
-                    let t = Instant::now();
-                    w.weigh(&input, false, out).unwrap();
-                    t.elapsed().as_secs_f64() * 1e3
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
-        let t_fast = best(&mut fast, &mut out_fast);
-        let t_parry = best(&mut parry, &mut out_parry);
-        let w = fast.measure_work(&input).unwrap();
-        let pairs = w.pairs_culled + w.pairs_evaluated;
-        println!(
-            "{object} x {hand}: {} sets, {} threads: fast {t_fast:.1} ms, parry {t_parry:.1} ms; \
-             culled {:.1}% of {pairs} pairs, samples {} ({:.1}% skipped by the grid), {:.1} inner nodes / search, \
-             {:.1} triangle tests / search",
-            s.scene.sets.len(),
-            rayon::current_num_threads(),
-            100.0 * w.pairs_culled as f64 / pairs as f64,
-            w.samples,
-            100.0 * w.samples_skipped as f64 / w.samples as f64,
-            w.inner_nodes as f64 / w.searches as f64,
-            w.triangle_tests as f64 / w.searches as f64,
-        );
-        fast.weigh(&input, true, &mut out_fast).unwrap();
-        parry.weigh(&input, true, &mut out_parry).unwrap();
-        assert!(compare_pairs(&out_fast, &out_parry, &Tolerance::default()).passed());
+        let cloud = filter_like(&s, 7);
+        for (what, particles) in [("spread", &s.particles), ("filter-like", &cloud)] {
+            let input = WeighInput {
+                particles,
+                ..s.input()
+            };
+            let mut fast = FastCpuWeigher::new(s.scene.clone());
+            let mut parry = ParryWeigher::new(s.scene.clone(), &s.object).unwrap();
+            let (mut out_fast, mut out_parry) = (WeighOutput::default(), WeighOutput::default());
+            let mut best = |w: &mut dyn Weigh, out: &mut WeighOutput| {
+                w.weigh(&input, true, out).unwrap();
+                (0..5)
+                    .map(|_| {
+                        let t = Instant::now();
+                        w.weigh(&input, true, out).unwrap();
+                        t.elapsed().as_secs_f64() * 1e3
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let t_fast = best(&mut fast, &mut out_fast);
+            let t_parry = best(&mut parry, &mut out_parry);
+            let c = compare_pairs(&out_fast, &out_parry, &Tolerance::default());
+            assert!(c.passed(), "{}", c.summary());
+            let w = fast.measure_work(&input).unwrap();
+            let pairs = w.pairs_culled + w.pairs_evaluated;
+            println!(
+                "{object} x {hand}, {what}: {} sets, {} threads: fast {t_fast:.1} ms, parry \
+                 {t_parry:.1} ms; culled {:.1}% of {pairs} pairs; {} samples, {:.2}% searched; \
+                 {:.1} inner nodes and {:.1} triangle tests per search",
+                s.scene.sets.len(),
+                rayon::current_num_threads(),
+                100.0 * w.pairs_culled as f64 / pairs as f64,
+                w.samples,
+                100.0 * w.searches as f64 / w.samples as f64,
+                w.inner_nodes as f64 / w.searches as f64,
+                w.triangle_tests as f64 / w.searches as f64,
+            );
+        }
     }
 }
 
-#[test]
-#[ignore = "profiling helper"]
-fn profile_fast_only() {
-    let s = setup(ALLEGRO, MUSTARD, 1000, 41);
-    let input = s.input();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    for nodes in [48.0f32, 64.0, 96.0, 128.0] {
-        let extent = s.scene.field.aabb_max - s.scene.field.aabb_min;
-        let cell = (extent.max_element() + 0.024) / (nodes - 5.0);
-        let t = Instant::now();
-        let field = inhand::distance::DistanceField::build_with_cell(&s.object, 0.012, Some(cell)).unwrap();
-        let build = t.elapsed().as_secs_f64() * 1e3;
-        let scene = Arc::new(WeighScene { field, ..(*s.scene).clone() });
-        let mut fast = FastCpuWeigher::new(scene);
-        let mut out = WeighOutput::default();
-        let t = Instant::now();
-        for _ in 0..5 {
-            one.install(|| fast.weigh(&input, false, &mut out)).unwrap();
-        }
-        let w = fast.measure_work(&input).unwrap();
-        println!("nodes {nodes}: build {build:.0} ms, fast 1 thread: {:.1} ms per weighing, searches {}, inner/search {:.1}, tris/search {:.1}",
-            t.elapsed().as_secs_f64() * 200.0, w.searches, w.inner_nodes as f64 / w.searches as f64, w.triangle_tests as f64 / w.searches as f64);
-    }
+/// 1,000 particles around one contact configuration (σ 5 mm, 0.05 rad): what a tracking filter
+/// weighs every step, unlike the spread-out crosscheck particles.
+pub fn filter_like(s: &Setup, seed: u64) -> Vec<Pose> {
+    let mut g = rng(seed);
+    let centre = s.particles[0];
+    let normal = |g: &mut rand::rngs::StdRng, sigma: f32| -> f32 {
+        g.sample::<f32, _>(rand_distr::StandardNormal) * sigma
+    };
+    (0..1000)
+        .map(|_| {
+            let v = [0.005, 0.005, 0.005, 0.05, 0.05, 0.05].map(|sg| normal(&mut g, sg));
+            centre * Pose::exp(v)
+        })
+        .collect()
 }

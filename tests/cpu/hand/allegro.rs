@@ -212,5 +212,3 @@ fn collision_geometry_uses_the_boxes() {
     assert!(g.closed);
     assert_eq!(g.mesh.triangles.len(), 12);
 }
-
-// ---------------------------------------------------------------- small URDFs
