@@ -6,9 +6,11 @@
 //!
 //! # log Φ without underflow
 //! `Φ(x) = ½ erfc(−x/√2)`. erfc follows Numerical Recipes (2nd ed., §6.2, `erfcc`): for `z ≥ 0`,
-//! `t = 1/(1 + z/2)` and `erfc(z) = t · exp(−z² + P(t))` with
-//! `P(t) = −1.26551223 + t(1.00002368 + t(0.37409196 + t(0.09678418 + t(−0.18628806
-//! + t(0.27886807 + t(−1.13520398 + t(1.48851587 + t(−0.82215223 + t·0.17087277))))))))`,
+//! `t = 1/(1 + z/2)` and `erfc(z) = t · exp(−z² + P(t))` with (Horner, highest first)
+//! ```text
+//! P(t) = −1.26551223 + t(1.00002368 + t(0.37409196 + t(0.09678418 + t(−0.18628806
+//!        + t(0.27886807 + t(−1.13520398 + t(1.48851587 + t(−0.82215223 + t·0.17087277))))))))
+//! ```
 //! fractional error below 1.2e-7 for every `z ≥ 0`. Its logarithm `ln t − z² + P(t)` never
 //! underflows, so:
 //! - `x < 0`: `log Φ(x) = ln ½ + ln t − z² + P(t)` with `z = −x/√2`;
@@ -16,6 +18,10 @@
 //!   `−2·atanh(s)` with `s = u/(2 − u) ∈ (0, ⅓]` by its odd series up to `s¹³/13`
 //!   (truncation below 1e-8 relative), because `ln(1 − u)` in f32 loses all digits when `u`
 //!   is tiny and WGSL has no `log1p`.
+//!
+//! Accuracy in f32 against libm (f64) over x ∈ [−40, 40] (`tests/cpu/model.rs`): relative
+//! error ≤ 1e-6 for x < 0 (measured 4.8e-7), ≤ 1e-5 + 1e-12 absolute for x ≥ 0 (measured
+//! 4.7e-6: the f32 `exp` of an argument near −87 carries ~|arg|·2⁻²⁴ relative error).
 
 use crate::{Error, Result};
 

@@ -46,7 +46,7 @@ impl DistanceField {
         let mesh = &object.mesh;
         let triangles = triangle_records(mesh)?;
         let (aabb_min, aabb_max) = triangles_aabb(&triangles);
-        let (nodes, triangles, depth) = build_bvh(triangles)?;
+        let (nodes, triangles, depth) = build_bvh(triangles, &mesh.name)?;
         if depth as usize > MAX_STACK - 1 {
             return Err(Error::MeshTopology {
                 name: mesh.name.clone(),
@@ -76,7 +76,7 @@ impl DistanceField {
             aabb_max,
             depth,
         };
-        let (grid, values) = build_grid(&field, d_max, cell)?;
+        let (grid, values) = build_grid(&field, d_max, cell, &mesh.name)?;
         field.grid = grid;
         field.grid_values = values;
         Ok(field)
@@ -158,7 +158,10 @@ fn triangles_aabb(triangles: &[TriangleRecord]) -> (Vec3, Vec3) {
 /// get adjacent slots, and each leaf's triangles are copied out in leaf order so
 /// `first .. first + count` indexes the returned triangles directly (no `primitive_indices`).
 /// Returns (nodes, triangles in leaf order, depth).
-fn build_bvh(triangles: Vec<TriangleRecord>) -> Result<(Vec<BvhNode>, Vec<TriangleRecord>, u32)> {
+fn build_bvh(
+    triangles: Vec<TriangleRecord>,
+    name: &str,
+) -> Result<(Vec<BvhNode>, Vec<TriangleRecord>, u32)> {
     let tris: Vec<Triangle> = triangles
         .iter()
         .map(|t| Triangle {
@@ -177,7 +180,7 @@ fn build_bvh(triangles: Vec<TriangleRecord>) -> Result<(Vec<BvhNode>, Vec<Triang
     );
     if bvh.nodes.is_empty() {
         return Err(Error::MeshTopology {
-            name: "object".into(),
+            name: name.to_owned(),
             reason: "BVH construction produced no nodes".into(),
         });
     }
@@ -216,7 +219,7 @@ fn build_bvh(triangles: Vec<TriangleRecord>) -> Result<(Vec<BvhNode>, Vec<Triang
     }
     if ordered.len() != triangles.len() {
         return Err(Error::MeshTopology {
-            name: "object".into(),
+            name: name.to_owned(),
             reason: format!(
                 "BVH leaves hold {} triangles, the mesh {}",
                 ordered.len(),

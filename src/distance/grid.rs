@@ -30,6 +30,7 @@ pub(crate) fn build_grid(
     field: &DistanceField,
     d_max: f32,
     cell: f32,
+    name: &str,
 ) -> Result<(GridHeader, Vec<f32>)> {
     let pad = d_max + 2.0 * cell;
     let origin = field.aabb_min - Vec3::splat(pad);
@@ -41,8 +42,8 @@ pub(crate) fn build_grid(
         return Err(Error::invalid(
             "grid cell",
             format!(
-                "{cell} m gives {}x{}x{} = {total} grid nodes (limit {MAX_GRID_NODES}): use a \
-                 larger cell",
+                "{cell} m gives {}x{}x{} = {total} grid nodes for '{name}' (limit \
+                 {MAX_GRID_NODES}): use a larger cell",
                 dims[0], dims[1], dims[2]
             ),
         ));
@@ -64,7 +65,7 @@ pub(crate) fn build_grid(
         });
     if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::MeshTopology {
-            name: "object".into(),
+            name: name.to_owned(),
             reason: format!("grid node {bad} got a non-finite signed distance"),
         });
     }

@@ -64,7 +64,9 @@ impl DistanceField {
     /// Depth-first with an explicit stack of `MAX_STACK` entries (one pending sibling per
     /// level; the build guarantees depth <= `MAX_STACK − 1`). At an inner node both
     /// children's box distances are computed; the farther is pushed first and the nearer
-    /// last, so the nearer is expanded first, each only if below the best so far.
+    /// last, so the nearer is expanded first, each only if below the best so far. In a leaf a
+    /// triangle whose plane is already farther than the best is skipped before the exact
+    /// test (a CPU-only shortcut with a margin, so it skips only what the test would reject).
     pub fn closest_counted(
         &self,
         p: Vec3,
@@ -77,7 +79,7 @@ impl DistanceField {
         let mut stack = [(0u32, 0f32); MAX_STACK];
         let root = &self.nodes[0];
         let root_d2 = box_distance_squared(p, Vec3::from(root.min), Vec3::from(root.max));
-        if !(root_d2 < best_d2) {
+        if root_d2 >= best_d2 {
             return None;
         }
         stack[0] = (0, root_d2);
@@ -86,7 +88,7 @@ impl DistanceField {
             len -= 1;
             let (index, node_d2) = stack[len];
             // The best may have improved since this node was pushed.
-            if !(node_d2 < best_d2) {
+            if node_d2 >= best_d2 {
                 continue;
             }
             let node = &self.nodes[index as usize];
@@ -159,7 +161,7 @@ impl DistanceField {
         let grid = &self.grid;
         let origin = Vec3::from(grid.origin);
         let dims = grid.dims;
-        let rel = (p - origin) / grid.cell;
+        let rel = (p - origin) * (1.0 / grid.cell);
         let top = Vec3::new(
             (dims[0] - 1) as f32,
             (dims[1] - 1) as f32,

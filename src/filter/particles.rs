@@ -22,6 +22,9 @@ use crate::weigh::PairDistance;
 use crate::{Error, Result};
 
 /// A Gaussian spread of poses in the object frame (module docs).
+// A configuration value built a handful of times per run, never stored per particle: the
+// inline 6x6 covariance keeps it `Copy` and costs nothing that boxing would save.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Spread {
     /// Independent per-axis standard deviations.

@@ -7,7 +7,6 @@
 
 use std::sync::Arc;
 
-use crate::hand::HandModel;
 use crate::pose::Pose;
 use crate::weigh::fast_cpu::FastCpuWeigher;
 use crate::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
@@ -79,9 +78,4 @@ impl TruthProbe {
             .map(|(_, p)| p.distance)
             .fold(d_max, f32::min))
     }
-}
-
-/// Convenience: link poses in the world for joints `q` (actuated order) and a palm pose.
-pub fn link_poses(hand: &HandModel, palm_world: &Pose, q: &[f32]) -> Result<Vec<Pose>> {
-    hand.link_poses_world(palm_world, q)
 }

@@ -1,26 +1,24 @@
 //! The particle filter: grasp matrix, systematic resampling, hysteresis, and small tracking
 //! runs on the bundled hand and bottle (fast CPU backend).
 
-use std::path::Path;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 
+use inhand::filter::estimate::{tangent_covariance, weighted_mean};
 use inhand::filter::grasp::{ContactMotion, GraspSolver};
-use inhand::filter::particles::perturb_about;
-use inhand::filter::resample::{normalize_log_weights, resample_systematic, Resampled};
+use inhand::filter::particles::{perturb_about, SpreadSampler};
+use inhand::filter::resample::{
+    effective_sample_size, normalize_log_weights, resample_systematic, Resampled,
+};
 use inhand::filter::{
     BackendChoice, Estimate, InitialGuess, JointReading, Measurement, Spread, Tracker,
     TrackerConfig,
 };
-use inhand::filter::{ResamplePolicy, StaticPredictor};
-use inhand::hand::{HandModel, HandOptions};
-use inhand::model::ModelParams;
-use inhand::object::ObjectModel;
-use inhand::weigh::fast_cpu::FastCpuWeigher;
-use inhand::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use inhand::filter::{GivenMotionPredictor, ResamplePolicy, StaticPredictor};
+use inhand::weigh::{PairDistance, Weigh, WeighInput, WeighOutput};
 use inhand::{Error, Pose};
 
 // ---------------------------------------------------------------- grasp matrix
@@ -218,241 +216,17 @@ fn resampling_skips_impossible_particles_and_flags_all_impossible() {
     assert_eq!(normalize_log_weights(&all, &mut weights), None);
 }
 
-// ---------------------------------------------------------------- tracking rig
+// ---------------------------------------------------------------- tracking
 
-/// The bundled hand and bottle with their weighing scene, loaded once per test binary.
-struct Rig {
-    hand: Arc<HandModel>,
-    object: Arc<ObjectModel>,
-    scene: Arc<WeighScene>,
-}
-
-fn rig() -> &'static Rig {
-    static RIG: OnceLock<Rig> = OnceLock::new();
-    RIG.get_or_init(|| {
-        let hand = HandModel::load_urdf(
-            Path::new("assets/hands/inhand_hand/inhand_hand.urdf"),
-            &HandOptions::default(),
-        )
-        .expect("bundled hand loads");
-        let object = ObjectModel::load(Path::new("assets/objects/bottle.obj"), Vec3::ONE)
-            .expect("bundled bottle loads");
-        let scene =
-            WeighScene::new(&hand, &object, TrackerConfig::default().model).expect("scene builds");
-        Rig {
-            hand: Arc::new(hand),
-            object: Arc::new(object),
-            scene: Arc::new(scene),
-        }
-    })
-}
-
-/// True pair distances (one per sample set) of the object at `object_world`.
-fn true_pairs(rig: &Rig, q: &[f32], palm_world: &Pose, object_world: &Pose) -> Vec<PairDistance> {
-    let links = rig.hand.link_poses_world(palm_world, q).expect("valid q");
-    let active = vec![true; rig.scene.sensor_count()];
-    let mut weigher = FastCpuWeigher::new(rig.scene.clone());
-    let mut out = WeighOutput::default();
-    weigher
-        .weigh(
-            &WeighInput {
-                particles: std::slice::from_ref(object_world),
-                link_poses_world: &links,
-                active_sensors: &active,
-            },
-            true,
-            &mut out,
-        )
-        .expect("weighing");
-    out.pairs
-}
-
-/// Clearance the grasp helper leaves between a finger and the true object, metres.
-const GRASP_CLEARANCE_M: f32 = 0.000_3;
-
-/// The smallest link distance of the sets of `finger` (name prefix).
-fn finger_distance(rig: &Rig, pairs: &[PairDistance], finger: &str) -> f32 {
-    rig.scene
-        .sets
-        .iter()
-        .zip(pairs)
-        .filter(|(s, _)| s.kind == SetKind::Link && s.name.starts_with(finger))
-        .map(|(_, p)| p.distance)
-        .fold(f32::INFINITY, f32::min)
-}
-
-/// Closes each finger's flexion joints together (fraction `s` of their range, from `open`)
-/// until the finger comes within [`GRASP_CLEARANCE_M`] of the true object; a finger that
-/// would touch nothing stays open. A cheap stand-in for the simulation's auto-grasp.
-fn close_fingers(rig: &Rig, palm: &Pose, object: &Pose, open: &[f32]) -> Vec<f32> {
-    let names = rig.hand.joint_names();
-    let limits = rig.hand.joint_limits();
-    let mut q = open.to_vec();
-    for finger in ["thumb", "index", "middle", "ring"] {
-        let joints: Vec<usize> = (0..names.len())
-            // The thumb opposes by abduction: it closes with all its joints.
-            .filter(|&j| names[j].starts_with(finger) && !names[j].ends_with("_abd"))
-            .collect();
-        let at = |s: f32, q: &mut Vec<f32>| {
-            for &j in &joints {
-                q[j] = open[j] + s * (limits[j].1 - open[j]);
-            }
-        };
-        let gap = |s: f32, q: &mut Vec<f32>| {
-            at(s, q);
-            finger_distance(rig, &true_pairs(rig, q, palm, object), finger) - GRASP_CLEARANCE_M
-        };
-        if gap(0.0, &mut q) <= 0.0 {
-            at(0.0, &mut q);
-            continue;
-        }
-        let steps = 40;
-        let mut lo = 0.0f32;
-        let mut hi = None;
-        for k in 1..=steps {
-            let s = k as f32 / steps as f32;
-            if gap(s, &mut q) <= 0.0 {
-                hi = Some(s);
-                break;
-            }
-            lo = s;
-        }
-        let Some(mut hi) = hi else {
-            at(0.0, &mut q);
-            continue;
-        };
-        for _ in 0..24 {
-            let mid = 0.5 * (lo + hi);
-            if gap(mid, &mut q) > 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        at(lo, &mut q);
-    }
-    q
-}
-
-/// Tactile threshold of the simulated sensors: a patch closer than this to the true object
-/// reports contact, metres.
-const TOUCH_M: f32 = 0.001;
-
-/// The test grasp: palm at the world origin, the bottle lying across the palm (its axis,
-/// object z, along world y) with 1.5 mm clearance, its shoulder under the ring finger.
-fn grasp_setup(rig: &Rig) -> (Pose, Pose, Vec<f32>, Vec<f32>) {
-    let palm = Pose::IDENTITY;
-    let object = Pose::new(
-        Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
-        Vec3::new(0.02, 0.0, 0.045),
-    );
-    let open = vec![0.0; rig.hand.dof()];
-    let closed = close_fingers(rig, &palm, &object, &open);
-    (palm, object, open, closed)
-}
-
-/// The measurement of the true scene: joints, palm, and the sensors within [`TOUCH_M`].
-fn measure(rig: &Rig, t: f64, q: &[f32], palm: &Pose, object: &Pose) -> Measurement {
-    let pairs = true_pairs(rig, q, palm, object);
-    let links = rig.scene.link_sets().len();
-    let tactile = rig
-        .scene
-        .sensor_sets()
-        .iter()
-        .zip(&pairs[links..])
-        .map(|(s, p)| (s.name.clone(), p.distance < TOUCH_M))
-        .collect();
-    Measurement {
-        t,
-        joints: JointReading::Ordered(q.to_vec()),
-        palm_world: *palm,
-        tactile,
-    }
-}
-
-/// Errors of an estimate against the truth: the centroid's distance across the bottle axis
-/// and along it (metres), and the tilt of the axis (radians). Translation along the axis and
-/// rotation about it are unobservable for a body of revolution (paper IV.A).
-fn errors(rig: &Rig, estimate: &Pose, truth: &Pose) -> (f32, f32, f32) {
-    let c = rig.object.centroid;
-    let delta = estimate.transform_point(c) - truth.transform_point(c);
-    let axis = truth.transform_vector(Vec3::Z);
-    let along = delta.dot(axis);
-    let across = (delta - along * axis).length();
-    let tilt = estimate.transform_vector(Vec3::Z).angle_between(axis);
-    (across, along.abs(), tilt)
-}
-
-/// Linear interpolation of joint vectors.
-fn lerp_q(a: &[f32], b: &[f32], s: f32) -> Vec<f32> {
-    a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
-}
-
-fn config_around(guess: Pose, spread: Spread, particles: usize, seed: u64) -> TrackerConfig {
-    TrackerConfig {
-        particles,
-        seed,
-        init: InitialGuess::single(guess, spread),
-        ..TrackerConfig::default()
-    }
-}
-
-fn cpu_tracker(config: TrackerConfig) -> Tracker {
-    let rig = rig();
-    Tracker::with_scene(
-        rig.hand.clone(),
-        rig.object.clone(),
-        rig.scene.clone(),
-        config,
-        BackendChoice::Cpu,
-    )
-    .expect("tracker")
-}
-
-/// The held-still run: fingers close from open onto the still bottle over `close_steps`,
-/// then hold for `hold_steps`; returns every estimate and the truth.
-fn run_closing(
-    tracker: &mut Tracker,
-    close_steps: usize,
-    hold_steps: usize,
-) -> (Vec<Estimate>, Pose) {
-    let rig = rig();
-    let (palm, object, open, closed) = grasp_setup(rig);
-    let mut estimates = Vec::new();
-    for k in 0..=close_steps + hold_steps {
-        let s = (k as f32 / close_steps as f32).min(1.0);
-        let q = lerp_q(&open, &closed, s);
-        let m = measure(rig, k as f64 * 0.05, &q, &palm, &object);
-        estimates.push(tracker.step(&m).expect("step"));
-    }
-    (estimates, object)
-}
-
-/// The test's measurement model: σ_l = σ_s = 1 mm. The σ set the precision the filter can
-/// reach: in this grasp a pose 2 mm off costs only ~0.5 nats at the default 2 mm, less than
-/// the hysteresis margin, so the default leaves ~5 mm of slack across the bottle axis.
-fn tight_model() -> ModelParams {
-    ModelParams {
-        sigma_link: 0.001,
-        sigma_sensor: 0.001,
-        d_max: 0.006,
-    }
-}
-
-/// The guess 10 mm (across the bottle axis) and 10° (tilting the axis) from the truth.
-fn offset_guess(truth: &Pose) -> Pose {
-    let s = 0.01 / 2f64.sqrt();
-    perturb_about(
-        truth,
-        rig().object.centroid,
-        [s, s, 0.0, 10f64.to_radians(), 0.0, 0.0],
-    )
-}
+#[path = "filter_rig.rs"]
+mod filter_rig;
+use filter_rig::*;
 
 /// Held still while the fingers close: from 10 mm / 10° the estimate converges to within
 /// 3 mm across the bottle axis. (Along the axis and about it a body of revolution is
-/// unobservable, paper IV.A: those are bounded, not asserted to converge.) Seeds 0-7 all
-/// end within 2.5 mm; this runs seed 0.
+/// unobservable, paper IV.A: those are bounded, not asserted to converge.) Measured with 500
+/// particles: seeds 0-5 end 0.4-2.1 mm across, 1.4-10.7 mm along; with 300 particles one of
+/// six seeds ended at 3.2 mm. This runs seed 0.
 #[test]
 fn tracking_converges_while_fingers_close() {
     let rig = rig();
@@ -460,17 +234,9 @@ fn tracking_converges_while_fingers_close() {
     let guess = offset_guess(&truth);
     let (across0, _, tilt0) = errors(rig, &guess, &truth);
     assert!((across0 - 0.01).abs() < 1e-4 && (tilt0 - 10f32.to_radians()).abs() < 1e-3);
-    let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
-    let seed: u64 = std::env::var("SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-    let mut config = config_around(guess, Spread::isotropic(0.006, 0.1), n, seed);
+    let mut config = config_around(guess, Spread::isotropic(0.006, 0.1), 500, 0);
     config.model = tight_model();
-    let mut tracker = Tracker::new(
-        rig.hand.clone(),
-        rig.object.clone(),
-        config,
-        BackendChoice::Cpu,
-    )
-    .expect("tracker");
+    let mut tracker = cpu_tracker(config);
     let (estimates, truth) = run_closing(&mut tracker, 10, 20);
     let last = estimates.last().unwrap();
     let (across, along, tilt) = errors(rig, &last.pose, &truth);
@@ -482,7 +248,7 @@ fn tracking_converges_while_fingers_close() {
         across <= 0.003,
         "across-axis error {across} m after convergence"
     );
-    assert!(along <= 0.01, "along-axis drift {along} m");
+    assert!(along <= 0.015, "along-axis drift {along} m");
     assert!(tilt < tilt0, "tilt {tilt} rad did not improve on {tilt0}");
     assert!(last.plausible && last.contacts >= 3, "{last:?}");
     // Before any finger touched, the guess was not corrected: the fingers did it.
@@ -920,4 +686,93 @@ fn bad_config_and_measurements_are_errors() {
     )
     .unwrap();
     assert!(matches!(by_name.joints, JointReading::Named(_)) && by_name.tactile.is_empty());
+}
+
+// ---------------------------------------------------------------- predictors and statistics
+
+/// A planner's expected motion: the estimate and every particle follow the planned object
+/// trajectory (interpolated between waypoints), independent of the hand.
+#[test]
+fn given_motion_predictor_applies_the_planned_motion() {
+    let sets = rig().scene.sets.len();
+    let plan = GivenMotionPredictor::new(vec![
+        (0.0, Pose::IDENTITY),
+        (
+            1.0,
+            Pose::new(Quat::from_rotation_z(0.2), Vec3::new(0.01, 0.0, 0.0)),
+        ),
+    ])
+    .unwrap();
+    let halfway = plan.planned_pose(0.5);
+    assert!((halfway.translation.x - 0.005).abs() < 1e-6);
+    assert!((halfway.rotation.angle_between(Quat::IDENTITY) - 0.1).abs() < 1e-5);
+    let init = InitialGuess::single(Pose::IDENTITY, Spread::isotropic(0.001, 0.01));
+    let mut tracker = line_tracker(
+        init,
+        line(0.0, 0.0),
+        vec![0.01; sets],
+        ResamplePolicy::Always,
+    )
+    .with_predictor(Box::new(plan));
+    tracker.step(&still_measurement(0.0)).unwrap();
+    let before = tracker.particles().to_vec();
+    let e = tracker.step(&still_measurement(0.5)).unwrap();
+    assert!((e.pose.translation - Vec3::new(0.005, 0.0, 0.0)).length() < 1e-6);
+    let motion = halfway;
+    // Flat weights and systematic resampling keep every particle once: compare one to one.
+    for (b, a) in before.iter().zip(tracker.particles()) {
+        let expected = motion * *b;
+        assert!((expected.translation - a.translation).length() < 1e-6);
+        assert!(expected.rotation.angle_between(a.rotation) < 1e-4);
+    }
+    assert!(GivenMotionPredictor::new(vec![(1.0, Pose::IDENTITY), (1.0, Pose::IDENTITY)]).is_err());
+}
+
+/// The weighted mean and tangent covariance of a cloud drawn with known σ recover them;
+/// the quaternion mean ignores each quaternion's sign.
+#[test]
+fn mean_and_covariance_match_the_drawn_spread() {
+    let centre = Pose::new(Quat::from_rotation_y(0.7), Vec3::new(0.1, -0.2, 0.3));
+    let sampler = SpreadSampler::new(
+        &Spread::PerAxis {
+            position_m: [0.002, 0.004, 0.001],
+            rotation_rad: [0.05, 0.02, 0.03],
+        },
+        "test",
+    )
+    .unwrap();
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut poses: Vec<Pose> = (0..20_000)
+        .map(|_| sampler.perturb(&centre, Vec3::ZERO, &mut rng))
+        .collect();
+    for p in poses.iter_mut().step_by(2) {
+        p.rotation = -p.rotation;
+    }
+    let weights = vec![1.0 / poses.len() as f64; poses.len()];
+    let mean = weighted_mean(&poses, &weights);
+    let (dp, angle) = mean.distance_to(&centre);
+    assert!(dp < 1e-4 && angle < 2e-3, "mean off by {dp} m, {angle} rad");
+    let cov = tangent_covariance(&poses, &weights, &mean);
+    let sigma = [0.002f32, 0.004, 0.001, 0.05, 0.02, 0.03];
+    for k in 3..6 {
+        let s = cov[k][k].sqrt();
+        assert!(
+            (s - sigma[k]).abs() < 0.05 * sigma[k],
+            "σ[{k}] {s} vs {}",
+            sigma[k]
+        );
+    }
+    // Translation part of the se(3) log mixes in ω × t terms (t ≈ 0 here about the origin):
+    // still within 10 % of the drawn σ.
+    for k in 0..3 {
+        let s = cov[k][k].sqrt();
+        assert!(
+            (s - sigma[k]).abs() < 0.1 * sigma[k],
+            "σ[{k}] {s} vs {}",
+            sigma[k]
+        );
+    }
+    assert!(cov[0][1].abs() < 0.1 * sigma[0] * sigma[1]);
+    let ess = effective_sample_size(&weights);
+    assert!((ess - poses.len() as f64).abs() < 1e-6);
 }

@@ -65,7 +65,7 @@ fn init_buffer(
 }
 
 fn check_binding(label: &str, bytes: u64, limits: &wgpu::Limits) -> Result<()> {
-    if bytes > limits.max_storage_buffer_binding_size as u64 {
+    if bytes > limits.max_storage_buffer_binding_size {
         return Err(Error::Gpu(format!(
             "{label} needs {bytes} bytes in one storage binding; this device's \
              max_storage_buffer_binding_size is {}",

@@ -520,7 +520,7 @@ fn chunk_particles(limits: &wgpu::Limits, set_count: u32, cap: Option<u32>) -> R
     let sets = set_count as u64;
     let by_workgroups =
         limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64 / sets;
-    let binding = limits.max_storage_buffer_binding_size as u64;
+    let binding = limits.max_storage_buffer_binding_size;
     let by_pairs = binding / (sets * PAIR_BYTES);
     let by_poses = binding / POSE_BYTES;
     let mut chunk = by_workgroups

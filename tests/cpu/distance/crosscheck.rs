@@ -210,7 +210,7 @@ fn timing_1000_particles() {
             let mut fast = FastCpuWeigher::new(s.scene.clone());
             let mut parry = ParryWeigher::new(s.scene.clone(), &s.object).unwrap();
             let (mut out_fast, mut out_parry) = (WeighOutput::default(), WeighOutput::default());
-            let mut best = |w: &mut dyn Weigh, out: &mut WeighOutput| {
+            let best = |w: &mut dyn Weigh, out: &mut WeighOutput| {
                 w.weigh(&input, true, out).unwrap();
                 (0..5)
                     .map(|_| {
@@ -257,3 +257,4 @@ pub fn filter_like(s: &Setup, seed: u64) -> Vec<Pose> {
         })
         .collect()
 }
+

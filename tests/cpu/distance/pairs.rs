@@ -119,7 +119,7 @@ fn random_pairs_match_brute_force_and_culling_is_exact() {
             assert_eq!(fast.sample_index, PairDistance::NO_SAMPLE);
             assert!(points
                 .iter()
-                .all(|&p| box_sd(t.transform_point(p)) > params.d_max));
+                .all(|&p| box_sd(t.transform_point(p)) >= params.d_max));
         } else if want.distance >= params.d_max {
             clear += 1;
         } else if want.distance > -params.d_max {
