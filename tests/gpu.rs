@@ -5,5 +5,5 @@ mod gpu {
     pub mod common;
     pub mod crosscheck;
     pub mod layout;
-    pub mod zz_debug;
+    pub mod tracking;
 }

@@ -10,9 +10,9 @@ use crate::weigh::{Weigh, WeighScene};
 use crate::Result;
 
 /// The weighing backend of a tracker. All give the same log-weights within the tolerances of
-/// `tests/gpu/crosscheck.rs`; only [`BackendChoice::Cpu`] and [`BackendChoice::Parry`] are
-/// bit-reproducible across runs (the GPU may reorder nothing, but its float results are the
-/// driver's).
+/// `tests/gpu/crosscheck.rs`. [`BackendChoice::Cpu`] and [`BackendChoice::Parry`] are
+/// bit-reproducible for a seed; GPU results depend on the driver's float arithmetic
+/// (`tests/gpu/tracking.rs` bounds the GPU-CPU trajectory difference).
 pub enum BackendChoice {
     /// WGSL compute passes on the host's device (the weigher never creates one).
     Gpu {

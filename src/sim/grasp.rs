@@ -10,6 +10,8 @@
 //! - precision grasp: the object floats in front of the palm, its centroid 35 % of the mean
 //!   finger length beyond the finger bases along `f` and as far above the palm surface, so
 //!   the fingertips pinch it;
+//! - if a link of the open hand (a thumb base beside the palm) would already penetrate the
+//!   object there, the object rises along the normal until the open hand is clear;
 //! - [`PlacementOverride`] shifts or replaces the result (`--normal-offset-mm`,
 //!   `--finger-offset-mm`, `--width-offset-mm`, `--yaw-deg`).
 //!
@@ -74,8 +76,8 @@ pub fn place_object(
     // Object axes: shortest to the normal, longest to the width; right-handed.
     let long = axes[2];
     let short = axes[0];
-    let mid = short.cross(long).normalize();
-    // Rotation mapping object (mid, long, short) to layout (f, w, n).
+    let mid = long.cross(short).normalize(); // (mid, long, short) right-handed
+                                             // Rotation mapping object (mid, long, short) to layout (f, w, n).
     let object_axes = glam::Mat3::from_cols(mid, long, short);
     let layout_axes = glam::Mat3::from_cols(layout.finger_dir, layout.width_dir, layout.normal);
     let mut rotation = Quat::from_mat3(&(layout_axes * object_axes.transpose())).normalize();
@@ -143,16 +145,32 @@ pub fn auto_grasp(
     overrides: &PlacementOverride,
 ) -> Result<Grasp> {
     let layout = HandLayout::infer(hand)?;
-    let object_in_palm = place_object(hand, &layout, object, scenario, overrides)?;
+    let mut object_in_palm = place_object(hand, &layout, object, scenario, overrides)?;
     let palm = Pose::IDENTITY;
     let limits = hand.joint_limits();
     let actuated = hand.actuated_joints().to_vec();
     let mut q = layout.q_open.clone();
     let mut closing_limit = q.clone();
-    let centre = object_in_palm.transform_point(object.centroid);
     let fix = "move the object with --normal-offset-mm, --finger-offset-mm, --width-offset-mm or --yaw-deg";
 
     let open_poses = hand.link_poses_world(&palm, &q)?;
+    // A hand whose open digits reach over the palm (a thumb base beside it) may already hold
+    // the placed object: lift it along the normal until the open hand is clear (automatic
+    // placements only; at most 5 cm).
+    if overrides.object_in_palm.is_none() {
+        let every_link: Vec<usize> = (0..hand.links.len()).collect();
+        let mut lifted = 0.0;
+        loop {
+            let d = probe.min_link_distance(&object_in_palm, &open_poses, &every_link)?;
+            if d > 0.0 || lifted > 0.05 {
+                break;
+            }
+            let step = -d + PALM_GAP;
+            lifted += step;
+            object_in_palm = Pose::from_translation(step * layout.normal) * object_in_palm;
+        }
+    }
+    let centre = object_in_palm.transform_point(object.centroid);
     let all_links: Vec<usize> = layout.digits.iter().flat_map(|d| d.links.clone()).collect();
     let mut palm_links = vec![layout.palm_link];
     palm_links.retain(|l| !all_links.contains(l));

@@ -33,6 +33,8 @@ pub const ALLEGRO: &str = "../shared/data/hands/allegro_hand/allegro_hand_right.
 pub const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
 /// The bundled bottle.
 pub const BUNDLED_BOTTLE: &str = "assets/objects/bottle.obj";
+/// The bundled cup (concave, with a cavity).
+pub const BUNDLED_CUP: &str = "assets/objects/cup.obj";
 
 /// A seeded generator (every test is deterministic).
 pub fn rng(seed: u64) -> StdRng {

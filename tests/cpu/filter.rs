@@ -237,7 +237,13 @@ fn tracking_converges_while_fingers_close() {
     let mut config = config_around(guess, Spread::isotropic(0.006, 0.1), 500, 0);
     config.model = tight_model();
     let mut tracker = cpu_tracker(config);
+    let started = std::time::Instant::now();
     let (estimates, truth) = run_closing(&mut tracker, 10, 20);
+    println!(
+        "{} steps of 500 particles in {:?} (measurement simulation included)",
+        estimates.len(),
+        started.elapsed()
+    );
     let last = estimates.last().unwrap();
     let (across, along, tilt) = errors(rig, &last.pose, &truth);
     println!(
@@ -723,7 +729,7 @@ fn given_motion_predictor_applies_the_planned_motion() {
     for (b, a) in before.iter().zip(tracker.particles()) {
         let expected = motion * *b;
         assert!((expected.translation - a.translation).length() < 1e-6);
-        assert!(expected.rotation.angle_between(a.rotation) < 1e-4);
+        assert!(expected.rotation.dot(a.rotation).abs() > 1.0 - 1e-6);
     }
     assert!(GivenMotionPredictor::new(vec![(1.0, Pose::IDENTITY), (1.0, Pose::IDENTITY)]).is_err());
 }

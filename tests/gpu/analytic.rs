@@ -9,6 +9,7 @@
 //! - box: the mesh is exact, gap 0;
 //! - cylinder as an n-gon prism inscribed in radius R: A = cylinder of radius R cos(π/n),
 //!   gap R (1 − cos(π/n)).
+//!
 //! On top of the gap we allow F32_SLACK for f32 transforms and distances.
 
 use std::sync::Arc;

@@ -307,3 +307,104 @@ fn bad_inputs_are_errors() {
     assert_eq!(out.log_weights.len(), 3);
     assert!(out.pairs.is_empty());
 }
+
+/// A BVH that is a chain `levels` inner nodes deep, every box containing everything, so the
+/// traversal keeps one sibling leaf per level on its stack. Its triangles are 1 m away.
+fn chain_scene(levels: u32) -> Arc<WeighScene> {
+    use inhand::distance::{BvhNode, DistanceField, GridHeader, TriangleRecord};
+    use inhand::weigh::{SampleSet, SetKind};
+    let (lo, hi) = ([-2.0f32; 3], [2.0f32; 3]);
+    // Inner node of level i at `inner`, its children at 2i + 1 (the next inner node: boxes
+    // tie, so it is the nearer and popped first) and 2i + 2 (a leaf left on the stack).
+    let mut nodes = vec![BvhNode::default(); (2 * levels + 1) as usize];
+    let mut inner = 0u32;
+    for i in 0..levels {
+        let first = 2 * i + 1;
+        nodes[inner as usize] = BvhNode {
+            min: lo,
+            first,
+            max: hi,
+            count: 0,
+        };
+        nodes[(first + 1) as usize] = BvhNode {
+            min: lo,
+            first: i,
+            max: hi,
+            count: 1,
+        };
+        inner = first;
+    }
+    nodes[inner as usize] = BvhNode {
+        min: lo,
+        first: levels,
+        max: hi,
+        count: 1,
+    };
+    let n = [0.0, 0.0, 1.0, 0.0];
+    let triangle = TriangleRecord {
+        a: [1.0, 0.0, 0.0, 0.0],
+        b: [1.1, 0.0, 0.0, 0.0],
+        c: [1.0, 0.1, 0.0, 0.0],
+        normal_face: n,
+        normal_ab: n,
+        normal_bc: n,
+        normal_ca: n,
+        normal_a: n,
+        normal_b: n,
+        normal_c: n,
+    };
+    let field = DistanceField {
+        nodes,
+        triangles: vec![triangle; levels as usize + 1],
+        // A grid far away: every query point is outside it and bounded by the object box.
+        grid: GridHeader {
+            origin: [10.0; 3],
+            cell: 0.01,
+            dims: [2; 3],
+            _pad: 0,
+        },
+        grid_values: vec![0.0; 8],
+        aabb_min: Vec3::splat(-0.01),
+        aabb_max: Vec3::splat(0.01),
+        // Deliberately understated so the weigher accepts it: this test reaches the shader's
+        // own guard, which a real field never does (the build refuses depth > MAX_STACK - 1).
+        depth: 1,
+    };
+    let set = SampleSet::new("probe", SetKind::Link, 0, vec![Vec3::ZERO]).unwrap();
+    Arc::new(WeighScene {
+        field,
+        sets: vec![set],
+        params: ModelParams::default(),
+        link_count: 1,
+    })
+}
+
+#[test]
+fn traversal_stack_overflow_is_an_error() {
+    let Some(ctx) = gpu() else { return };
+    let particles = [inhand::Pose::from_translation(Vec3::new(-0.015, 0.0, 0.0))];
+    let links = [inhand::Pose::IDENTITY];
+    let input = inhand::weigh::WeighInput {
+        particles: &particles,
+        link_poses_world: &links,
+        active_sensors: &[],
+    };
+    let mut out = WeighOutput::default();
+    // 20 levels fit the 32-entry stack: nothing within reach, the cutoff comes back.
+    let mut shallow = GpuWeigher::new(&ctx.device, &ctx.queue, chain_scene(20)).unwrap();
+    shallow.weigh(&input, true, &mut out).unwrap();
+    assert_eq!(
+        out.pairs[0],
+        PairDistance {
+            distance: 0.012,
+            sample_index: PairDistance::NO_SAMPLE
+        }
+    );
+    // 40 levels overflow it: an error, not a silently truncated search.
+    let mut deep = GpuWeigher::new(&ctx.device, &ctx.queue, chain_scene(40)).unwrap();
+    let err = deep.weigh(&input, true, &mut out).unwrap_err();
+    assert!(
+        matches!(err, inhand::Error::Gpu(_)) && err.to_string().contains("overflow"),
+        "{err}"
+    );
+}

@@ -11,7 +11,7 @@
 //! pair and log-weight buffers are exposed. [`Weigh::weigh`] does all of it plus readback.
 //!
 //! Requirements: no features. Limits: 7 storage buffers and 5 uniform buffers per compute
-//! stage (WebGPU defaults: 8 and 12), 5 KiB uniform bindings, the scene's triangles and grid
+//! stage (WebGPU defaults: 8 and 12), 4 KiB uniform bindings, the scene's triangles and grid
 //! within `max_storage_buffer_binding_size`, at most [`MAX_SETS`] sets and [`MAX_LINKS`] links.
 //! Particles are split into dispatches ("chunks") so that each stays within
 //! `max_compute_workgroups_per_dimension` and `max_storage_buffer_binding_size`; the whole
@@ -26,8 +26,10 @@ mod bind;
 mod buffers;
 mod context;
 mod layout;
+mod limits;
 mod pair_distance;
 mod particle_weight;
+mod readback;
 pub mod scenario;
 mod shaders;
 
@@ -38,17 +40,18 @@ pub use layout::{
 };
 pub use shaders::{PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES};
 
-use std::sync::{mpsc, Arc};
+use std::sync::Arc;
 use std::time::Duration;
 
 use buffers::{
     write_dispatch_params, ParticleBuffers, SceneBuffers, DISPATCH_STRIDE, PAIR_BYTES, POSE_BYTES,
     WEIGHT_BYTES,
 };
+use limits::{check_input, chunk_particles};
 use pair_distance::{PairDistanceBindings, PairDistancePass};
 use particle_weight::{ParticleWeightBindings, ParticleWeightPass};
 
-use super::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use super::{SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::pose::GpuPose;
 use crate::{Error, Result};
 
@@ -316,10 +319,17 @@ impl GpuWeigher {
         if n <= current {
             return Ok(());
         }
-        // Grow geometrically so a slowly rising N does not reallocate every step.
-        let capacity = n
-            .max(current.saturating_mul(2))
-            .next_multiple_of(WORKGROUP_SIZE);
+        // Grow geometrically so a slowly rising N does not reallocate every step, but never
+        // past what the device can hold while N itself still fits.
+        let group = WORKGROUP_SIZE as u64;
+        let max_buffer = self.device.limits().max_buffer_size;
+        let per_particle = self.scene.sets.len() as u64 * PAIR_BYTES;
+        let device_max = (max_buffer / per_particle).min(max_buffer / POSE_BYTES) / group * group;
+        let grown = (current as u64 * 2).min(device_max);
+        let capacity =
+            u32::try_from((n as u64).max(grown).next_multiple_of(group)).map_err(|_| {
+                Error::invalid("particles", format!("{n} particles overflow u32 indices"))
+            })?;
         let sets = self.scene.sets.len() as u32;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let result = ParticleBuffers::new(
@@ -388,187 +398,6 @@ impl GpuWeigher {
         );
         (pair_group, weight_group)
     }
-
-    /// Submits, waits (bounded by the timeout) and reads the outputs back.
-    fn run_and_read(&mut self, want_pairs: bool, out: &mut WeighOutput) -> Result<()> {
-        let bufs = self
-            .particle_buffers
-            .as_ref()
-            .expect("upload allocated them");
-        let n = self.uploaded as u64;
-        let pair_bytes = n * self.scene.sets.len() as u64 * PAIR_BYTES;
-        let weight_bytes = n * WEIGHT_BYTES;
-        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("inhand weigh"),
-            });
-        self.record(&mut encoder);
-        encoder.copy_buffer_to_buffer(
-            &bufs.log_weights,
-            0,
-            &bufs.log_weights_staging,
-            0,
-            weight_bytes,
-        );
-        if want_pairs {
-            encoder.copy_buffer_to_buffer(&bufs.pairs, 0, &bufs.pairs_staging, 0, pair_bytes);
-        }
-        let status = &self.scene_buffers.status_staging;
-        encoder.copy_buffer_to_buffer(&self.scene_buffers.status, 0, status, 0, 4);
-        let submission = self.queue.submit([encoder.finish()]);
-        if let Some(err) = pollster::block_on(validation.pop()) {
-            return Err(Error::Gpu(format!(
-                "weighing was rejected by the device: {err}"
-            )));
-        }
-        let mut maps: Vec<(&wgpu::Buffer, u64)> =
-            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
-        if want_pairs {
-            maps.push((&bufs.pairs_staging, pair_bytes));
-        }
-        let (sender, receiver) = mpsc::channel();
-        for (index, (buffer, bytes)) in maps.iter().enumerate() {
-            let sender = sender.clone();
-            buffer
-                .slice(..*bytes)
-                .map_async(wgpu::MapMode::Read, move |r| {
-                    // The receiver outlives the wait below; a send error means it gave up.
-                    let _ = sender.send((index, r));
-                });
-        }
-        drop(sender);
-        let poll = self.device.poll(wgpu::PollType::Wait {
-            submission_index: Some(submission),
-            timeout: Some(self.options.timeout),
-        });
-        let mut mapped = vec![false; maps.len()];
-        let mut failure = poll
-            .err()
-            .map(|e| format!("waiting for the GPU failed: {e}"));
-        while let Ok((index, result)) = receiver.try_recv() {
-            match result {
-                Ok(()) => mapped[index] = true,
-                Err(e) => failure = Some(format!("mapping a readback buffer failed: {e}")),
-            }
-        }
-        if failure.is_none() && mapped.iter().any(|m| !m) {
-            failure = Some("a readback buffer was not mapped after the GPU finished".to_owned());
-        }
-        let read = if failure.is_none() {
-            read_outputs(&maps, want_pairs, out)
-        } else {
-            Ok(0)
-        };
-        for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
-            if *was_mapped {
-                buffer.unmap();
-            }
-        }
-        if let Some(message) = failure {
-            return Err(Error::Gpu(message));
-        }
-        let status_word = read?;
-        if status_word & STATUS_STACK_OVERFLOW != 0 {
-            return Err(Error::Gpu(format!(
-                "BVH traversal overflowed its {MAX_STACK}-entry stack; results are unreliable"
-            )));
-        }
-        if status_word != 0 {
-            return Err(Error::Gpu(format!(
-                "unknown status bits {status_word:#x} from the shaders"
-            )));
-        }
-        Ok(())
-    }
-}
-
-/// Copies the mapped log-weights (and pairs) into `out`; returns the status word.
-fn read_outputs(
-    maps: &[(&wgpu::Buffer, u64)],
-    want_pairs: bool,
-    out: &mut WeighOutput,
-) -> Result<u32> {
-    let view = |i: usize| {
-        maps[i]
-            .0
-            .slice(..maps[i].1)
-            .get_mapped_range()
-            .map_err(|e| Error::Gpu(format!("reading a mapped buffer failed: {e}")))
-    };
-    let weights = view(0)?;
-    out.log_weights.clear();
-    out.log_weights
-        .extend_from_slice(bytemuck::cast_slice::<u8, f32>(&weights));
-    drop(weights);
-    let status = view(1)?;
-    let word = bytemuck::cast_slice::<u8, u32>(&status)[0];
-    drop(status);
-    out.pairs.clear();
-    if want_pairs {
-        let pairs = view(2)?;
-        out.pairs
-            .extend_from_slice(bytemuck::cast_slice::<u8, PairDistance>(&pairs));
-    }
-    Ok(word)
-}
-
-/// Particles per dispatch: the most that keep pass 1 within the workgroup-count limit and
-/// every chunk's ranges within one storage binding, a multiple of [`WORKGROUP_SIZE`].
-fn chunk_particles(limits: &wgpu::Limits, set_count: u32, cap: Option<u32>) -> Result<u32> {
-    let sets = set_count as u64;
-    let by_workgroups =
-        limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64 / sets;
-    let binding = limits.max_storage_buffer_binding_size;
-    let by_pairs = binding / (sets * PAIR_BYTES);
-    let by_poses = binding / POSE_BYTES;
-    let mut chunk = by_workgroups
-        .min(by_pairs)
-        .min(by_poses)
-        .min(u32::MAX as u64 / sets);
-    if let Some(cap) = cap {
-        chunk = chunk.min(cap as u64);
-    }
-    let chunk = (chunk / WORKGROUP_SIZE as u64 * WORKGROUP_SIZE as u64) as u32;
-    let chunk = if cap.is_some() {
-        chunk.max(WORKGROUP_SIZE)
-    } else {
-        chunk
-    };
-    if chunk == 0 {
-        return Err(Error::Gpu(format!(
-            "{set_count} sets do not fit one workgroup of {WORKGROUP_SIZE} particles within \
-             max_compute_workgroups_per_dimension {} and max_storage_buffer_binding_size {}",
-            limits.max_compute_workgroups_per_dimension, limits.max_storage_buffer_binding_size
-        )));
-    }
-    // Chunk offsets (multiples of 64 particles) must meet the storage offset alignment.
-    let align = limits.min_storage_buffer_offset_alignment as u64;
-    if (chunk as u64 * WEIGHT_BYTES) % align != 0
-        || DISPATCH_STRIDE % limits.min_uniform_buffer_offset_alignment as u64 != 0
-    {
-        return Err(Error::Gpu(format!(
-            "unsupported offset alignments (storage {align}, uniform {})",
-            limits.min_uniform_buffer_offset_alignment
-        )));
-    }
-    Ok(chunk)
-}
-
-/// The scene's own input check, plus the link-table capacity of the shaders.
-fn check_input(scene: &WeighScene, input: &WeighInput<'_>) -> Result<()> {
-    scene.check_input(input)?;
-    if input.link_poses_world.len() > MAX_LINKS {
-        return Err(Error::invalid(
-            "link_poses_world",
-            format!(
-                "{} link poses; the GPU backend takes at most {MAX_LINKS}",
-                input.link_poses_world.len()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 impl Weigh for GpuWeigher {

@@ -18,7 +18,7 @@ use inhand::weigh::{Weigh, WeighInput, WeighOutput, WeighScene};
 use inhand::Pose;
 use rand::Rng;
 
-use super::{random_rotation, rng, ALLEGRO, BUNDLED_BOTTLE, BUNDLED_HAND, MUSTARD};
+use super::{random_rotation, rng, ALLEGRO, BUNDLED_BOTTLE, BUNDLED_CUP, BUNDLED_HAND, MUSTARD};
 
 /// A hand, an object and particles placed so that many pairs touch: each particle puts a
 /// random object surface point within 15 mm of a random link sample.
@@ -90,7 +90,8 @@ fn run(w: &mut dyn Weigh, input: &WeighInput<'_>) -> WeighOutput {
 
 /// Weighs >= 100,000 pairs with both backends and asserts they agree and that the pairs
 /// cover contact, penetration and deep penetration.
-fn crosscheck(hand: &str, object: &str, seed: u64) {
+/// `min_deep`: pairs deeper than `d_max` expected (0 for a thin-walled object).
+fn crosscheck(hand: &str, object: &str, seed: u64, min_deep: usize) {
     let probe = setup(hand, object, 1, seed);
     let n = 100_000usize.div_ceil(probe.scene.sets.len());
     let s = setup(hand, object, n, seed);
@@ -111,19 +112,26 @@ fn crosscheck(hand: &str, object: &str, seed: u64) {
     let deep = count(&|d| d < -d_max);
     println!("  pairs below d_max {near}, penetrating {inside}, deeper than d_max {deep}");
     assert!(
-        near > c.pairs / 20 && inside > c.pairs / 100 && deep > 100,
+        near > c.pairs / 20 && inside > c.pairs / 100 && deep >= min_deep,
         "{near} {inside} {deep}"
     );
 }
 
 #[test]
 fn fast_cpu_matches_parry_mustard_allegro() {
-    crosscheck(ALLEGRO, MUSTARD, 31);
+    crosscheck(ALLEGRO, MUSTARD, 31, 100);
 }
 
 #[test]
 fn fast_cpu_matches_parry_bundled() {
-    crosscheck(BUNDLED_HAND, BUNDLED_BOTTLE, 32);
+    crosscheck(BUNDLED_HAND, BUNDLED_BOTTLE, 32, 100);
+}
+
+#[test]
+fn fast_cpu_matches_parry_bundled_cup() {
+    // A cup: concave, with a cavity and a wall thinner than 2 d_max (no point can be deeper
+    // than d_max, both faces of the wall compete for the nearest triangle).
+    crosscheck(BUNDLED_HAND, BUNDLED_CUP, 34, 0);
 }
 
 #[test]
@@ -257,4 +265,3 @@ pub fn filter_like(s: &Setup, seed: u64) -> Vec<Pose> {
         })
         .collect()
 }
-

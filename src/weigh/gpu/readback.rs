@@ -1,0 +1,136 @@
+//! Submitting a recorded weighing, waiting for it within a timeout and reading the outputs
+//! back: every failure (validation, lost device, failed map, traversal overflow) is an
+//! [`Error::Gpu`], never a panic or a hang.
+
+use std::sync::mpsc;
+
+use super::buffers::{PAIR_BYTES, WEIGHT_BYTES};
+use super::{GpuWeigher, MAX_STACK, STATUS_STACK_OVERFLOW};
+use crate::weigh::{PairDistance, WeighOutput};
+use crate::{Error, Result};
+
+impl GpuWeigher {
+    /// Submits, waits (bounded by the timeout) and reads the outputs back.
+    pub(super) fn run_and_read(&mut self, want_pairs: bool, out: &mut WeighOutput) -> Result<()> {
+        let bufs = self
+            .particle_buffers
+            .as_ref()
+            .expect("upload allocated them");
+        let n = self.uploaded as u64;
+        let pair_bytes = n * self.scene.sets.len() as u64 * PAIR_BYTES;
+        let weight_bytes = n * WEIGHT_BYTES;
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("inhand weigh"),
+            });
+        self.record(&mut encoder);
+        encoder.copy_buffer_to_buffer(
+            &bufs.log_weights,
+            0,
+            &bufs.log_weights_staging,
+            0,
+            weight_bytes,
+        );
+        if want_pairs {
+            encoder.copy_buffer_to_buffer(&bufs.pairs, 0, &bufs.pairs_staging, 0, pair_bytes);
+        }
+        let status = &self.scene_buffers.status_staging;
+        encoder.copy_buffer_to_buffer(&self.scene_buffers.status, 0, status, 0, 4);
+        let submission = self.queue.submit([encoder.finish()]);
+        if let Some(err) = pollster::block_on(validation.pop()) {
+            return Err(Error::Gpu(format!(
+                "weighing was rejected by the device: {err}"
+            )));
+        }
+        let mut maps: Vec<(&wgpu::Buffer, u64)> =
+            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
+        if want_pairs {
+            maps.push((&bufs.pairs_staging, pair_bytes));
+        }
+        let (sender, receiver) = mpsc::channel();
+        for (index, (buffer, bytes)) in maps.iter().enumerate() {
+            let sender = sender.clone();
+            buffer
+                .slice(..*bytes)
+                .map_async(wgpu::MapMode::Read, move |r| {
+                    // The receiver outlives the wait below; a send error means it gave up.
+                    let _ = sender.send((index, r));
+                });
+        }
+        drop(sender);
+        let poll = self.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: Some(self.options.timeout),
+        });
+        let mut mapped = vec![false; maps.len()];
+        let mut failure = poll
+            .err()
+            .map(|e| format!("waiting for the GPU failed: {e}"));
+        while let Ok((index, result)) = receiver.try_recv() {
+            match result {
+                Ok(()) => mapped[index] = true,
+                Err(e) => failure = Some(format!("mapping a readback buffer failed: {e}")),
+            }
+        }
+        if failure.is_none() && mapped.iter().any(|m| !m) {
+            failure = Some("a readback buffer was not mapped after the GPU finished".to_owned());
+        }
+        let read = if failure.is_none() {
+            read_outputs(&maps, want_pairs, out)
+        } else {
+            Ok(0)
+        };
+        for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
+            if *was_mapped {
+                buffer.unmap();
+            }
+        }
+        if let Some(message) = failure {
+            return Err(Error::Gpu(message));
+        }
+        let status_word = read?;
+        if status_word & STATUS_STACK_OVERFLOW != 0 {
+            return Err(Error::Gpu(format!(
+                "BVH traversal overflowed its {MAX_STACK}-entry stack; results are unreliable"
+            )));
+        }
+        if status_word != 0 {
+            return Err(Error::Gpu(format!(
+                "unknown status bits {status_word:#x} from the shaders"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Copies the mapped log-weights (and pairs) into `out`; returns the status word.
+fn read_outputs(
+    maps: &[(&wgpu::Buffer, u64)],
+    want_pairs: bool,
+    out: &mut WeighOutput,
+) -> Result<u32> {
+    let view = |i: usize| {
+        maps[i]
+            .0
+            .slice(..maps[i].1)
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading a mapped buffer failed: {e}")))
+    };
+    let weights = view(0)?;
+    out.log_weights.clear();
+    out.log_weights
+        .extend_from_slice(bytemuck::cast_slice::<u8, f32>(&weights));
+    drop(weights);
+    let status = view(1)?;
+    let word = bytemuck::cast_slice::<u8, u32>(&status)[0];
+    drop(status);
+    out.pairs.clear();
+    if want_pairs {
+        let pairs = view(2)?;
+        out.pairs
+            .extend_from_slice(bytemuck::cast_slice::<u8, PairDistance>(&pairs));
+    }
+    Ok(word)
+}
