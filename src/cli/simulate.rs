@@ -62,8 +62,10 @@ pub struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Weighing backend.
-    #[arg(long, value_enum, default_value = "gpu")]
+    /// Weighing backend. `cpu` by default: a 30 s run is 601 steps, which the fast CPU
+    /// backend does in seconds; on a machine whose only Vulkan device is lavapipe the GPU
+    /// path runs about 2 steps/s (measured, 100 particles).
+    #[arg(long, value_enum, default_value = "cpu")]
     backend: BackendArg,
     /// Print one JSON object instead of the summary.
     #[arg(long)]

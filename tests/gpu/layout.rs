@@ -43,20 +43,36 @@ fn layouts(source: &str) -> Vec<Layout> {
         .collect()
 }
 
-fn check(all: &[Layout], name: &str, size: usize, members: &[(&str, usize)]) {
+/// Ok when the WGSL struct `name` has the Rust size and the same members at the same offsets.
+fn compare(
+    all: &[Layout],
+    name: &str,
+    size: usize,
+    members: &[(&str, usize)],
+) -> Result<(), String> {
     let (_, wgsl_size, wgsl_members) = all
         .iter()
         .find(|(n, _, _)| n == name)
-        .unwrap_or_else(|| panic!("struct {name} not in the WGSL"));
-    assert_eq!(
-        *wgsl_size as usize, size,
-        "{name}: WGSL size vs Rust size_of"
-    );
+        .ok_or_else(|| format!("struct {name} not in the WGSL"))?;
+    if *wgsl_size as usize != size {
+        return Err(format!(
+            "{name}: WGSL size {wgsl_size} vs Rust size_of {size}"
+        ));
+    }
     let expected: Vec<(String, u32)> = members
         .iter()
         .map(|(m, o)| (m.to_string(), *o as u32))
         .collect();
-    assert_eq!(wgsl_members, &expected, "{name}: member names and offsets");
+    if wgsl_members != &expected {
+        return Err(format!(
+            "{name}: WGSL members {wgsl_members:?} vs Rust {expected:?}"
+        ));
+    }
+    Ok(())
+}
+
+fn check(all: &[Layout], name: &str, size: usize, members: &[(&str, usize)]) {
+    compare(all, name, size, members).unwrap_or_else(|e| panic!("{e}"));
 }
 
 macro_rules! members {
@@ -130,14 +146,12 @@ fn a_changed_layout_is_detected() {
     );
     assert_ne!(moved, PARTICLE_WEIGHT_WGSL, "the test's edit did not apply");
     let all = layouts(&moved);
-    let result = std::panic::catch_unwind(|| {
-        check(
-            &all,
-            "PairDistance",
-            size_of::<PairDistance>(),
-            members!(PairDistance: distance, sample_index),
-        );
-    });
+    let result = compare(
+        &all,
+        "PairDistance",
+        size_of::<PairDistance>(),
+        members!(PairDistance: distance, sample_index),
+    );
     assert!(result.is_err(), "a swapped member passed the layout check");
 }
 
