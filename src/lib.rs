@@ -6,6 +6,60 @@
 //! sensor fires, the object touches it) and how its fingers move (the object moves with its
 //! contacts). Particle weighting runs in WGSL compute shaders through wgpu, on a device the
 //! host application owns, and is cross-checked against an independent CPU reference on parry3d.
+//!
+//! # Example: track a held object (CPU backend, bundled assets)
+//!
+//! ```
+//! use std::{collections::BTreeMap, path::Path, sync::Arc};
+//! use glam::{Quat, Vec3};
+//! use inhand::filter::{BackendChoice, InitialGuess, JointReading, Measurement, Spread, Tracker, TrackerConfig};
+//! use inhand::hand::{HandModel, HandOptions};
+//! use inhand::object::ObjectModel;
+//! use inhand::Pose;
+//!
+//! let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+//! let hand = HandModel::load_urdf(&root.join("assets/hands/inhand_hand/inhand_hand.urdf"), &HandOptions::default())?;
+//! let object = ObjectModel::load(&root.join("assets/objects/bottle.obj"), Vec3::ONE)?;
+//! // Vision's guess of the object pose in the world, with its uncertainty.
+//! let guess = Pose::new(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2), Vec3::new(0.05, 0.0, 0.06));
+//! let config = TrackerConfig {
+//!     particles: 64,
+//!     init: InitialGuess::single(guess, Spread::isotropic(0.005, 0.05)),
+//!     ..TrackerConfig::default()
+//! };
+//! let open_hand = hand.clamp_to_limits(&vec![0.0; hand.dof()]);
+//! let mut tracker = Tracker::new(Arc::new(hand), Arc::new(object), config, BackendChoice::Cpu)?;
+//! for step in 0..3 {
+//!     let estimate = tracker.step(&Measurement {
+//!         t: step as f64 * 0.05,
+//!         joints: JointReading::Ordered(open_hand.clone()),
+//!         palm_world: Pose::IDENTITY,
+//!         tactile: BTreeMap::new(),
+//!     })?;
+//!     assert!(estimate.pose.is_finite());
+//! }
+//! # Ok::<(), inhand::Error>(())
+//! ```
+//!
+//! # Embedding in a wgpu application
+//!
+//! The host owns the `Device` and `Queue`; [`weigh::gpu::GpuWeigher`] only borrows them,
+//! needs no optional features and reads its limits from the device. Either hand the device to
+//! the tracker (`BackendChoice::Gpu { device, queue }`), or drive the weigher yourself and
+//! record its passes into your own encoder:
+//!
+//! ```no_run
+//! # fn demo(device: &wgpu::Device, queue: &wgpu::Queue, scene: std::sync::Arc<inhand::weigh::WeighScene>,
+//! #         input: &inhand::weigh::WeighInput<'_>) -> inhand::Result<()> {
+//! use inhand::weigh::gpu::GpuWeigher;
+//! let mut weigher = GpuWeigher::new(device, queue, scene)?;
+//! weigher.upload(input)?;
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! weigher.record(&mut encoder); // pair distances, then per-particle log-weights
+//! // ... your own passes may read weigher.log_weight_buffer() / particle_buffer() here ...
+//! queue.submit([encoder.finish()]);
+//! # Ok(()) }
+//! ```
 
 pub mod assets_gen;
 pub mod distance;
