@@ -24,6 +24,8 @@ enum Command {
     Bench(cli::bench::Args),
     /// Simulate a grasp and track it end to end (the main job).
     Simulate(cli::simulate::Args),
+    /// Measured figures: step time vs particles (Fig. 15), the particle cloud (Fig. 14-like).
+    Figures(cli::figures::Args),
     /// Regenerate the bundled hand and objects in assets/.
     GenerateAssets(cli::generate_assets::Args),
 }
@@ -36,6 +38,7 @@ fn main() -> std::process::ExitCode {
         Command::Crosscheck(args) => cli::crosscheck::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
+        Command::Figures(args) => cli::figures::run(args),
         Command::GenerateAssets(args) => cli::generate_assets::run(args),
     };
     match result {

@@ -37,7 +37,15 @@ pub struct ModelParams {
 }
 
 impl Default for ModelParams {
-    /// `sigma_link = 0.002 m`, `sigma_sensor = 0.002 m`, `d_max = 6 σ_l = 0.012 m`.
+    /// `sigma_link = 0.002 m`, `sigma_sensor = 0.001 m`, `d_max = 6 σ_l = 0.012 m`.
+    ///
+    /// σ_s is half σ_l because the two terms pull against each other at every contact: the
+    /// link term `log Φ(d/σ_l)` rewards backing away from a touching link, the sensor term
+    /// pulls the surface back to the active sensor, and the likelihood of one contact peaks
+    /// at `d ≈ 0.5 σ` when both σ are equal (1 mm off per contact at 2 mm, measured as a
+    /// 1.6 mm bias of the estimate in the simulated power grasp with perfect measurements),
+    /// at `d ≈ 0.34 mm` with σ_s = σ_l / 2 (0.04 mm measured). σ_l stays at 2 mm so that
+    /// joint errors of a few degrees (mm at the fingertips) still leave plausible poses.
     ///
     /// At the cutoff `log Φ(6) ≈ −9.9e−10`: not zero by itself, but below half an f32 ulp of
     /// any log-weight of magnitude ≥ 2⁻⁵ (half ulp there is 1.9e−9), so adding it to such a
@@ -46,7 +54,7 @@ impl Default for ModelParams {
     fn default() -> Self {
         Self {
             sigma_link: 0.002,
-            sigma_sensor: 0.002,
+            sigma_sensor: 0.001,
             d_max: 0.012,
         }
     }

@@ -73,6 +73,20 @@ impl DistanceField {
         radius: f32,
         stats: &mut QueryStats,
     ) -> Option<(f32, u32)> {
+        self.closest_or_stop(p, radius, -1.0, stats)
+    }
+
+    /// [`DistanceField::closest_counted`] that gives up, returning `None`, as soon as it finds
+    /// a triangle with squared distance `<= stop_d2` (never, for a negative `stop_d2`): the
+    /// pair loop only needs to know that a point lies within `sqrt(stop_d2)` of the surface
+    /// to rule it out, and a nearer-first traversal usually finds such a triangle at once.
+    pub fn closest_or_stop(
+        &self,
+        p: Vec3,
+        radius: f32,
+        stop_d2: f32,
+        stats: &mut QueryStats,
+    ) -> Option<(f32, u32)> {
         stats.searches += 1;
         let mut best_d2 = radius * radius;
         let mut best: Option<(u32, Vec3, Feature)> = None;
@@ -131,6 +145,9 @@ impl DistanceField {
                     let (q, feature) = tri.closest_point(p);
                     let d2 = (p - q).length_squared();
                     if d2 < best_d2 {
+                        if d2 <= stop_d2 {
+                            return None;
+                        }
                         best_d2 = d2;
                         best = Some(((first + offset) as u32, q, feature));
                     }

@@ -81,7 +81,9 @@ pub struct TrackerConfig {
     /// one link about 6 σ_l inside the object, or an active sensor 6 σ_s from the surface.
     pub implausible_threshold: f32,
     /// k: the estimate is flagged implausible (and the cloud recovers) after k consecutive
-    /// implausible steps. Default 5.
+    /// implausible steps. Default 4: 0.2 s at 20 Hz. In the simulated grasp failure the best
+    /// log-likelihood falls below the threshold one step after the removal (the fingers must
+    /// first close into the estimated object), so k = 4 flags it 5 steps after the removal.
     pub implausible_steps: u32,
     /// Recovery: after k implausible steps the particles are re-drawn around the estimate with
     /// the initial spread times this factor (>= 1). Default 3.
@@ -109,7 +111,7 @@ impl Default for TrackerConfig {
             hysteresis_margin: 1.0,
             resample: ResamplePolicy::Always,
             implausible_threshold: -20.0,
-            implausible_steps: 5,
+            implausible_steps: 4,
             recovery_inflation: 3.0,
             grasp: GraspSolver::default(),
             reported_links: 5,

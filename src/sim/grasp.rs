@@ -5,8 +5,14 @@
 //! - orientation: the object's longest principal axis along the palm width `w`, its shortest
 //!   along the palm normal `n` (a bottle lies across the palm, a box lies flat);
 //! - power grasp: the object rests on the palm surface (1 mm gap) with its centroid a quarter
-//!   of its own extent behind the finger bases (the mean position of each digit's first
-//!   actuated joint) along the finger direction `f`, centred on the finger bases along `w`;
+//!   of its own extent beyond the finger bases (the mean position of each digit's first
+//!   actuated joint, thumb included) along the finger direction `f`, centred on the finger
+//!   bases along `w`. Beyond, not behind: an opposable thumb based near the wrist then rises
+//!   behind the object and touches its side, opposing the fingers, which wrap it with their
+//!   proximal and distal phalanges. (A quarter behind, as before, put the bundled bottle right
+//!   above the thumb, which could then only touch its end face: a contact that constrains
+//!   nothing observable and that the thumb, its flexion joints at their lower limit, could
+//!   not follow.);
 //! - precision grasp: the object floats in front of the palm, its centroid 35 % of the mean
 //!   finger length beyond the finger bases along `f` and as far above the palm surface, so
 //!   the fingertips pinch it;
@@ -22,7 +28,13 @@
 //! joints beyond the touching link wrap on the same way, until the fingertip touches or the
 //! joints reach their limits: a digit ends with its tip (where the tactile sensors are) and
 //! often more phalanges on the object. Joints whose axis is nearly parallel to the palm
-//! normal (abduction) are not closed.
+//! normal (abduction) are not closed. The axis test is judged with the digit's proximal
+//! closing joints at their targets, and so is the closing sign of a joint that cannot close
+//! at all seen from the open hand (it sits at its limit on the near side): an
+//! opposable thumb lies beside the open palm with its flexion axes along the normal, so seen
+//! from the open hand they look like abduction; once the thumb opposes they flex it onto the
+//! object. (Judged from the open hand only, the bundled thumb touched with its opposition
+//! joint alone, its flexion joints stuck at their lower limit.)
 
 use glam::{Quat, Vec3};
 
@@ -123,7 +135,7 @@ pub fn place_object(
             layout.palm_surface - below + 0.35 * finger_length,
         ),
         _ => (
-            base_f - 0.25 * (f_hi - f_lo),
+            base_f + 0.25 * (f_hi - f_lo),
             layout.palm_surface - below + PALM_GAP,
         ),
     };
@@ -189,26 +201,41 @@ pub fn auto_grasp(
     for digit in &layout.digits {
         // The closing joints of this digit, proximal first, with the limit each closes to.
         let mut closing: Vec<(usize, f32)> = Vec::new();
-        let poses_open = hand.forward_kinematics(&q)?;
+        // The digit with its proximal closing joints already at their targets: a joint that
+        // cannot close at all seen from the open hand (it sits at the limit on the near side,
+        // like a thumb's flexion joints before the thumb opposes) is judged from there.
+        let mut q_closed = q.clone();
         for &j in &digit.joints {
             let joint = &hand.joints[actuated[j]];
-            let axis_palm = poses_open[joint.parent].rotation * joint.origin.rotation * joint.axis;
+            // Judged with the proximal closing joints closed: a thumb's flexion axes lie
+            // along the palm normal while it lies open beside the palm, across it once the
+            // thumb opposes.
+            let poses_closed = hand.forward_kinematics(&q_closed)?;
+            let axis_palm =
+                poses_closed[joint.parent].rotation * joint.origin.rotation * joint.axis;
             if axis_palm.dot(layout.normal).abs() > 0.7 {
                 continue; // abduction: keep open
             }
             let (lower, upper) = limits[j];
-            let tip_distance = |value: f32| -> Result<f32> {
-                let mut qq = q.clone();
-                qq[j] = value;
-                let poses = hand.forward_kinematics(&qq)?;
-                Ok((poses[digit.tip_link].translation - centre).length())
+            let closing_target = |from: &[f32]| -> Result<f32> {
+                let tip_distance = |value: f32| -> Result<f32> {
+                    let mut qq = from.to_vec();
+                    qq[j] = value;
+                    let poses = hand.forward_kinematics(&qq)?;
+                    Ok((poses[digit.tip_link].translation - centre).length())
+                };
+                let step = 1e-3;
+                let q0 = from[j];
+                let up = tip_distance((q0 + step).min(upper))?;
+                let down = tip_distance((q0 - step).max(lower))?;
+                let target = if up <= down { upper } else { lower };
+                Ok(target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI))
             };
-            let step = 1e-3;
-            let q0 = q[j];
-            let up = tip_distance((q0 + step).min(upper))?;
-            let down = tip_distance((q0 - step).max(lower))?;
-            let target = if up <= down { upper } else { lower };
-            let target = target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI);
+            let mut target = closing_target(&q)?;
+            if (target - q[j]).abs() < 1e-6 {
+                target = closing_target(&q_closed)?;
+            }
+            q_closed[j] = target;
             closing_limit[j] = target;
             closing.push((j, target));
         }

@@ -13,7 +13,8 @@ use crate::{Error, Result};
 #[serde(rename_all = "kebab-case")]
 pub enum Scenario {
     /// The paper's simulation (Fig. 10, 11): the object lies against the palm, every digit
-    /// closes on it, then it tilts and slides slowly within the grasp while the fingers follow.
+    /// closes on it, then it tilts slowly within the grasp (and slides or lifts, by flag) while
+    /// the fingers follow.
     PowerGrasp,
     /// The object is held away from the palm, pinched between the fingertips (Fig. 14).
     PrecisionGrasp,
@@ -88,8 +89,8 @@ pub struct MotionSpec {
 impl Default for MotionSpec {
     fn default() -> Self {
         Self {
-            tilt_deg: 4.0,
-            slide_mm: 3.0,
+            tilt_deg: 1.0,
+            slide_mm: 0.0,
             lift_mm: 0.0,
         }
     }

@@ -74,16 +74,30 @@ pub fn true_trajectory(
         &grasp.object_in_palm,
         TOUCH_DISTANCE,
     );
-    let movable: Vec<usize> = grasp
+    // One IK problem per digit: a digit's joints move only its own contacts, so solving the
+    // digits apart is exact, and a digit stuck at a joint limit cannot make the line search
+    // reject the steps of the others.
+    let digit_problems: Vec<(Vec<ContactPoint>, Vec<usize>)> = grasp
         .layout
         .digits
         .iter()
-        .filter(|d| contacts.iter().any(|c| d.links.contains(&c.link)))
-        .flat_map(|d| d.joints.clone())
+        .map(|d| {
+            let own: Vec<ContactPoint> = contacts
+                .iter()
+                .filter(|c| d.links.contains(&c.link))
+                .copied()
+                .collect();
+            (own, d.joints.clone())
+        })
+        .filter(|(own, _)| !own.is_empty())
         .collect();
 
     let script = Script::new(config, &grasp, object.centroid);
-    let ik = IkOptions::default();
+    let ik = IkOptions {
+        iterations: 30,
+        damping: 1e-3,
+        ..IkOptions::default()
+    };
     let link_sets: Vec<usize> = scene
         .sets
         .iter()
@@ -102,15 +116,18 @@ pub fn true_trajectory(
         let mut ik_residual = 0.0;
         match state.fingers {
             FingerMode::FollowContacts => {
-                ik_residual = follow_contacts(
-                    hand,
-                    &state.palm_world,
-                    &state.object_world,
-                    &contacts,
-                    &movable,
-                    &mut q,
-                    &ik,
-                )?;
+                for (own, movable) in &digit_problems {
+                    let residual = follow_contacts(
+                        hand,
+                        &state.palm_world,
+                        &state.object_world,
+                        own,
+                        movable,
+                        &mut q,
+                        &ik,
+                    )?;
+                    ik_residual = f32::max(ik_residual, residual);
+                }
                 q_held.clone_from(&q);
             }
             FingerMode::Blend(s) => {

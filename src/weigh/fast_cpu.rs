@@ -4,7 +4,12 @@
 //! `shaders/pair_distance.wgsl`); particles are split into fixed chunks over rayon's pool and
 //! each particle is computed on its own, in fixed set order, so the result does not depend on
 //! the thread count or scheduling.
+//!
+//! A set with the same link and the same points as an earlier set (a "skin" sensor made of
+//! its link's samples) has, by construction, the same pair distance: it is copied, not
+//! recomputed (a pure speed-up; the GPU computes both and agrees).
 
+use std::cell::RefCell;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -22,12 +27,23 @@ const PARTICLES_PER_TASK: usize = 16;
 #[derive(Clone, Debug)]
 pub struct FastCpuWeigher {
     scene: Arc<WeighScene>,
+    /// For each set, an earlier set with the same link and points (its pair is copied).
+    same_as: Vec<Option<usize>>,
+}
+
+/// For each set of `scene`, the first earlier set with the same link and identical points.
+fn duplicate_sets(scene: &WeighScene) -> Vec<Option<usize>> {
+    let sets = &scene.sets;
+    (0..sets.len())
+        .map(|j| (0..j).find(|&i| sets[i].link == sets[j].link && sets[i].points == sets[j].points))
+        .collect()
 }
 
 impl FastCpuWeigher {
     /// A backend over `scene`; allocates nothing until the first weighing.
     pub fn new(scene: Arc<WeighScene>) -> FastCpuWeigher {
-        FastCpuWeigher { scene }
+        let same_as = duplicate_sets(&scene);
+        FastCpuWeigher { scene, same_as }
     }
 
     /// The scene it weighs against.
@@ -65,41 +81,64 @@ impl FastCpuWeigher {
 /// [`WeighScene::log_weight`] sums them.
 fn weigh_particle(
     scene: &WeighScene,
+    same_as: &[Option<usize>],
     particle: &Pose,
     input: &WeighInput<'_>,
-    mut pairs: Option<&mut [PairDistance]>,
+    pairs: Option<&mut [PairDistance]>,
+) -> f32 {
+    match pairs {
+        Some(pairs) => weigh_into(scene, same_as, particle, input, pairs),
+        None => SCRATCH.with(|cell| {
+            let mut scratch = cell.borrow_mut();
+            scratch.resize(scene.sets.len(), PairDistance::default());
+            weigh_into(scene, same_as, particle, input, &mut scratch)
+        }),
+    }
+}
+
+/// [`weigh_particle`] writing every set's pair into `pairs`.
+fn weigh_into(
+    scene: &WeighScene,
+    same_as: &[Option<usize>],
+    particle: &Pose,
+    input: &WeighInput<'_>,
+    pairs: &mut [PairDistance],
 ) -> f32 {
     let params = &scene.params;
     let object_from_world = particle.inverse();
+    let inactive = PairDistance {
+        distance: params.d_max,
+        sample_index: PairDistance::NO_SAMPLE,
+    };
+    // Link sets first, then one set per sensor flag.
+    let links = scene.sets.len() - input.active_sensors.len();
+    let active = |j: usize| j < links || input.active_sensors[j - links];
     let mut sum = 0.0f32;
-    let mut sensor = 0;
     for (j, set) in scene.sets.iter().enumerate() {
-        let active = match set.kind {
-            SetKind::Link => true,
-            SetKind::Sensor => {
-                sensor += 1;
-                input.active_sensors[sensor - 1]
-            }
-        };
-        let pair = if active {
-            let t = object_from_world * input.link_poses_world[set.link];
-            let pair = pair_distance(&scene.field, &t, set, params.d_max);
-            sum += match set.kind {
-                SetKind::Link => link_term(pair.distance, params),
-                SetKind::Sensor => sensor_term(pair.distance, params),
-            };
-            pair
-        } else {
-            PairDistance {
-                distance: params.d_max,
-                sample_index: PairDistance::NO_SAMPLE,
-            }
-        };
-        if let Some(pairs) = pairs.as_deref_mut() {
-            pairs[j] = pair;
+        if !active(j) {
+            pairs[j] = inactive;
+            continue;
         }
+        let pair = match same_as[j] {
+            // The twin is earlier: computed for this particle if it was active.
+            Some(i) if active(i) => pairs[i],
+            _ => {
+                let t = object_from_world * input.link_poses_world[set.link];
+                pair_distance(&scene.field, &t, set, params.d_max)
+            }
+        };
+        sum += match set.kind {
+            SetKind::Link => link_term(pair.distance, params),
+            SetKind::Sensor => sensor_term(pair.distance, params),
+        };
+        pairs[j] = pair;
     }
     sum
+}
+
+thread_local! {
+    /// Per-thread pairs of one particle when the caller does not want them back.
+    static SCRATCH: RefCell<Vec<PairDistance>> = const { RefCell::new(Vec::new()) };
 }
 
 impl Weigh for FastCpuWeigher {
@@ -114,6 +153,7 @@ impl Weigh for FastCpuWeigher {
         out: &mut WeighOutput,
     ) -> Result<()> {
         let scene = &*self.scene;
+        let same_as = &self.same_as[..];
         scene.check_input(input)?;
         let n = input.particles.len();
         let sets = scene.sets.len();
@@ -130,7 +170,7 @@ impl Weigh for FastCpuWeigher {
                         .zip(particles)
                         .zip(pairs.chunks_mut(sets))
                     {
-                        *w = weigh_particle(scene, p, input, Some(particle_pairs));
+                        *w = weigh_particle(scene, same_as, p, input, Some(particle_pairs));
                     }
                 });
         } else {
@@ -140,7 +180,7 @@ impl Weigh for FastCpuWeigher {
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
                 .for_each(|(weights, particles)| {
                     for (w, p) in weights.iter_mut().zip(particles) {
-                        *w = weigh_particle(scene, p, input, None);
+                        *w = weigh_particle(scene, same_as, p, input, None);
                     }
                 });
         }

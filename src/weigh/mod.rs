@@ -19,7 +19,7 @@ pub mod gpu;
 pub mod parry_ref;
 mod scene;
 
-pub use scene::{SampleSet, SetKind, WeighScene};
+pub use scene::{SampleCluster, SampleSet, SetKind, WeighScene};
 
 use crate::pose::Pose;
 use crate::Result;

@@ -10,7 +10,9 @@
 mod analytic;
 mod crosscheck;
 mod pairs;
+mod sampling;
 mod scene;
+mod speed;
 mod structure;
 
 use std::sync::Arc;

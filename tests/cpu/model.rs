@@ -107,7 +107,7 @@ fn default_params_and_cutoff() {
     let p = ModelParams::default();
     assert_eq!(
         (p.sigma_link, p.sigma_sensor, p.d_max),
-        (0.002, 0.002, 0.012)
+        (0.002, 0.001, 0.012)
     );
     p.validate().unwrap();
     // The link term at the cutoff: about −9.9e−10 (libm), absorbed by any sum of

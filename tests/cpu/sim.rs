@@ -179,12 +179,17 @@ fn followed_and_frozen(setup: &SimSetup) -> (f32, f32) {
 #[test]
 fn ik_keeps_contacts_fixed_on_the_moving_object() {
     // Precision grasp of the box (one fingertip contact per digit, inside the joint ranges):
-    // the default tilt and slide are followed exactly.
+    // a 4° tilt and 3 mm slide (larger than the default motion) are followed exactly.
     let setup = SimSetup::new(
         Arc::new(bundled_hand()),
         Arc::new(bundled_object("box.obj")),
         SimConfig {
             scenario: Scenario::PrecisionGrasp,
+            motion: inhand::sim::MotionSpec {
+                tilt_deg: 4.0,
+                slide_mm: 3.0,
+                lift_mm: 0.0,
+            },
             ..short_config(30.0)
         },
     )

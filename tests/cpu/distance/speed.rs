@@ -1,0 +1,227 @@
+//! The fast pair loop (`pair_distance`: grid-bound cap, samples searched lowest bound first)
+//! against the shader's literal loop (`pair_distance_reference`): the same distances on real
+//! and bundled models, less work; and an ignored timing of both in one run (the machine is
+//! shared, so only ratios measured together mean anything).
+
+use std::time::Instant;
+
+use inhand::distance::{pair_distance_counted, pair_distance_reference, QueryStats};
+use std::path::Path;
+
+use inhand::hand::{HandModel, HandOptions};
+use inhand::weigh::gpu::scenario::random_scenario;
+use inhand::weigh::{PairDistance, SetKind, WeighScene};
+use inhand::Pose;
+use rayon::prelude::*;
+
+use super::crosscheck::{filter_like, setup, Setup};
+use super::{ALLEGRO, BUNDLED_BOTTLE, BUNDLED_HAND, MUSTARD};
+
+type PairFn = fn(
+    &inhand::distance::DistanceField,
+    &Pose,
+    &inhand::weigh::SampleSet,
+    f32,
+    &mut QueryStats,
+) -> PairDistance;
+
+/// Every (particle, set) pair through `f` (active sensors only), particle-major, with the
+/// summed work counters; parallel over particles, each particle on its own.
+fn all_pairs(s: &Setup, particles: &[Pose], f: PairFn) -> (Vec<PairDistance>, QueryStats) {
+    pairs_with(&s.scene, &s.link_poses, &s.active, particles, f)
+}
+
+/// [`all_pairs`] for any link poses and sensor flags.
+fn pairs_with(
+    scene: &WeighScene,
+    link_poses: &[Pose],
+    active: &[bool],
+    particles: &[Pose],
+    f: PairFn,
+) -> (Vec<PairDistance>, QueryStats) {
+    let per_particle: Vec<(Vec<PairDistance>, QueryStats)> = particles
+        .par_iter()
+        .map(|particle| {
+            let mut stats = QueryStats::default();
+            let object_from_world = particle.inverse();
+            let mut sensor = 0;
+            let pairs = scene
+                .sets
+                .iter()
+                .map(|set| {
+                    if set.kind == SetKind::Sensor {
+                        sensor += 1;
+                        if !active[sensor - 1] {
+                            return PairDistance {
+                                distance: scene.params.d_max,
+                                sample_index: PairDistance::NO_SAMPLE,
+                            };
+                        }
+                    }
+                    let t = object_from_world * link_poses[set.link];
+                    f(&scene.field, &t, set, scene.params.d_max, &mut stats)
+                })
+                .collect();
+            (pairs, stats)
+        })
+        .collect();
+    let mut stats = QueryStats::default();
+    let mut pairs = Vec::new();
+    for (p, st) in per_particle {
+        pairs.extend(p);
+        stats.add(&st);
+    }
+    (pairs, stats)
+}
+
+#[test]
+fn fast_pair_loop_gives_the_reference_distances_with_fewer_searches() {
+    for (hand, object) in [(ALLEGRO, MUSTARD), (BUNDLED_HAND, BUNDLED_BOTTLE)] {
+        let s = setup(hand, object, 300, 12);
+        let cloud = filter_like(&s, 3);
+        for particles in [&s.particles, &cloud[..300].to_vec()] {
+            let (fast, fast_work) = all_pairs(&s, particles, pair_distance_counted);
+            let (reference, ref_work) = all_pairs(&s, particles, pair_distance_reference);
+            let sets = s.scene.sets.len();
+            let mut touching = 0;
+            for (i, (f, r)) in fast.iter().zip(&reference).enumerate() {
+                assert_eq!(
+                    f.distance,
+                    r.distance,
+                    "{object} x {hand}: particle {} set {}",
+                    i / sets,
+                    i % sets
+                );
+                assert_eq!(
+                    f.sample_index == PairDistance::NO_SAMPLE,
+                    r.sample_index == PairDistance::NO_SAMPLE
+                );
+                if f.sample_index != PairDistance::NO_SAMPLE {
+                    touching += 1;
+                    // The fast index names a sample at that very distance.
+                    let set = &s.scene.sets[i % sets];
+                    let t = particles[i / sets].inverse() * s.link_poses[set.link];
+                    let p = t.transform_point(set.points[f.sample_index as usize]);
+                    let sd = s.scene.field.signed_distance(p);
+                    assert!((sd - f.distance).abs() <= 1e-6, "{sd} vs {}", f.distance);
+                }
+            }
+            assert!(touching > 100, "{object}: only {touching} touching pairs");
+            assert!(
+                fast_work.searches * 2 < ref_work.searches,
+                "{object} x {hand}: fast {} searches, reference {}",
+                fast_work.searches,
+                ref_work.searches
+            );
+        }
+    }
+}
+
+/// A timing case: name, particles, link poses, sensor flags.
+type Case<'a> = (&'a str, &'a [Pose], &'a [Pose], &'a [bool]);
+
+/// Both loops timed in one run, interleaved, best of 7, 1,000 particles. Run alone:
+/// `cargo test --release --test cpu -- --ignored --test-threads=1 timing_pair_loops --nocapture`.
+#[test]
+#[ignore = "timing: run alone with --ignored --test-threads=1"]
+fn timing_pair_loops() {
+    for (hand, object) in [(ALLEGRO, MUSTARD), (BUNDLED_HAND, BUNDLED_BOTTLE)] {
+        let s = setup(hand, object, 1000, 41);
+        let cloud = filter_like(&s, 7);
+        // The `inhand bench` input: half the particles deeply penetrating.
+        let hand_model = HandModel::load_urdf(Path::new(hand), &HandOptions::default()).unwrap();
+        let bench = random_scenario(&hand_model, &s.object, &s.scene, 1000, 1).unwrap();
+        let cases: [Case; 3] = [
+            ("spread", &s.particles, &s.link_poses, &s.active),
+            ("filter-like", &cloud, &s.link_poses, &s.active),
+            (
+                "bench",
+                &bench.particles,
+                &bench.link_poses_world,
+                &bench.active_sensors,
+            ),
+        ];
+        for (what, particles, links, active) in cases {
+            let (mut t_fast, mut t_ref) = (f64::INFINITY, f64::INFINITY);
+            let (mut w_fast, mut w_ref) = (QueryStats::default(), QueryStats::default());
+            for _ in 0..7 {
+                let t = Instant::now();
+                w_fast = pairs_with(&s.scene, links, active, particles, pair_distance_counted).1;
+                t_fast = t_fast.min(t.elapsed().as_secs_f64() * 1e3);
+                let t = Instant::now();
+                w_ref = pairs_with(&s.scene, links, active, particles, pair_distance_reference).1;
+                t_ref = t_ref.min(t.elapsed().as_secs_f64() * 1e3);
+            }
+            let per = |w: &QueryStats| {
+                format!(
+                    "{} searches, {:.1} inner nodes and {:.1} triangle tests per search",
+                    w.searches,
+                    w.inner_nodes as f64 / w.searches as f64,
+                    w.triangle_tests as f64 / w.searches as f64
+                )
+            };
+            println!(
+                "{object} x {hand}, {what}: fast {t_fast:.1} ms, reference loop {t_ref:.1} ms \
+                 (ratio {:.2}); fast: {}; reference: {}",
+                t_ref / t_fast,
+                per(&w_fast),
+                per(&w_ref)
+            );
+        }
+    }
+}
+
+/// A "skin" sensor made of its link's samples is copied from the link's pair by the fast
+/// backend: the result still matches parry (which computes every set) and equals the link's.
+#[test]
+fn skin_sensors_copied_from_their_link_match_parry() {
+    use inhand::sim::run::SimSetup;
+    use inhand::sim::TactileMode;
+    use inhand::weigh::compare::{compare_pairs, Tolerance};
+    use inhand::weigh::fast_cpu::FastCpuWeigher;
+    use inhand::weigh::parry_ref::ParryWeigher;
+    use inhand::weigh::{Weigh, WeighInput, WeighOutput};
+    use std::sync::Arc;
+
+    let s = setup(BUNDLED_HAND, BUNDLED_BOTTLE, 150, 21);
+    let hand = HandModel::load_urdf(Path::new(BUNDLED_HAND), &HandOptions::default()).unwrap();
+    let hand = SimSetup::with_tactile(hand, TactileMode::Skin).unwrap();
+    let scene = Arc::new(WeighScene::new(&hand, &s.object, s.scene.params).unwrap());
+    let sensors = scene.sensor_count();
+    assert!(sensors > 5, "{sensors} skin sensors");
+    let active: Vec<bool> = (0..sensors).map(|k| k % 3 != 1).collect();
+    let input = WeighInput {
+        particles: &s.particles,
+        link_poses_world: &s.link_poses,
+        active_sensors: &active,
+    };
+    let (mut fast_out, mut parry_out) = (WeighOutput::default(), WeighOutput::default());
+    FastCpuWeigher::new(scene.clone())
+        .weigh(&input, true, &mut fast_out)
+        .unwrap();
+    ParryWeigher::new(scene.clone(), &s.object)
+        .unwrap()
+        .weigh(&input, true, &mut parry_out)
+        .unwrap();
+    let c = compare_pairs(&fast_out, &parry_out, &Tolerance::default());
+    assert!(c.passed(), "{}", c.summary());
+    let sets = scene.sets.len();
+    let links = sets - sensors;
+    let mut copied = 0;
+    for i in 0..s.particles.len() {
+        for (k, &on) in active.iter().enumerate() {
+            let sensor = &scene.sets[links + k];
+            let twin = scene.sets[..links]
+                .iter()
+                .position(|l| l.link == sensor.link && l.points == sensor.points);
+            if let (true, Some(l)) = (on, twin) {
+                assert_eq!(
+                    fast_out.pairs[i * sets + links + k],
+                    fast_out.pairs[i * sets + l]
+                );
+                copied += 1;
+            }
+        }
+    }
+    assert!(copied > 100, "{copied}");
+}
