@@ -216,12 +216,24 @@ fn read_buffer(buffer: &wgpu::Buffer, bytes: u64) -> Vec<u8> {
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
     ctx.queue.submit([encoder.finish()]);
+    let (sender, receiver) = std::sync::mpsc::channel();
     staging
         .slice(..)
-        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+        .map_async(wgpu::MapMode::Read, move |r| sender.send(r).unwrap());
     ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .expect("poll");
+    // Tests run in parallel on one device: another thread's poll may deliver our callback
+    // just after our wait returned, so wait for the callback itself (polling meanwhile).
+    loop {
+        match receiver.recv_timeout(std::time::Duration::from_millis(1)) {
+            Ok(result) => break result.expect("map"),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                let _ = ctx.device.poll(wgpu::PollType::Poll);
+            }
+            Err(e) => panic!("map callback dropped: {e}"),
+        }
+    }
     let data = staging
         .slice(..)
         .get_mapped_range()

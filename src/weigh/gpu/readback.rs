@@ -3,6 +3,7 @@
 //! [`Error::Gpu`], never a panic or a hang.
 
 use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use super::buffers::{PAIR_BYTES, WEIGHT_BYTES};
 use super::{GpuWeigher, MAX_STACK, STATUS_STACK_OVERFLOW};
@@ -68,14 +69,28 @@ impl GpuWeigher {
         let mut failure = poll
             .err()
             .map(|e| format!("waiting for the GPU failed: {e}"));
-        while let Ok((index, result)) = receiver.try_recv() {
-            match result {
-                Ok(()) => mapped[index] = true,
-                Err(e) => failure = Some(format!("mapping a readback buffer failed: {e}")),
+        // The device may be shared with other threads (a host application, parallel tests):
+        // their `poll` can be the one delivering our map callbacks, possibly just after our
+        // own wait returned. So wait for every callback, polling again while we wait, until
+        // the timeout; only then is a missing map an error.
+        let deadline = Instant::now() + self.options.timeout;
+        while failure.is_none() && mapped.iter().any(|m| !m) {
+            match receiver.recv_timeout(Duration::from_millis(1)) {
+                Ok((index, Ok(()))) => mapped[index] = true,
+                Ok((_, Err(e))) => failure = Some(format!("mapping a readback buffer failed: {e}")),
+                Err(mpsc::RecvTimeoutError::Timeout) if Instant::now() < deadline => {
+                    let _ = self.device.poll(wgpu::PollType::Poll);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    failure = Some(format!(
+                        "a readback buffer was not mapped within {:?} after the GPU finished",
+                        self.options.timeout
+                    ))
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    failure = Some("a readback mapping was dropped unanswered".to_owned())
+                }
             }
-        }
-        if failure.is_none() && mapped.iter().any(|m| !m) {
-            failure = Some("a readback buffer was not mapped after the GPU finished".to_owned());
         }
         let read = if failure.is_none() {
             read_outputs(&maps, want_pairs, out)
