@@ -43,19 +43,8 @@ pub fn rng(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed)
 }
 
-/// A uniformly random rotation (Shoemake).
-pub fn random_rotation(rng: &mut StdRng) -> Quat {
-    let (u1, u2, u3): (f32, f32, f32) = (rng.random(), rng.random(), rng.random());
-    let tau = std::f32::consts::TAU;
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    Quat::from_xyzw(
-        a * (tau * u2).sin(),
-        a * (tau * u2).cos(),
-        b * (tau * u3).sin(),
-        b * (tau * u3).cos(),
-    )
-    .normalize()
-}
+/// A uniformly random rotation (the library's, shared with the GPU scenarios).
+pub use inhand::weigh::gpu::scenario::random_rotation;
 
 /// A uniform point in the box `[lo, hi]`.
 pub fn random_in_box(rng: &mut StdRng, lo: Vec3, hi: Vec3) -> Vec3 {

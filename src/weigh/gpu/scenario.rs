@@ -39,8 +39,8 @@ impl Scenario {
     }
 }
 
-/// A uniformly distributed rotation (Shoemake's method).
-fn random_rotation(rng: &mut StdRng) -> Quat {
+/// A uniformly distributed rotation (Shoemake's method); the tests draw theirs with it too.
+pub fn random_rotation(rng: &mut StdRng) -> Quat {
     let (u1, u2, u3): (f32, f32, f32) = (rng.random(), rng.random(), rng.random());
     let tau = std::f32::consts::TAU;
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
