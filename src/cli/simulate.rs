@@ -5,6 +5,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use inhand::filter::TrackerConfig;
 use inhand::sim::report::{write_trajectory, SimReport};
 use inhand::sim::run::{run_all, SimBackend, SimSetup};
 use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};
@@ -106,11 +107,19 @@ pub struct Args {
     /// grasp-failure: when the object is taken out, as a fraction of the run.
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     removal_at: f32,
+    /// Tracker parameters as JSON (any subset of `inhand::filter::TrackerConfig`'s fields;
+    /// the rest keep their defaults). Particles, seed and initial cloud come from the flags.
+    #[arg(long)]
+    tracker_config: Option<PathBuf>,
 }
 
 impl Args {
-    fn config(&self) -> SimConfig {
-        SimConfig {
+    fn config(&self) -> inhand::Result<SimConfig> {
+        let tracker = match &self.tracker_config {
+            Some(path) => read_tracker_config(path)?,
+            None => TrackerConfig::default(),
+        };
+        Ok(SimConfig {
             scenario: self.scenario,
             particles: self.particles,
             seconds: self.seconds,
@@ -136,9 +145,24 @@ impl Args {
             },
             tactile: self.tactile,
             removal_fraction: self.removal_at,
+            tracker,
             ..SimConfig::default()
-        }
+        })
     }
+}
+
+/// Reads a tracker configuration file; errors name the file, line and column.
+fn read_tracker_config(path: &std::path::Path) -> inhand::Result<TrackerConfig> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        Error::invalid(
+            "--tracker-config",
+            format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
+        )
+    })
 }
 
 /// The bundled object of a scenario.
@@ -160,7 +184,7 @@ fn bundled(path: &str) -> PathBuf {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
-    let config = args.config();
+    let config = args.config()?;
     config.validate()?;
     let hand = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
     let object = args
@@ -203,7 +227,14 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     })?;
     let report = SimReport::new(&setup, backend_name, &results);
     if let Some(path) = &args.trajectory {
-        write_trajectory(path, &setup, &results[0])?;
+        write_trajectory(
+            path,
+            &setup,
+            &results[std::env::var("TRAJ_RUN")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0)],
+        )?;
     }
     if let Some(path) = &args.plot {
         inhand::plot::plot_trajectories(path, &setup, &results)?;

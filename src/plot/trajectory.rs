@@ -1,6 +1,7 @@
 //! Fig. 11 / Fig. 13 of the paper: the object pose per axis over time, true (black, dashed)
-//! and estimated (run 0, solid), with the spread of the estimates over all runs shaded
-//! (mean ± one standard deviation per step).
+//! and estimated (run 0, solid). Up to [`OVERLAY_MAX_RUNS`] runs every run is drawn as a thin
+//! line over the others (Fig. 13's overlay of 20 repeats); beyond, the spread of the estimates
+//! is shaded (mean ± one standard deviation per step, Fig. 11's 50 biased runs).
 //!
 //! Coordinates: the object pose relative to its TRUE pose at t = 0, in that initial object
 //! frame — translation of the centroid in mm, rotation vector in degrees — so the six panels
@@ -15,6 +16,9 @@ use super::font::{ensure_font, FONT_FAMILY};
 use crate::pose::Pose;
 use crate::sim::run::{RunResult, SimSetup};
 use crate::{Error, Result};
+
+/// Up to this many runs, each run is drawn as its own line; more are summarised as a band.
+pub const OVERLAY_MAX_RUNS: usize = 20;
 
 /// One panel: time, the true values and each run's estimated values.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,9 +136,11 @@ fn draw_panel<'a>(area: &Area<'a>, s: &AxisSeries) -> std::result::Result<(), Dr
     let mut lo = f32::INFINITY;
     let mut hi = f32::NEG_INFINITY;
     for k in 0..steps {
+        let overlaid = s.runs.len() <= OVERLAY_MAX_RUNS;
+        let drawn_runs = s.runs.iter().take(if overlaid { s.runs.len() } else { 1 });
         for v in [s.truth[k], mean[k] - std[k], mean[k] + std[k]]
             .into_iter()
-            .chain(s.runs.first().map(|r| r[k]))
+            .chain(drawn_runs.map(|r| r[k]))
         {
             lo = lo.min(v);
             hi = hi.max(v);
@@ -154,7 +160,14 @@ fn draw_panel<'a>(area: &Area<'a>, s: &AxisSeries) -> std::result::Result<(), Dr
         .label_style((FONT_FAMILY, 12))
         .draw()?;
     let colour = RGBColor(31, 119, 180);
-    if s.runs.len() > 1 {
+    if s.runs.len() > 1 && s.runs.len() <= OVERLAY_MAX_RUNS {
+        for run in &s.runs[1..] {
+            chart.draw_series(LineSeries::new(
+                s.t.iter().copied().zip(run.iter().copied()),
+                colour.mix(0.45).stroke_width(1),
+            ))?;
+        }
+    } else if s.runs.len() > 1 {
         let mut band: Vec<(f32, f32)> = (0..steps).map(|k| (s.t[k], mean[k] + std[k])).collect();
         band.extend((0..steps).rev().map(|k| (s.t[k], mean[k] - std[k])));
         chart.draw_series(std::iter::once(Polygon::new(

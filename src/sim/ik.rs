@@ -1,15 +1,27 @@
 //! Finger inverse kinematics for the simulation (paper IV.A): the contact points stay fixed on
 //! the object while it moves, and the finger joints follow.
 //!
-//! Damped least squares on a numerical Jacobian: each iteration perturbs every movable
-//! actuated joint by [`IkOptions::fd_step`], stacks the world displacements of all contact
-//! points into `J` (3m × k), and takes `Δq = (JᵀJ + λ²I)⁻¹ Jᵀ e`, clamped to the joint limits.
-//! The initial guess is the previous step's solution, so a few iterations suffice (the
-//! paper's footnote 1). A digit with several contacts (one per phalanx) is overdetermined:
-//! the least-squares residual is reported, never hidden.
+//! Damped least squares on a numerical Jacobian ([`damped_least_squares`]): each iteration
+//! perturbs every movable actuated joint by [`IkOptions::fd_step`], stacks the residuals'
+//! changes into `J`, and takes `Δq = (JᵀJ + λ²I)⁻¹ Jᵀ e`, clamped to the joint limits (an
+//! active set frees the other joints from one stuck on a limit) with a backtracking line
+//! search. The initial guess is the previous step's solution, so a few iterations suffice (the
+//! paper's footnote 1).
+//!
+//! Two problems use it:
+//! - [`follow_contacts`]: every contact point meets its object point (3 rows per contact). A
+//!   digit touching with one fingertip follows exactly; a digit that wraps the object with
+//!   several phalanges is overdetermined (three conditions per phalanx, one joint or two).
+//! - [`follow_object`], what the simulation uses: every phalanx that touched the object at
+//!   the grasp keeps touching it (its true signed distance stays at its grasp value, 1 row),
+//!   no other phalanx of the digit enters it (1 row, active when it would), and, with weight
+//!   [`SLIP_WEIGHT`], the contact points stay where they were on the object (3 rows). A wrap
+//!   can follow a tilt or a slide this way: its contacts slide a little on the surface (the
+//!   slip is reported) instead of leaving it, as a real compliant finger's would.
 
 use glam::Vec3;
 
+use super::truth::TruthProbe;
 use crate::hand::HandModel;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SetKind, WeighScene};
@@ -97,42 +109,28 @@ pub fn contact_residual(
         .fold(0.0, f32::max)
 }
 
-/// Moves the actuated joints `movable` of `q` so that every contact's link point meets its
-/// object point with the object at `object_world` and the palm at `palm_world`. Returns the
-/// largest remaining residual (metres).
-pub fn follow_contacts(
+/// Weight of the contact-point rows against the touch rows in [`follow_object`]: keeping a
+/// phalanx on the surface comes first, keeping its contact point where it was second.
+pub const SLIP_WEIGHT: f64 = 0.2;
+
+/// Damped least squares on `movable` joints of `q`, minimising `|residual(q)|²`.
+/// `residual` maps a full joint vector to a residual vector of fixed length (metres).
+/// Returns the final residual vector.
+pub fn damped_least_squares(
     hand: &HandModel,
-    palm_world: &Pose,
-    object_world: &Pose,
-    contacts: &[ContactPoint],
     movable: &[usize],
     q: &mut [f32],
     options: &IkOptions,
-) -> Result<f32> {
+    residual: &mut dyn FnMut(&[f32]) -> Result<Vec<f64>>,
+) -> Result<Vec<f64>> {
     let limits = hand.joint_limits();
-    let targets: Vec<Vec3> = contacts
-        .iter()
-        .map(|c| object_world.transform_point(c.point_object))
-        .collect();
-    let points = |poses: &[Pose]| -> Vec<Vec3> {
-        contacts
-            .iter()
-            .map(|c| poses[c.link].transform_point(c.point_link))
-            .collect()
-    };
-    let rows = 3 * contacts.len();
+    let mut base = residual(q)?;
+    let rows = base.len();
     let k = movable.len();
     if rows == 0 || k == 0 {
-        let poses = hand.link_poses_world(palm_world, q)?;
-        return Ok(contact_residual(contacts, &poses, object_world));
+        return Ok(base);
     }
-    let cost = |pts: &[Vec3]| -> f64 {
-        pts.iter()
-            .zip(&targets)
-            .map(|(p, t)| (*p - *t).length_squared() as f64)
-            .sum()
-    };
-    let mut base = points(&hand.link_poses_world(palm_world, q)?);
+    let cost = |r: &[f64]| -> f64 { r.iter().map(|v| v * v).sum() };
     for _ in 0..options.iterations {
         let mut jacobian = nalgebra::DMatrix::<f64>::zeros(rows, k);
         for (col, &j) in movable.iter().enumerate() {
@@ -144,22 +142,13 @@ pub fn follow_contacts(
                 -options.fd_step
             };
             q[j] = saved + h;
-            let moved = points(&hand.link_poses_world(palm_world, q)?);
+            let moved = residual(q)?;
             q[j] = saved;
             for (i, (m, b)) in moved.iter().zip(&base).enumerate() {
-                let d = (*m - *b) / h;
-                jacobian[(3 * i, col)] = d.x as f64;
-                jacobian[(3 * i + 1, col)] = d.y as f64;
-                jacobian[(3 * i + 2, col)] = d.z as f64;
+                jacobian[(i, col)] = (m - b) / h as f64;
             }
         }
-        let mut error = nalgebra::DVector::<f64>::zeros(rows);
-        for (i, (t, b)) in targets.iter().zip(&base).enumerate() {
-            let e = *t - *b;
-            error[3 * i] = e.x as f64;
-            error[3 * i + 1] = e.y as f64;
-            error[3 * i + 2] = e.z as f64;
-        }
+        let error = nalgebra::DVector::<f64>::from_iterator(rows, base.iter().map(|v| -v));
         // Active set: a joint on a limit whose step points out of range is frozen (its column
         // zeroed) and the step solved again, so the other joints take up its share.
         let mut frozen = vec![false; k];
@@ -201,7 +190,7 @@ pub fn follow_contacts(
                 let dq = (step[col] as f32 * scale).clamp(-options.max_step, options.max_step);
                 q[j] = (saved[col] + dq).clamp(limits[j].0, limits[j].1);
             }
-            let moved = points(&hand.link_poses_world(palm_world, q)?);
+            let moved = residual(q)?;
             if cost(&moved) < before {
                 base = moved;
                 accepted = true;
@@ -215,7 +204,117 @@ pub fn follow_contacts(
             }
             break;
         }
+        // Converged: another iteration could not move a contact by a micrometre.
+        if before - cost(&base) < 1e-14 {
+            break;
+        }
     }
+    Ok(base)
+}
+
+/// The world position of every contact's link point.
+fn link_points(contacts: &[ContactPoint], poses: &[Pose]) -> Vec<Vec3> {
+    contacts
+        .iter()
+        .map(|c| poses[c.link].transform_point(c.point_link))
+        .collect()
+}
+
+/// Moves the actuated joints `movable` of `q` so that every contact's link point meets its
+/// object point with the object at `object_world` and the palm at `palm_world`. Returns the
+/// largest remaining residual (metres).
+pub fn follow_contacts(
+    hand: &HandModel,
+    palm_world: &Pose,
+    object_world: &Pose,
+    contacts: &[ContactPoint],
+    movable: &[usize],
+    q: &mut [f32],
+    options: &IkOptions,
+) -> Result<f32> {
+    let targets: Vec<Vec3> = contacts
+        .iter()
+        .map(|c| object_world.transform_point(c.point_object))
+        .collect();
+    let mut residual = |q: &[f32]| -> Result<Vec<f64>> {
+        let poses = hand.link_poses_world(palm_world, q)?;
+        Ok(link_points(contacts, &poses)
+            .iter()
+            .zip(&targets)
+            .flat_map(|(p, t)| (*p - *t).to_array().map(f64::from))
+            .collect())
+    };
+    damped_least_squares(hand, movable, q, options, &mut residual)?;
     let poses = hand.link_poses_world(palm_world, q)?;
     Ok(contact_residual(contacts, &poses, object_world))
+}
+
+/// What one digit keeps while the object moves (see [`follow_object`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DigitGrip {
+    /// The digit's actuated joints (indices into the actuated-joint vector).
+    pub joints: Vec<usize>,
+    /// Its contact points at the grasp.
+    pub contacts: Vec<ContactPoint>,
+    /// Link sets (scene indices) touching the object at the grasp, with their distance then.
+    pub touching: Vec<(usize, f32)>,
+    /// The digit's other link sets: they must not enter the object.
+    pub clear: Vec<usize>,
+}
+
+/// How well a digit followed the object at one step (metres).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FollowError {
+    /// Largest distance of a contact point from where it was on the object (slip).
+    pub slip: f32,
+    /// Largest |distance − grasp distance| of a phalanx that touched at the grasp.
+    pub touch: f32,
+}
+
+/// Moves the digit's joints of `q` so that it keeps its grip on the object at `object_world`
+/// (the palm at `palm_world`): its touching phalanges stay on the surface, its other links
+/// stay out, its contact points slip as little as they can (see the module documentation).
+#[allow(clippy::too_many_arguments)]
+pub fn follow_object(
+    hand: &HandModel,
+    probe: &mut TruthProbe,
+    palm_world: &Pose,
+    object_world: &Pose,
+    grip: &DigitGrip,
+    q: &mut [f32],
+    options: &IkOptions,
+) -> Result<FollowError> {
+    let targets: Vec<Vec3> = grip
+        .contacts
+        .iter()
+        .map(|c| object_world.transform_point(c.point_object))
+        .collect();
+    let mut residual = |q: &[f32]| -> Result<Vec<f64>> {
+        let poses = hand.link_poses_world(palm_world, q)?;
+        let pairs = probe.link_pairs(object_world, &poses)?;
+        let mut r = Vec::with_capacity(grip.touching.len() + grip.clear.len() + 3 * targets.len());
+        r.extend(
+            grip.touching
+                .iter()
+                .map(|&(set, d0)| f64::from(pairs[set].distance - d0)),
+        );
+        r.extend(
+            grip.clear
+                .iter()
+                .map(|&set| f64::from(pairs[set].distance.min(0.0))),
+        );
+        for (p, t) in link_points(&grip.contacts, &poses).iter().zip(&targets) {
+            r.extend((*p - *t).to_array().map(|v| SLIP_WEIGHT * f64::from(v)));
+        }
+        Ok(r)
+    };
+    let r = damped_least_squares(hand, &grip.joints, q, options, &mut residual)?;
+    let touch = r[..grip.touching.len()]
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs())) as f32;
+    let poses = hand.link_poses_world(palm_world, q)?;
+    Ok(FollowError {
+        slip: contact_residual(&grip.contacts, &poses, object_world),
+        touch,
+    })
 }

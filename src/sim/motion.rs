@@ -5,12 +5,13 @@
 //! centroid, over a run of length `T`:
 //! tilt about the palm normal `θ(t) = tilt · sin(2πt/T)`, slide along the finger direction
 //! `s(t) = slide · (1 − cos(2πt/T))/2`, lift away from the palm `h(t) = lift · sin(πt/T)`:
-//! smooth, slow and zero at t = 0. Default: a ±1° tilt over 30 s, no slide, no lift — what the
-//! bundled hand's power grasp of the bottle follows with every contact fixed on the object
-//! (IK residual 0.42 mm, no link deeper than 0.03 mm in the object). Its digits wrap the
-//! bottle with two phalanges each, so they are overdetermined: a 2° tilt leaves 0.83 mm of
-//! residual, a 1 mm slide 1.0 mm, a 2 mm lift 2 mm (measured); larger motions are flags away
-//! (`--tilt-deg`, `--slide-mm`, `--lift-mm`) and the summary prints the residual they cost.
+//! smooth, slow and zero at t = 0. Default: a ±1° tilt over 30 s, no slide, no lift. The
+//! bundled hand's power grasp follows it with every wrapped phalanx on the bottle's surface
+//! (touch error 0.02 mm, no link inside the bottle) and its contact points within 0.39 mm of
+//! where they were (see [`super::ik::follow_object`]). Larger motions are flags away
+//! (`--tilt-deg`, `--slide-mm`, `--lift-mm`); the fingers then keep touching but the contacts
+//! slip along the object where the wraps cannot translate with it (a 10 mm slide: up to 9 mm),
+//! and the summary prints the slip, the touch error and the penetration they cost.
 //!
 //! Pick-place phases (fractions of `T`): approach 0-15 % (the palm comes 8 cm along its
 //! normal towards the resting object, fingers open), close 15-30 % (fingers go from open to

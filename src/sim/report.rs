@@ -60,6 +60,14 @@ pub struct RunFigures {
     pub baseline_static_add_s_mm: f32,
     /// "Attached to the palm" mean ADD-S, mm.
     pub baseline_palm_add_s_mm: f32,
+    /// "No filter" RMS of the observable position error, mm.
+    pub baseline_static_rms_position_mm: f32,
+    /// "No filter" RMS of the observable rotation error, degrees.
+    pub baseline_static_rms_rotation_deg: f32,
+    /// "Attached to the palm" RMS of the observable position error, mm.
+    pub baseline_palm_rms_position_mm: f32,
+    /// "Attached to the palm" RMS of the observable rotation error, degrees.
+    pub baseline_palm_rms_rotation_deg: f32,
     /// Steps flagged implausible.
     pub anomaly_steps: usize,
     /// First flag, s.
@@ -87,6 +95,10 @@ impl From<&RunResult> for RunFigures {
             convergence_s: r.tracker.convergence_s,
             baseline_static_add_s_mm: r.baseline_static.add_s_mm,
             baseline_palm_add_s_mm: r.baseline_palm.add_s_mm,
+            baseline_static_rms_position_mm: r.baseline_static.rms_position_mm,
+            baseline_static_rms_rotation_deg: r.baseline_static.rms_rotation_deg,
+            baseline_palm_rms_position_mm: r.baseline_palm.rms_position_mm,
+            baseline_palm_rms_rotation_deg: r.baseline_palm.rms_rotation_deg,
             anomaly_steps: r.anomalies.anomaly_steps,
             first_anomaly_s: r.anomalies.first_anomaly_s,
             false_alarm_steps: r.anomalies.false_alarm_steps,
@@ -134,6 +146,9 @@ pub struct SimReport {
     pub contacts: usize,
     /// Largest IK residual over the truth, mm.
     pub max_ik_residual_mm: f32,
+    /// Largest |distance − grasp distance| of a wrapped phalanx over the run, mm (how far the
+    /// IK let a touching phalanx leave or enter the surface).
+    pub max_touch_error_mm: f32,
     /// Deepest true link penetration over the held steps, mm (0 if none).
     pub max_true_penetration_mm: f32,
     /// Symmetry axis of the object (object frame), if any: its translation and rotation are
@@ -165,6 +180,14 @@ pub struct SimReport {
     pub baseline_static_add_s_mm: f32,
     /// "Attached to the palm" baseline mean ADD-S, mm.
     pub baseline_palm_add_s_mm: f32,
+    /// "No filter" RMS of the observable position error, mm.
+    pub baseline_static_rms_position_mm: f32,
+    /// "No filter" RMS of the observable rotation error, degrees.
+    pub baseline_static_rms_rotation_deg: f32,
+    /// "Attached to the palm" RMS of the observable position error, mm.
+    pub baseline_palm_rms_position_mm: f32,
+    /// "Attached to the palm" RMS of the observable rotation error, degrees.
+    pub baseline_palm_rms_rotation_deg: f32,
     /// Flagged steps over all runs.
     pub anomaly_steps: usize,
     /// Earliest first flag over the runs, s.
@@ -220,6 +243,12 @@ impl SimReport {
                 .map(|s| s.ik_residual)
                 .fold(0.0, f32::max)
                 * 1e3,
+            max_touch_error_mm: truth
+                .steps
+                .iter()
+                .map(|s| s.touch_error)
+                .fold(0.0, f32::max)
+                * 1e3,
             max_true_penetration_mm: truth
                 .steps
                 .iter()
@@ -241,6 +270,10 @@ impl SimReport {
             converged_runs: converged.len(),
             baseline_static_add_s_mm: s(&|f| f.baseline_static_add_s_mm).mean,
             baseline_palm_add_s_mm: s(&|f| f.baseline_palm_add_s_mm).mean,
+            baseline_static_rms_position_mm: s(&|f| f.baseline_static_rms_position_mm).mean,
+            baseline_static_rms_rotation_deg: s(&|f| f.baseline_static_rms_rotation_deg).mean,
+            baseline_palm_rms_position_mm: s(&|f| f.baseline_palm_rms_position_mm).mean,
+            baseline_palm_rms_rotation_deg: s(&|f| f.baseline_palm_rms_rotation_deg).mean,
             anomaly_steps: figures.iter().map(|f| f.anomaly_steps).sum(),
             first_anomaly_s: figures
                 .iter()
@@ -271,8 +304,8 @@ impl SimReport {
             self.seed
         );
         s += &format!(
-            "  grasp: {} digits touching, {} contact points; truth: IK residual <= {:.2} mm, link penetration <= {:.2} mm\n",
-            self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_true_penetration_mm
+            "  grasp: {} digits touching, {} contact points; truth: contact slip <= {:.2} mm, touch error <= {:.2} mm, link penetration <= {:.2} mm\n",
+            self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_touch_error_mm, self.max_true_penetration_mm
         );
         let axis = self
             .symmetry_axis
@@ -290,8 +323,13 @@ impl SimReport {
             self.final_add_s_mm, self.converged_runs, opt(self.convergence_s, "s")
         );
         s += &format!(
-            "  baselines: no filter ADD-S {:.2} mm, attached to the palm ADD-S {:.2} mm\n",
-            self.baseline_static_add_s_mm, self.baseline_palm_add_s_mm
+            "  baselines: no filter RMS {:.2} mm, {:.2}°, ADD-S {:.2} mm; attached to the palm RMS {:.2} mm, {:.2}°, ADD-S {:.2} mm\n",
+            self.baseline_static_rms_position_mm,
+            self.baseline_static_rms_rotation_deg,
+            self.baseline_static_add_s_mm,
+            self.baseline_palm_rms_position_mm,
+            self.baseline_palm_rms_rotation_deg,
+            self.baseline_palm_add_s_mm
         );
         s += &format!(
             "  anomalies: {} flagged steps ({} while held), first at {}, detection latency {}\n",

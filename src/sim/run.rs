@@ -17,7 +17,7 @@ use super::metrics::{anomalies, summarize, AnomalySummary, ErrorModel, ErrorSumm
 use super::scenario::{SimConfig, TactileMode};
 use super::track::{initial_guess, to_measurement, tracker_config};
 use super::truth_run::{true_trajectory, TrueTrajectory};
-use crate::filter::{BackendChoice, Tracker, TrackerConfig};
+use crate::filter::{BackendChoice, Tracker};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
 use crate::object::ObjectModel;
 use crate::pose::Pose;
@@ -77,7 +77,7 @@ impl SimSetup {
     pub fn new(hand: Arc<HandModel>, object: Arc<ObjectModel>, config: SimConfig) -> Result<Self> {
         config.validate()?;
         let hand = Arc::new(Self::with_tactile((*hand).clone(), config.tactile)?);
-        let model = TrackerConfig::default().model;
+        let model = config.tracker.model;
         let scene = Arc::new(WeighScene::new(&hand, &object, model)?);
         let truth = true_trajectory(&hand, &object, &scene, &config)?;
         Ok(SimSetup {

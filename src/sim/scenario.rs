@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::filter::TrackerConfig;
 use crate::{Error, Result};
 
 /// Which experiment to simulate.
@@ -131,6 +132,9 @@ pub struct SimConfig {
     pub removal_fraction: f32,
     /// ADD-S below this (metres) counts as converged.
     pub convergence_threshold_m: f32,
+    /// The tracker's parameters; every run takes them with its own particles, seed and
+    /// initial cloud (see [`crate::sim::track::tracker_config`]).
+    pub tracker: TrackerConfig,
 }
 
 impl Default for SimConfig {
@@ -152,6 +156,7 @@ impl Default for SimConfig {
             tactile: TactileMode::Skin,
             removal_fraction: 0.5,
             convergence_threshold_m: 0.003,
+            tracker: TrackerConfig::default(),
         }
     }
 }
@@ -251,6 +256,7 @@ impl SimConfig {
                 format!("must be > 0, got {}", self.convergence_threshold_m),
             ));
         }
+        self.tracker.validate()?;
         Ok(())
     }
 }

@@ -48,7 +48,7 @@ pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64
 /// The tracker configuration of a run: the config's particles, a seed of its own, a cloud
 /// around the guess with per-axis σ = 0.6 × the initial error (the norm of a 3-D Gaussian
 /// with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
-/// everything else at the tracker's defaults.
+/// everything else from `config.tracker`.
 pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
     let sigma_m = (0.6e-3 * config.init_error_mm).max(MIN_INIT_SIGMA_M);
     let sigma_rad = (0.6 * config.init_error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
@@ -56,7 +56,7 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
         particles: config.particles,
         seed,
         init: InitialGuess::single(guess, Spread::isotropic(sigma_m, sigma_rad)),
-        ..TrackerConfig::default()
+        ..config.tracker.clone()
     }
 }
 

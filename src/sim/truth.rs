@@ -18,6 +18,7 @@ pub struct TruthProbe {
     weigher: FastCpuWeigher,
     out: WeighOutput,
     all_sensors: Vec<bool>,
+    no_sensors: Vec<bool>,
 }
 
 impl TruthProbe {
@@ -33,6 +34,7 @@ impl TruthProbe {
             scene,
             out: WeighOutput::default(),
             all_sensors: vec![true; sensors],
+            no_sensors: vec![false; sensors],
         }
     }
 
@@ -54,6 +56,23 @@ impl TruthProbe {
             link_poses_world,
             // Every sensor set "active": backends may skip the distances of inactive ones.
             active_sensors: &self.all_sensors,
+        };
+        self.weigher.weigh(&input, true, &mut self.out)?;
+        Ok(&self.out.pairs)
+    }
+
+    /// Like [`TruthProbe::pairs`], but only the link sets' distances are meaningful (every
+    /// sensor set inactive, so backends may skip them: the IK needs the links only).
+    pub fn link_pairs(
+        &mut self,
+        object_world: &Pose,
+        link_poses_world: &[Pose],
+    ) -> Result<&[PairDistance]> {
+        let particles = [*object_world];
+        let input = WeighInput {
+            particles: &particles,
+            link_poses_world,
+            active_sensors: &self.no_sensors,
         };
         self.weigher.weigh(&input, true, &mut self.out)?;
         Ok(&self.out.pairs)

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use super::grasp::{auto_grasp, Grasp, TOUCH_DISTANCE};
-use super::ik::{contacts_from_pairs, follow_contacts, ContactPoint, IkOptions};
+use super::ik::{contacts_from_pairs, follow_object, ContactPoint, DigitGrip, IkOptions};
 use super::measure::tactile_readings;
 use super::motion::{FingerMode, Script};
 use super::scenario::SimConfig;
@@ -39,8 +39,12 @@ pub struct TrueStep {
     pub evaluate: bool,
     /// Smallest true link pair distance (negative: a link penetrates the true object), metres.
     pub min_link_distance: f32,
-    /// Largest IK contact residual at this step, metres (0 when the fingers do not follow).
+    /// Largest slip of a contact point from where it was on the object at this step, metres
+    /// (0 when the fingers do not follow).
     pub ik_residual: f32,
+    /// Largest |distance − grasp distance| of a phalanx that touched the object at the grasp
+    /// (how far the IK let a wrapped phalanx leave or enter the surface), metres.
+    pub touch_error: f32,
 }
 
 /// The truth of a whole run.
@@ -74,27 +78,44 @@ pub fn true_trajectory(
         &grasp.object_in_palm,
         TOUCH_DISTANCE,
     );
-    // One IK problem per digit: a digit's joints move only its own contacts, so solving the
+    // One IK problem per digit: a digit's joints move only its own links, so solving the
     // digits apart is exact, and a digit stuck at a joint limit cannot make the line search
     // reject the steps of the others.
-    let digit_problems: Vec<(Vec<ContactPoint>, Vec<usize>)> = grasp
+    let grips: Vec<DigitGrip> = grasp
         .layout
         .digits
         .iter()
         .map(|d| {
-            let own: Vec<ContactPoint> = contacts
-                .iter()
-                .filter(|c| d.links.contains(&c.link))
-                .copied()
-                .collect();
-            (own, d.joints.clone())
+            let own_sets = |touching: bool| -> Vec<(usize, f32)> {
+                scene
+                    .sets
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, set)| {
+                        set.kind == SetKind::Link
+                            && d.links.contains(&set.link)
+                            && (pairs[*i].distance < TOUCH_DISTANCE) == touching
+                    })
+                    .map(|(i, _)| (i, pairs[i].distance.max(0.0)))
+                    .collect()
+            };
+            DigitGrip {
+                joints: d.joints.clone(),
+                contacts: contacts
+                    .iter()
+                    .filter(|c| d.links.contains(&c.link))
+                    .copied()
+                    .collect(),
+                touching: own_sets(true),
+                clear: own_sets(false).into_iter().map(|(i, _)| i).collect(),
+            }
         })
-        .filter(|(own, _)| !own.is_empty())
+        .filter(|g| !g.contacts.is_empty())
         .collect();
 
     let script = Script::new(config, &grasp, object.centroid);
     let ik = IkOptions {
-        iterations: 30,
+        iterations: 10,
         damping: 1e-3,
         ..IkOptions::default()
     };
@@ -114,19 +135,21 @@ pub fn true_trajectory(
         let t = k as f32 * config.dt();
         let state = script.state(t);
         let mut ik_residual = 0.0;
+        let mut touch_error = 0.0;
         match state.fingers {
             FingerMode::FollowContacts => {
-                for (own, movable) in &digit_problems {
-                    let residual = follow_contacts(
+                for grip in &grips {
+                    let followed = follow_object(
                         hand,
+                        &mut probe,
                         &state.palm_world,
                         &state.object_world,
-                        own,
-                        movable,
+                        grip,
                         &mut q,
                         &ik,
                     )?;
-                    ik_residual = f32::max(ik_residual, residual);
+                    ik_residual = f32::max(ik_residual, followed.slip);
+                    touch_error = f32::max(touch_error, followed.touch);
                 }
                 q_held.clone_from(&q);
             }
@@ -165,6 +188,7 @@ pub fn true_trajectory(
             evaluate: removal_step.is_none(),
             min_link_distance,
             ik_residual,
+            touch_error,
         });
     }
     Ok(TrueTrajectory {

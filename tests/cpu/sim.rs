@@ -211,35 +211,96 @@ fn ik_keeps_contacts_fixed_on_the_moving_object() {
 }
 
 #[test]
-fn ik_power_grasp_residual_is_bounded_and_reported() {
-    // Power grasp of the bottle: the bundled thumb rests on joint limits and cannot follow
-    // its contact exactly; the residual stays bounded (measured 6.4 mm) and is reported.
+fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
+    // Power grasp of the bottle under a 3° tilt and a 5 mm slide (larger than the default
+    // motion; touch error measured 0.16 mm, penetration 0.13 mm): every phalanx that touched the
+    // bottle at the grasp stays on its surface (checked here from the truth's own joints,
+    // independently of the IK's bookkeeping), none enters it, and the reported touch error is
+    // the one recomputed here. With the joints frozen at the grasp the same motion would
+    // leave the wraps millimetres off the surface: the IK is what keeps them there.
     let setup = SimSetup::new(
         Arc::new(bundled_hand()),
         Arc::new(bundled_object("bottle.obj")),
-        short_config(30.0),
+        SimConfig {
+            motion: inhand::sim::MotionSpec {
+                tilt_deg: 3.0,
+                slide_mm: 5.0,
+                lift_mm: 0.0,
+            },
+            ..short_config(30.0)
+        },
     )
     .unwrap();
-    let (followed, frozen) = followed_and_frozen(&setup);
-    assert!(followed < 0.008, "{followed}");
-    assert!(followed < frozen, "{followed} vs {frozen}");
-    let reported = setup
-        .truth
+    let truth = &setup.truth;
+    let scene = setup.scene.clone();
+    let mut probe = TruthProbe::new(scene.clone());
+    let grasp_poses = setup
+        .hand
+        .link_poses_world(&Pose::IDENTITY, &truth.grasp.q)
+        .unwrap();
+    let at_grasp = probe
+        .pairs(&truth.grasp.object_in_palm, &grasp_poses)
+        .unwrap()
+        .to_vec();
+    let digit_links: Vec<usize> = truth
+        .grasp
+        .layout
+        .digits
+        .iter()
+        .flat_map(|d| d.links.clone())
+        .collect();
+    let touching: Vec<(usize, f32)> = scene
+        .sets
+        .iter()
+        .enumerate()
+        .filter(|(i, set)| {
+            set.kind == inhand::weigh::SetKind::Link
+                && digit_links.contains(&set.link)
+                && at_grasp[*i].distance < inhand::sim::grasp::TOUCH_DISTANCE
+        })
+        .map(|(i, _)| (i, at_grasp[i].distance.max(0.0)))
+        .collect();
+    assert!(touching.len() >= 4, "{touching:?}");
+    let worst_touch = |frozen: bool, probe: &mut TruthProbe| -> f32 {
+        let mut worst = 0.0f32;
+        for step in &truth.steps {
+            let q = if frozen { &truth.grasp.q } else { &step.q };
+            let poses = setup.hand.link_poses_world(&step.palm_world, q).unwrap();
+            let pairs = probe.pairs(&step.object_world, &poses).unwrap();
+            for &(set, d0) in &touching {
+                worst = worst.max((pairs[set].distance - d0).abs());
+            }
+        }
+        worst
+    };
+    let followed = worst_touch(false, &mut probe);
+    let frozen = worst_touch(true, &mut probe);
+    assert!(
+        followed < 1.5e-3,
+        "a wrapped phalanx left the surface by {followed} m"
+    );
+    assert!(
+        frozen > 3e-3,
+        "the motion must move the bottle off frozen fingers: {frozen}"
+    );
+    let reported = truth
         .steps
         .iter()
-        .map(|s| s.ik_residual)
+        .map(|s| s.touch_error)
         .fold(0.0, f32::max);
     assert!(
         (reported - followed).abs() < 1e-5,
         "{reported} vs {followed}"
     );
-    let deepest = setup
-        .truth
+    let deepest = truth
         .steps
         .iter()
         .map(|s| s.min_link_distance)
         .fold(0.0, f32::min);
-    assert!(deepest > -0.0015, "{deepest}");
+    assert!(
+        deepest > -5e-4,
+        "a link entered the true bottle by {deepest} m"
+    );
 }
 
 fn cylinder_object() -> ObjectModel {
@@ -380,6 +441,55 @@ fn bad_flags_are_refused_naming_the_flag() {
     .validate()
     .unwrap_err();
     assert!(matches!(err, Error::InvalidInput { ref field, .. } if field == "--rate"));
+}
+
+#[test]
+fn tracker_config_file_is_read_and_bad_files_are_named() {
+    let dir = std::env::temp_dir().join(format!("inhand-tc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A typo'd value: the error names the file, its line and the flag.
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{\n  \"hysteresis_margin\": \"three\"\n}\n").unwrap();
+    let out = simulate(&["--seconds", "1", "--tracker-config", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--tracker-config"), "{stderr}");
+    assert!(stderr.contains("bad.json:2:"), "{stderr}");
+    // An out-of-range parameter is refused by the tracker's own validation.
+    let negative = dir.join("negative.json");
+    std::fs::write(&negative, r#"{"hysteresis_margin": -1.0}"#).unwrap();
+    let out = simulate(&[
+        "--seconds",
+        "1",
+        "--tracker-config",
+        negative.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hysteresis_margin"));
+    // A valid file reaches the tracker: a plausibility threshold no log-likelihood can reach
+    // flags steps (after every k of them the cloud is re-spread), where the defaults flag none.
+    let strict = dir.join("strict.json");
+    std::fs::write(&strict, r#"{"implausible_threshold": 1000.0}"#).unwrap();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let out = simulate(
+            &[
+                &["--seconds", "2", "--particles", "30", "--json"][..],
+                extra,
+            ]
+            .concat(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let plain = run(&[]);
+    let flagged = run(&["--tracker-config", strict.to_str().unwrap()]);
+    assert_eq!(plain["anomaly_steps"], 0, "{plain}");
+    assert!(flagged["anomaly_steps"].as_u64().unwrap() >= 5, "{flagged}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
