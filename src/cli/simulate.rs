@@ -227,14 +227,7 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     })?;
     let report = SimReport::new(&setup, backend_name, &results);
     if let Some(path) = &args.trajectory {
-        write_trajectory(
-            path,
-            &setup,
-            &results[std::env::var("TRAJ_RUN")
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(0)],
-        )?;
+        write_trajectory(path, &setup, &results[0])?;
     }
     if let Some(path) = &args.plot {
         inhand::plot::plot_trajectories(path, &setup, &results)?;
