@@ -50,15 +50,7 @@ impl TruthProbe {
         object_world: &Pose,
         link_poses_world: &[Pose],
     ) -> Result<&[PairDistance]> {
-        let particles = [*object_world];
-        let input = WeighInput {
-            particles: &particles,
-            link_poses_world,
-            // Every sensor set "active": backends may skip the distances of inactive ones.
-            active_sensors: &self.all_sensors,
-        };
-        self.weigher.weigh(&input, true, &mut self.out)?;
-        Ok(&self.out.pairs)
+        self.weigh_one(object_world, link_poses_world, true)
     }
 
     /// Like [`TruthProbe::pairs`], but only the link sets' distances are meaningful (every
@@ -68,11 +60,27 @@ impl TruthProbe {
         object_world: &Pose,
         link_poses_world: &[Pose],
     ) -> Result<&[PairDistance]> {
+        self.weigh_one(object_world, link_poses_world, false)
+    }
+
+    /// Weighs the one pose; `sensors` makes every sensor set active (else every one inactive).
+    fn weigh_one(
+        &mut self,
+        object_world: &Pose,
+        link_poses_world: &[Pose],
+        sensors: bool,
+    ) -> Result<&[PairDistance]> {
         let particles = [*object_world];
         let input = WeighInput {
             particles: &particles,
             link_poses_world,
-            active_sensors: &self.no_sensors,
+            // Every sensor set "active" for the truth's tactile readings: backends may skip the
+            // distances of inactive ones, which the IK does not need.
+            active_sensors: if sensors {
+                &self.all_sensors
+            } else {
+                &self.no_sensors
+            },
         };
         self.weigher.weigh(&input, true, &mut self.out)?;
         Ok(&self.out.pairs)
