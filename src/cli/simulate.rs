@@ -111,6 +111,10 @@ pub struct Args {
     /// the rest keep their defaults). Particles, seed and initial cloud come from the flags.
     #[arg(long)]
     tracker_config: Option<PathBuf>,
+    /// Do not estimate joint offsets in runs with a joint bias (by default the tracker is
+    /// told the bias σ as the hand's calibration accuracy and estimates the offsets).
+    #[arg(long)]
+    no_self_calibration: bool,
 }
 
 impl Args {
@@ -146,6 +150,7 @@ impl Args {
             tactile: self.tactile,
             removal_fraction: self.removal_at,
             tracker,
+            self_calibrate: !self.no_self_calibration,
             ..SimConfig::default()
         })
     }

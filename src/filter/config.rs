@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::grasp::GraspSolver;
+use super::offsets::JointOffsetConfig;
 use super::particles::{InitialGuess, Spread, SpreadSampler};
 use super::resample::ResamplePolicy;
 use crate::model::ModelParams;
@@ -92,6 +93,10 @@ pub struct TrackerConfig {
     pub grasp: GraspSolver,
     /// How many penetrating links an [`super::Estimate`] lists at most. Default 5.
     pub reported_links: usize,
+    /// Joint-offset self-calibration ([`super::offsets`]): `Some` estimates a constant
+    /// offset per actuated joint and weighs the corrected joints. Default `None` (the joints
+    /// are taken as measured, as in the paper).
+    pub joint_offsets: Option<JointOffsetConfig>,
 }
 
 impl Default for TrackerConfig {
@@ -115,6 +120,7 @@ impl Default for TrackerConfig {
             recovery_inflation: 3.0,
             grasp: GraspSolver::default(),
             reported_links: 5,
+            joint_offsets: None,
         }
     }
 }
@@ -199,6 +205,9 @@ impl TrackerConfig {
             ));
         }
         SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;
+        if let Some(offsets) = &self.joint_offsets {
+            offsets.validate()?;
+        }
         Ok(())
     }
 }

@@ -8,6 +8,7 @@
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
+//! - [`offsets`]: joint-offset self-calibration (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
 //! - [`tracker`]: the loop.
 //!
@@ -18,6 +19,7 @@ pub mod config;
 pub mod estimate;
 pub mod grasp;
 pub mod measurement;
+pub mod offsets;
 pub mod particles;
 pub mod predict;
 pub mod resample;
@@ -28,6 +30,7 @@ pub use config::{NoiseScaling, ProcessNoise, TrackerConfig};
 pub use estimate::Estimate;
 pub use grasp::{CentredTwist, ContactMotion, GraspSolver};
 pub use measurement::{JointReading, Measurement};
+pub use offsets::{JointOffsetConfig, JointOffsetEstimator};
 pub use particles::{InitialGuess, ParticleCloud, Spread};
 pub use predict::{
     GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,

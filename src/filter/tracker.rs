@@ -4,10 +4,15 @@
 //! 2. Prediction (not on the first step): every particle and the kept estimate move by the
 //!    predictor (default: their own contacts through the grasp matrix); then process noise on
 //!    the particles (the kept estimate is predicted without noise: it is a tracked pose).
-//! 3. Weighing of the N particles plus the kept estimate in slot N, with pairs.
-//! 4. Estimate: the best particle replaces the kept estimate only if it beats it by
+//! 3. Joint offsets (when [`TrackerConfig::joint_offsets`] is set; [`super::offsets`]): if
+//!    every cloud so far (the initial one included) had converged on a plausible estimate,
+//!    a Kalman update of the offsets with the predicted kept estimate taken as the object
+//!    pose; forward kinematics uses the corrected joints, the previous step's too (for the
+//!    prediction), so a change of the offsets does not move the object.
+//! 4. Weighing of the N particles plus the kept estimate in slot N, with pairs.
+//! 5. Estimate: the best particle replaces the kept estimate only if it beats it by
 //!    `hysteresis_margin`; weighted mean, tangent covariance, ESS; plausibility.
-//! 5. Recovery after `implausible_steps` implausible steps (the cloud re-drawn around the
+//! 6. Recovery after `implausible_steps` implausible steps (the cloud re-drawn around the
 //!    estimate with the initial spread × `recovery_inflation`, then re-weighed so it has
 //!    contacts for the next prediction), otherwise systematic resampling (each copy keeps its
 //!    ancestor's pairs). With [`ResamplePolicy::BelowEss`] the log-weights of steps without
@@ -29,6 +34,7 @@ use super::estimate::{
     best_index, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
 };
 use super::measurement::Measurement;
+use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
 use super::particles::{sample_initial, ParticleCloud, SpreadSampler};
 use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
@@ -47,6 +53,8 @@ const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
 #[derive(Clone, Debug)]
 struct Previous {
     t: f64,
+    palm_world: Pose,
+    joints_measured: Vec<f32>,
     link_poses_world: Vec<Pose>,
 }
 
@@ -67,6 +75,10 @@ pub struct Tracker {
     kept_pairs: Vec<PairDistance>,
     previous: Option<Previous>,
     implausible_streak: u32,
+    offsets: Option<JointOffsetEstimator>,
+    /// Whether the next step updates the offsets: every cloud so far, the initial one
+    /// included, converged and plausible.
+    calibrate_next: bool,
     // Scratch, reused every step.
     poses: Vec<Pose>,
     pairs: Vec<PairDistance>,
@@ -156,7 +168,16 @@ impl Tracker {
         )?;
         let sensor_names = scene.sensor_sets().iter().map(|s| s.name.clone()).collect();
         let predictor = Box::new(GraspMatrixPredictor::new(config.grasp));
+        let offsets = config
+            .joint_offsets
+            .map(|c| JointOffsetEstimator::new(c, hand.dof()));
+        let calibrate_next = offsets.as_ref().is_some_and(|o| {
+            config.init.hypotheses.len() == 1
+                && o.cloud_converged(&spread_covariance(&config.init.spread))
+        });
         Ok(Tracker {
+            offsets,
+            calibrate_next,
             kept: config.init.heaviest(),
             hand,
             object,
@@ -215,12 +236,18 @@ impl Tracker {
         self.kept
     }
 
+    /// The estimated joint offsets (documented joint order; subtract them from measured
+    /// joints), or `None` without [`TrackerConfig::joint_offsets`].
+    pub fn joint_offsets(&self) -> Option<Vec<f32>> {
+        self.offsets.as_ref().map(JointOffsetEstimator::offsets)
+    }
+
     /// Runs one filter step on `m` (module docs). Errors (state unchanged): a non-finite or
     /// decreasing time, a non-finite or non-unit palm pose, joint errors from forward
     /// kinematics (count, NaN, limits, unknown names), unknown tactile sensor names, a
     /// failed weighing.
     pub fn step(&mut self, m: &Measurement) -> Result<Estimate> {
-        let link_poses = self.check_measurement(m)?;
+        let (joints_measured, mut link_poses) = self.check_measurement(m)?;
         let n = self.config.particles;
         let s = self.scene.sets.len();
 
@@ -230,6 +257,16 @@ impl Tracker {
         self.poses.push(self.kept);
         self.contacts.clear();
         if let Some(prev) = &self.previous {
+            // With offsets, the previous links as the current offsets place them.
+            let recomputed;
+            let link_poses_before = match &self.offsets {
+                Some(offsets) => {
+                    let q = offsets.corrected(&self.hand, &prev.joints_measured);
+                    recomputed = self.hand.link_poses_world(&prev.palm_world, &q)?;
+                    &recomputed
+                }
+                None => &prev.link_poses_world,
+            };
             self.pairs.clear();
             if self.cloud.pairs.len() == n * s && self.kept_pairs.len() == s {
                 self.pairs.extend_from_slice(&self.cloud.pairs);
@@ -239,7 +276,7 @@ impl Tracker {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
                 unilateral: self.config.unilateral_contacts,
-                link_poses_before: &prev.link_poses_world,
+                link_poses_before,
                 link_poses_now: &link_poses,
                 pairs: &self.pairs,
                 active_sensors: &self.active,
@@ -259,6 +296,23 @@ impl Tracker {
             }
         }
 
+        // Offsets, on a copy: updated at the predicted kept estimate, then the links again.
+        let mut offsets = self.offsets.clone();
+        if let Some(estimator) = offsets.as_mut().filter(|_| self.calibrate_next) {
+            let rows = estimator.update(&OffsetEvidence {
+                hand: &self.hand,
+                scene: &self.scene,
+                palm_world: &m.palm_world,
+                joints_measured: &joints_measured,
+                active_sensors: &self.active,
+                object_world: &self.poses[n],
+            })?;
+            if rows > 0 {
+                let q = estimator.corrected(&self.hand, &joints_measured);
+                link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
+            }
+        }
+
         weigh_checked(
             self.weigher.as_mut(),
             &self.poses,
@@ -268,7 +322,8 @@ impl Tracker {
             &mut self.output,
         )?;
 
-        // Commit the prediction and the weighing.
+        // Commit the offsets, the prediction and the weighing.
+        self.offsets = offsets;
         let lw = &self.output.log_weights;
         self.cloud.poses.clear();
         self.cloud.poses.extend_from_slice(&self.poses[..n]);
@@ -330,6 +385,16 @@ impl Tracker {
         let contradicting_links = self.contradicting_links();
 
         let recovered = !plausible;
+        // Only while the cloud has stayed converged since the initial guess: offsets fitted
+        // to a pose the biased joints themselves produced would be circular (the pose
+        // and the offsets trade off), so the reference is the guess the tracker started from.
+        self.calibrate_next = self.calibrate_next
+            && plausible_now
+            && !recovered
+            && self
+                .offsets
+                .as_ref()
+                .is_some_and(|o| o.cloud_converged(&covariance));
         if recovered {
             self.recover(&link_poses)?;
         } else {
@@ -337,6 +402,8 @@ impl Tracker {
         }
         self.previous = Some(Previous {
             t: m.t,
+            palm_world: m.palm_world,
+            joints_measured,
             link_poses_world: link_poses,
         });
         Ok(Estimate {
@@ -356,9 +423,10 @@ impl Tracker {
         })
     }
 
-    /// Validates `m` completely and returns the link poses in the world; fills `self.active`
-    /// only on success.
-    fn check_measurement(&mut self, m: &Measurement) -> Result<Vec<Pose>> {
+    /// Validates `m` completely and returns its joint vector (as measured) and the link poses
+    /// in the world (from the corrected joints when offsets are estimated); fills
+    /// `self.active` only on success.
+    fn check_measurement(&mut self, m: &Measurement) -> Result<(Vec<f32>, Vec<Pose>)> {
         if !m.t.is_finite() {
             return Err(Error::invalid("t", format!("time {} is not finite", m.t)));
         }
@@ -384,12 +452,17 @@ impl Tracker {
             ));
         }
         let q = m.joints.to_vector(&self.hand)?;
-        let link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
+        // Validates the measured vector (count, NaN, limits) before any correction.
+        let mut link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
+        if let Some(offsets) = &self.offsets {
+            let corrected = offsets.corrected(&self.hand, &q);
+            link_poses = self.hand.link_poses_world(&m.palm_world, &corrected)?;
+        }
         let names: Vec<&str> = self.sensor_names.iter().map(String::as_str).collect();
         let mut active = Vec::new();
         m.active_sensors(&names, &mut active)?;
         self.active = active;
-        Ok(link_poses)
+        Ok((q, link_poses))
     }
 
     /// The kept estimate's penetrating links, worst first.

@@ -135,6 +135,9 @@ pub struct SimConfig {
     /// The tracker's parameters; every run takes them with its own particles, seed and
     /// initial cloud (see [`crate::sim::track::tracker_config`]).
     pub tracker: TrackerConfig,
+    /// Whether runs with a joint bias tell the tracker to estimate the joint offsets
+    /// (σ_b = `joint_bias_deg`, unless `tracker.joint_offsets` is set). Default true.
+    pub self_calibrate: bool,
 }
 
 impl Default for SimConfig {
@@ -157,6 +160,7 @@ impl Default for SimConfig {
             removal_fraction: 0.5,
             convergence_threshold_m: 0.003,
             tracker: TrackerConfig::default(),
+            self_calibrate: true,
         }
     }
 }

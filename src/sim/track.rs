@@ -9,7 +9,9 @@ use rand::{Rng, SeedableRng};
 
 use super::measure::SimMeasurement;
 use super::scenario::SimConfig;
-use crate::filter::{InitialGuess, JointReading, Measurement, Spread, TrackerConfig};
+use crate::filter::{
+    InitialGuess, JointOffsetConfig, JointReading, Measurement, Spread, TrackerConfig,
+};
 use crate::pose::Pose;
 
 /// Smallest per-axis σ of the initial cloud, metres: even a perfect guess gets a cloud.
@@ -48,14 +50,26 @@ pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64
 /// The tracker configuration of a run: the config's particles, a seed of its own, a cloud
 /// around the guess with per-axis σ = 0.6 × the initial error (the norm of a 3-D Gaussian
 /// with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
-/// everything else from `config.tracker`.
+/// with a joint bias and `config.self_calibrate`, joint-offset estimation with the bias σ as
+/// its prior (the hand's known calibration accuracy, as the initial spread is vision's
+/// known accuracy) unless `config.tracker` sets its own; everything else from
+/// `config.tracker`.
 pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
     let sigma_m = (0.6e-3 * config.init_error_mm).max(MIN_INIT_SIGMA_M);
     let sigma_rad = (0.6 * config.init_error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
+    let joint_offsets = match config.tracker.joint_offsets {
+        Some(own) => Some(own),
+        None if config.self_calibrate && config.joint_bias_deg > 0.0 => Some(JointOffsetConfig {
+            sigma: config.joint_bias_deg.to_radians(),
+            ..JointOffsetConfig::default()
+        }),
+        None => None,
+    };
     TrackerConfig {
         particles: config.particles,
         seed,
         init: InitialGuess::single(guess, Spread::isotropic(sigma_m, sigma_rad)),
+        joint_offsets,
         ..config.tracker.clone()
     }
 }

@@ -5,11 +5,14 @@ use std::process::Command;
 use std::sync::Arc;
 
 use glam::{Quat, Vec3};
+use inhand::filter::offsets::OffsetEvidence;
+use inhand::filter::{JointOffsetConfig, JointOffsetEstimator, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
 use inhand::mesh::TriMesh;
 use inhand::object::ObjectModel;
 use inhand::sim::grasp::auto_grasp;
 use inhand::sim::ik::{contact_residual, follow_contacts, ContactPoint, IkOptions};
+use inhand::sim::measure::JointSensor;
 use inhand::sim::metrics::{anomalies, summarize, ErrorModel};
 use inhand::sim::report::SimReport;
 use inhand::sim::run::{run_all, SimBackend, SimSetup};
@@ -545,4 +548,183 @@ fn cli_json_and_trajectory_file() {
     assert_eq!(last["estimate"]["p"].as_array().unwrap().len(), 3);
     assert!(last["plausible"].is_boolean());
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// RMS over the active sensors of their pair distance to the object at `object_world` with
+/// the joints `q`: 0 when every touching phalanx lies on the surface.
+fn active_sensor_residual(
+    setup: &SimSetup,
+    palm_world: &Pose,
+    q: &[f32],
+    active: &[bool],
+    object_world: &Pose,
+) -> f32 {
+    let links = setup.hand.link_poses_world(palm_world, q).unwrap();
+    let to_object = object_world.inverse();
+    let d_max = setup.scene.params.d_max;
+    let distances: Vec<f32> = setup
+        .scene
+        .sensor_sets()
+        .iter()
+        .zip(active)
+        .filter(|(_, &a)| a)
+        .map(|(set, _)| {
+            inhand::distance::pair_distance(
+                &setup.scene.field,
+                &(to_object * links[set.link]),
+                set,
+                d_max,
+            )
+            .distance
+        })
+        .collect();
+    assert!(!distances.is_empty());
+    (distances.iter().map(|d| d * d).sum::<f32>() / distances.len() as f32).sqrt()
+}
+
+#[test]
+fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
+    let setup = SimSetup::new(
+        Arc::new(bundled_hand()),
+        Arc::new(bundled_object("bottle.obj")),
+        short_config(0.1),
+    )
+    .unwrap();
+    let step = &setup.truth.steps[0];
+    let active: Vec<bool> = setup
+        .scene
+        .sensor_sets()
+        .iter()
+        .map(|s| step.tactile.iter().any(|(n, a)| *n == s.name && *a))
+        .collect();
+    let sigma = 2f32.to_radians();
+    let norm = |v: &[f32]| v.iter().map(|x| x * x).sum::<f32>().sqrt();
+    for seed in [3u64, 11, 29] {
+        let mut sensor = JointSensor::new(&setup.hand, sigma, 0.0, seed).unwrap();
+        let measured = sensor.read(&step.q);
+        let bias: Vec<f32> = measured.iter().zip(&step.q).map(|(m, t)| m - t).collect();
+        let residual = |q: &[f32]| {
+            active_sensor_residual(&setup, &step.palm_world, q, &active, &step.object_world)
+        };
+        let (truth, before) = (residual(&step.q), residual(&measured));
+        assert!(
+            truth < 1e-3 && before > 3.0 * truth.max(2e-4),
+            "{truth} {before}"
+        );
+
+        let mut estimator = JointOffsetEstimator::new(
+            JointOffsetConfig {
+                sigma,
+                ..JointOffsetConfig::default()
+            },
+            setup.hand.dof(),
+        );
+        let prior_sigmas = estimator.sigmas();
+        let rows = estimator
+            .update(&OffsetEvidence {
+                hand: &setup.hand,
+                scene: &setup.scene,
+                palm_world: &step.palm_world,
+                joints_measured: &measured,
+                active_sensors: &active,
+                object_world: &step.object_world,
+            })
+            .unwrap();
+        assert!(rows >= 4, "{rows} rows");
+        let after = residual(&estimator.corrected(&setup.hand, &measured));
+        // The corrected fingers lie on the true surface again (most of the way: the prior
+        // keeps part of the bias, and the rows see only its normal components).
+        assert!(after < 0.35 * before, "seed {seed}: {before} -> {after}");
+        // The offsets point the bias's way: closer to it than no correction is.
+        let offsets = estimator.offsets();
+        let error: Vec<f32> = offsets.iter().zip(&bias).map(|(o, b)| o - b).collect();
+        assert!(
+            norm(&error) < 0.8 * norm(&bias),
+            "seed {seed}: {offsets:?} vs {bias:?}"
+        );
+        // Observed joints became more certain, none less.
+        let sigmas = estimator.sigmas();
+        assert!(sigmas
+            .iter()
+            .zip(&prior_sigmas)
+            .all(|(s, p)| *s <= *p * 1.0001));
+        assert!(sigmas.iter().zip(&prior_sigmas).any(|(s, p)| *s < 0.7 * p));
+    }
+}
+
+#[test]
+fn self_calibration_keeps_a_biased_grasp_at_the_pose_vision_gave() {
+    let report = |self_calibrate: bool| {
+        let setup = SimSetup::new(
+            Arc::new(bundled_hand()),
+            Arc::new(bundled_object("bottle.obj")),
+            SimConfig {
+                runs: 4,
+                particles: 60,
+                joint_bias_deg: 2.0,
+                self_calibrate,
+                ..short_config(3.0)
+            },
+        )
+        .unwrap();
+        let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
+        SimReport::new(&setup, "cpu".into(), &results)
+    };
+    let (on, off) = (report(true), report(false));
+    // Without the offsets the filter settles on the pose that fits the biased fingers
+    // (degrees away); with them it stays near the (exact) initial guess.
+    assert!(
+        on.rms_rotation_deg < 0.5 * off.rms_rotation_deg,
+        "with {} deg, without {} deg",
+        on.rms_rotation_deg,
+        off.rms_rotation_deg
+    );
+    assert!(on.rms_rotation_deg < 1.0, "{}", on.rms_rotation_deg);
+    assert_eq!(on.anomaly_steps, 0);
+}
+
+#[test]
+fn joint_offset_settings_are_validated_by_name() {
+    for (config, field) in [
+        (
+            JointOffsetConfig {
+                sigma: -1.0,
+                ..JointOffsetConfig::default()
+            },
+            "joint_offsets.sigma",
+        ),
+        (
+            JointOffsetConfig {
+                correlation_steps: 0.5,
+                ..JointOffsetConfig::default()
+            },
+            "joint_offsets.correlation_steps",
+        ),
+        (
+            JointOffsetConfig {
+                converged_rotation_rad: f32::NAN,
+                ..JointOffsetConfig::default()
+            },
+            "joint_offsets.converged_rotation_rad",
+        ),
+    ] {
+        let tracker = TrackerConfig {
+            joint_offsets: Some(config),
+            ..TrackerConfig::default()
+        };
+        let err = tracker.validate().unwrap_err();
+        assert!(
+            matches!(err, Error::InvalidInput { field: ref f, .. } if f == field),
+            "{err}"
+        );
+    }
+    // A tracker config file sets them; missing fields keep their defaults.
+    let parsed: TrackerConfig =
+        serde_json::from_str(r#"{"joint_offsets": {"sigma": 0.01}}"#).unwrap();
+    let offsets = parsed.joint_offsets.unwrap();
+    assert_eq!(offsets.sigma, 0.01);
+    assert_eq!(
+        offsets.correlation_steps,
+        JointOffsetConfig::default().correlation_steps
+    );
 }
