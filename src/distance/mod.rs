@@ -2,7 +2,7 @@
 //! with pseudo-normals, and a coarse bounds grid that culls samples and settles the sign of
 //! points a bounded search cannot reach. This module is the Rust twin of the WGSL traversal
 //! (`shaders/`); the contract between the two is the pair algorithm documented in
-//! [`pair`] and the layout structs in [`layout`](BvhNode).
+//! [`pair_distance`] and the layout structs ([`BvhNode`], [`TriangleRecord`], [`GridHeader`]).
 //!
 //! - `build.rs`: BVH (obvhs PLOC) flattened into [`BvhNode`]s, triangles in leaf order;
 //! - `triangle.rs`: closest point on a triangle with its Voronoi feature (Ericson 5.1.5);

@@ -1,9 +1,10 @@
 //! The GPU backend: WGSL compute passes through wgpu on a host-owned device.
 //!
-//! Pass 1 (`shaders/pair_distance.wgsl`, [`pair_distance`]) runs one invocation per
-//! (particle, set) pair and writes [`PairDistance`]s; pass 2 (`shaders/particle_weight.wgsl`,
-//! [`particle_weight`]) runs one invocation per particle and sums its log-weight over the sets
-//! in order. Both follow the algorithm of the fast CPU backend exactly.
+//! Pass 1 (`shaders/pair_distance.wgsl`, module `pair_distance`) runs one invocation per
+//! (particle, set) pair and writes [`crate::weigh::PairDistance`]s; pass 2
+//! (`shaders/particle_weight.wgsl`, module `particle_weight`) runs one invocation per particle
+//! and sums its log-weight over the sets in order. Both follow the algorithm of the fast CPU
+//! backend exactly.
 //!
 //! Embedding: [`GpuWeigher::new`] takes the host's `&Device` and `&Queue` (cheap handle
 //! clones), [`GpuWeigher::upload`] writes one step's particles and link poses,
