@@ -19,8 +19,10 @@
 //! single hypothesis first) on a plausible estimate, each step first takes the predicted kept
 //! estimate as the object pose and updates the offsets from every contact of the new
 //! measurement, then weighs with the newly corrected joints. A row per contact:
-//! - an active sensor: its closest sample should lie on the surface (distance 0, σ_s);
-//! - a penetrating link: its deepest sample should lie on the surface (distance 0, σ_l).
+//! - an active sensor: its closest sample should lie on the surface (distance 0);
+//! - a penetrating link: its deepest sample should lie on the surface (distance 0);
+//!
+//! both with σ = `contact_sigma_m`.
 //!
 //! `∂d/∂b = −∂d/∂q` by finite differences of forward kinematics at the sample (the sample
 //! fixed, the distance exact from the object's distance field). The rows' noise is their σ
@@ -68,6 +70,14 @@ pub struct JointOffsetConfig {
     pub converged_rotation_rad: f32,
     /// Updates after which the offsets stay as they are (0: never stop). Default 0.
     pub max_updates: u32,
+    /// σ of a contact row, metres: how close to the surface a touching sample lies, on the
+    /// scale of the tactile threshold. Default 0.0005 (a sensor that fires within 1 mm of
+    /// the surface; a link that must not be inside it at all). Tighter than the measurement
+    /// model's σ_s and σ_l on purpose: those are wide so that biased joints still leave
+    /// plausible poses, which is what the offsets remove; with them the first update left
+    /// 0.3-0.8 mm of a 3σ bias's 1-6 mm at the bundled grasp, and the filter followed the
+    /// rest (2° bias, 30 runs: 0.26° RMS with them, 0.08° with 0.5 mm).
+    pub contact_sigma_m: f32,
 }
 
 impl Default for JointOffsetConfig {
@@ -78,6 +88,7 @@ impl Default for JointOffsetConfig {
             converged_position_m: 0.002,
             converged_rotation_rad: 0.035,
             max_updates: 0,
+            contact_sigma_m: 0.0005,
         }
     }
 }
@@ -87,6 +98,7 @@ impl JointOffsetConfig {
     pub fn validate(&self) -> Result<()> {
         for (field, value) in [
             ("joint_offsets.sigma", self.sigma),
+            ("joint_offsets.contact_sigma_m", self.contact_sigma_m),
             (
                 "joint_offsets.converged_position_m",
                 self.converged_position_m,
@@ -117,7 +129,7 @@ impl JointOffsetConfig {
 pub struct OffsetEvidence<'a> {
     /// The hand.
     pub hand: &'a HandModel,
-    /// The weighing scene (sample sets, distance field, σ_l and σ_s).
+    /// The weighing scene (sample sets, distance field).
     pub scene: &'a WeighScene,
     /// The palm pose of the step.
     pub palm_world: &'a Pose,
@@ -209,7 +221,7 @@ impl JointOffsetEstimator {
         for _ in 0..UPDATE_ITERATIONS {
             let q = corrected_by(e.hand, e.joints_measured, &iterate);
             let link_poses = e.hand.link_poses_world(e.palm_world, &q)?;
-            let rows = contact_rows(e, &link_poses);
+            let rows = contact_rows(e, &link_poses, self.config.contact_sigma_m);
             if rows.is_empty() {
                 break;
             }
@@ -302,9 +314,10 @@ fn linearise(e: &OffsetEvidence<'_>, rows: &[Row], q: &[f32]) -> Result<(Vec<f32
     Ok((d, h))
 }
 
-/// The rows of the evidence: active sensors at their closest sample (σ_s), penetrating links
-/// at their deepest sample (σ_l), from the pair distances at the evidence's object pose.
-fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose]) -> Vec<Row> {
+/// The rows of the evidence: active sensors at their closest sample, penetrating links at
+/// their deepest sample (from the pair distances at the evidence's object pose), all with
+/// noise σ `sigma`.
+fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose], sigma: f32) -> Vec<Row> {
     let scene = e.scene;
     let links = scene.sets.len() - e.active_sensors.len();
     let to_object = e.object_world.inverse();
@@ -313,11 +326,9 @@ fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose]) -> Vec<Row> {
         .iter()
         .enumerate()
         .filter_map(|(j, set)| {
-            let sigma = match set.kind {
-                SetKind::Sensor if e.active_sensors[j - links] => scene.params.sigma_sensor,
-                SetKind::Sensor => return None,
-                SetKind::Link => scene.params.sigma_link,
-            };
+            if set.kind == SetKind::Sensor && !e.active_sensors[j - links] {
+                return None;
+            }
             let link_to_object = to_object * link_poses_world[set.link];
             let pair = pair_distance(&scene.field, &link_to_object, set, scene.params.d_max);
             let usable = pair.sample_index != PairDistance::NO_SAMPLE

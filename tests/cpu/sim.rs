@@ -634,7 +634,7 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
         let after = residual(&estimator.corrected(&setup.hand, &measured));
         // The corrected fingers lie on the true surface again (most of the way: the prior
         // keeps part of the bias, and the rows see only its normal components).
-        assert!(after < 0.35 * before, "seed {seed}: {before} -> {after}");
+        assert!(after < 0.15 * before, "seed {seed}: {before} -> {after}");
         // The offsets point the bias's way: closer to it than no correction is.
         let offsets = estimator.offsets();
         let error: Vec<f32> = offsets.iter().zip(&bias).map(|(o, b)| o - b).collect();
@@ -679,7 +679,7 @@ fn self_calibration_keeps_a_biased_grasp_at_the_pose_vision_gave() {
         on.rms_rotation_deg,
         off.rms_rotation_deg
     );
-    assert!(on.rms_rotation_deg < 1.0, "{}", on.rms_rotation_deg);
+    assert!(on.rms_rotation_deg < 0.3, "{}", on.rms_rotation_deg);
     assert_eq!(on.anomaly_steps, 0);
 }
 
@@ -699,6 +699,13 @@ fn joint_offset_settings_are_validated_by_name() {
                 ..JointOffsetConfig::default()
             },
             "joint_offsets.correlation_steps",
+        ),
+        (
+            JointOffsetConfig {
+                contact_sigma_m: 0.0,
+                ..JointOffsetConfig::default()
+            },
+            "joint_offsets.contact_sigma_m",
         ),
         (
             JointOffsetConfig {

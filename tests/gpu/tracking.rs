@@ -87,3 +87,57 @@ fn gpu_and_cpu_carry_trajectories_agree() {
         "GPU and CPU trajectories differ by {worst} m"
     );
 }
+
+/// The simulated power grasp with a 2° joint bias, tracked with joint-offset self-calibration
+/// (computed on the CPU from the kept estimate's contacts) on both backends: the estimates
+/// agree within 0.5 mm / 0.5° at every step, and the GPU run stays within 0.3° of the truth.
+#[test]
+fn gpu_self_calibrated_biased_grasp_matches_the_cpu() {
+    use inhand::sim::run::{run_once, SimBackend, SimSetup};
+    use inhand::sim::SimConfig;
+    use std::path::Path;
+    let Some(context) = gpu() else {
+        return;
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let setup = SimSetup::load(
+        &root.join("assets/hands/inhand_hand/inhand_hand.urdf"),
+        &root.join("assets/objects/bottle.obj"),
+        SimConfig {
+            seconds: 1.0,
+            particles: 40,
+            joint_bias_deg: 2.0,
+            ..SimConfig::default()
+        },
+    )
+    .unwrap();
+    let gpu_backend = SimBackend::Gpu {
+        device: context.device.clone(),
+        queue: context.queue.clone(),
+    };
+    let on_gpu = run_once(&setup, 0, &gpu_backend, &mut || {}).unwrap();
+    let on_cpu = run_once(&setup, 0, &SimBackend::Cpu, &mut || {}).unwrap();
+    assert_eq!(on_gpu.steps.len(), on_cpu.steps.len());
+    for (g, c) in on_gpu.steps.iter().zip(&on_cpu.steps) {
+        let apart = (g.estimate.translation - c.estimate.translation).length();
+        let turn = g
+            .estimate
+            .rotation
+            .angle_between(c.estimate.rotation)
+            .to_degrees();
+        assert!(
+            apart < 5e-4 && turn < 0.5,
+            "t = {}: {apart} m, {turn} deg",
+            g.t
+        );
+    }
+    println!(
+        "gpu rms {} mm / {} deg, cpu {} mm / {} deg",
+        on_gpu.tracker.rms_position_mm,
+        on_gpu.tracker.rms_rotation_deg,
+        on_cpu.tracker.rms_position_mm,
+        on_cpu.tracker.rms_rotation_deg
+    );
+    assert!(on_gpu.tracker.rms_rotation_deg < 0.3);
+    assert_eq!(on_gpu.anomalies.anomaly_steps, 0);
+}
