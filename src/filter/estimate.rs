@@ -36,6 +36,10 @@ pub struct Estimate {
     /// steps (`TrackerConfig::implausible_steps`). False means the measurements contradict
     /// every hypothesis: look at `contradicting_links`.
     pub plausible: bool,
+    /// Whether some step so far had a plausible best estimate (`plausible_now`). While it is
+    /// false, `plausible == false` means the cloud has not found the object yet (a guess far
+    /// from it: the recovery re-spreads the cloud to search), not that a held object was lost.
+    pub acquired: bool,
     /// Links penetrating the object at `pose`, most negative distance first, metres (at most
     /// `TrackerConfig::reported_links` of them).
     pub contradicting_links: Vec<(String, f32)>,

@@ -75,6 +75,8 @@ pub struct Tracker {
     kept_pairs: Vec<PairDistance>,
     previous: Option<Previous>,
     implausible_streak: u32,
+    /// Whether a step so far was plausible (see [`Estimate::acquired`]).
+    acquired: bool,
     offsets: Option<JointOffsetEstimator>,
     /// Whether the next step updates the offsets: every cloud so far, the initial one
     /// included, converged and plausible.
@@ -191,6 +193,7 @@ impl Tracker {
             kept_pairs: Vec::new(),
             previous: None,
             implausible_streak: 0,
+            acquired: false,
             poses: Vec::new(),
             pairs: Vec::new(),
             contacts: Vec::new(),
@@ -382,6 +385,7 @@ impl Tracker {
             self.implausible_streak.saturating_add(1)
         };
         let plausible = self.implausible_streak < self.config.implausible_steps;
+        self.acquired |= plausible_now;
         let contradicting_links = self.contradicting_links();
 
         let recovered = !plausible;
@@ -414,6 +418,7 @@ impl Tracker {
             best_log_likelihood: reportable(best_ll),
             plausible_now,
             plausible,
+            acquired: self.acquired,
             contradicting_links,
             mean,
             covariance,

@@ -166,11 +166,15 @@ pub fn summarize(times: &[f32], errors: &[StepError], threshold_mm: f32) -> Erro
     }
 }
 
-/// Anomaly flags against the truth.
+/// Anomaly flags against the truth. A flag is a step the tracker reports implausible after it
+/// had found the object (`acquired`); implausible steps before that are the search of a cloud
+/// started far from the object, counted apart as `acquiring_steps`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct AnomalySummary {
     /// Steps flagged implausible.
     pub anomaly_steps: usize,
+    /// Implausible steps before the tracker first found a plausible pose.
+    pub acquiring_steps: usize,
     /// Time of the first flag, seconds.
     pub first_anomaly_s: Option<f32>,
     /// Flags raised while the object was truly held (false alarms).
@@ -179,17 +183,23 @@ pub struct AnomalySummary {
     pub detection_latency_steps: Option<usize>,
 }
 
-/// Counts anomaly flags: `plausible[k]` from the tracker, `held[k]` the truth, `removal_step`
-/// the first step without the object (grasp-failure).
+/// Counts anomaly flags: `plausible[k]` and `acquired[k]` from the tracker, `held[k]` the
+/// truth, `removal_step` the first step without the object (grasp-failure).
 pub fn anomalies(
     times: &[f32],
     plausible: &[bool],
+    acquired: &[bool],
     held: &[bool],
     removal_step: Option<usize>,
 ) -> AnomalySummary {
-    let flagged: Vec<usize> = (0..plausible.len()).filter(|&k| !plausible[k]).collect();
+    let flagged: Vec<usize> = (0..plausible.len())
+        .filter(|&k| !plausible[k] && acquired[k])
+        .collect();
     AnomalySummary {
         anomaly_steps: flagged.len(),
+        acquiring_steps: (0..plausible.len())
+            .filter(|&k| !plausible[k] && !acquired[k])
+            .count(),
         first_anomaly_s: flagged.first().map(|&k| times[k]),
         false_alarm_steps: flagged.iter().filter(|&&k| held[k]).count(),
         detection_latency_steps: removal_step

@@ -68,8 +68,10 @@ pub struct RunFigures {
     pub baseline_palm_rms_position_mm: f32,
     /// "Attached to the palm" RMS of the observable rotation error, degrees.
     pub baseline_palm_rms_rotation_deg: f32,
-    /// Steps flagged implausible.
+    /// Steps flagged implausible (after the tracker had found the object).
     pub anomaly_steps: usize,
+    /// Implausible steps before the tracker first found a plausible pose.
+    pub acquiring_steps: usize,
     /// First flag, s.
     pub first_anomaly_s: Option<f32>,
     /// Flags while the object was held.
@@ -100,6 +102,7 @@ impl From<&RunResult> for RunFigures {
             baseline_palm_rms_position_mm: r.baseline_palm.rms_position_mm,
             baseline_palm_rms_rotation_deg: r.baseline_palm.rms_rotation_deg,
             anomaly_steps: r.anomalies.anomaly_steps,
+            acquiring_steps: r.anomalies.acquiring_steps,
             first_anomaly_s: r.anomalies.first_anomaly_s,
             false_alarm_steps: r.anomalies.false_alarm_steps,
             detection_latency_steps: r.anomalies.detection_latency_steps,
@@ -188,8 +191,10 @@ pub struct SimReport {
     pub baseline_palm_rms_position_mm: f32,
     /// "Attached to the palm" RMS of the observable rotation error, degrees.
     pub baseline_palm_rms_rotation_deg: f32,
-    /// Flagged steps over all runs.
+    /// Flagged steps over all runs (implausible after the tracker had found the object).
     pub anomaly_steps: usize,
+    /// Implausible steps before the tracker first found a plausible pose, over all runs.
+    pub acquiring_steps: usize,
     /// Earliest first flag over the runs, s.
     pub first_anomaly_s: Option<f32>,
     /// Flags while the object was held, over all runs.
@@ -275,6 +280,7 @@ impl SimReport {
             baseline_palm_rms_position_mm: s(&|f| f.baseline_palm_rms_position_mm).mean,
             baseline_palm_rms_rotation_deg: s(&|f| f.baseline_palm_rms_rotation_deg).mean,
             anomaly_steps: figures.iter().map(|f| f.anomaly_steps).sum(),
+            acquiring_steps: figures.iter().map(|f| f.acquiring_steps).sum(),
             first_anomaly_s: figures
                 .iter()
                 .filter_map(|f| f.first_anomaly_s)
@@ -332,12 +338,14 @@ impl SimReport {
             self.baseline_palm_add_s_mm
         );
         s += &format!(
-            "  anomalies: {} flagged steps ({} while held), first at {}, detection latency {}\n",
+            "  anomalies: {} flagged steps ({} while held), first at {}, detection latency {}; \
+             {} implausible steps before the object was first found\n",
             self.anomaly_steps,
             self.false_alarm_steps,
             opt(self.first_anomaly_s, "s"),
             self.detection_latency_steps
-                .map_or("n/a".to_string(), |l| format!("{l} steps"))
+                .map_or("n/a".to_string(), |l| format!("{l} steps")),
+            self.acquiring_steps
         );
         s += &format!("  speed: {:.1} steps/s\n", self.steps_per_second);
         s

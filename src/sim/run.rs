@@ -126,6 +126,8 @@ pub struct TrackedStep {
     pub estimate: Pose,
     /// The tracker's plausibility flag.
     pub plausible: bool,
+    /// Whether the tracker had found the object by then ([`crate::filter::Estimate::acquired`]).
+    pub acquired: bool,
     /// Errors of the estimate.
     pub error: StepError,
 }
@@ -210,6 +212,7 @@ pub fn run_once(
             t: true_step.t,
             estimate: estimate.pose,
             plausible: estimate.plausible,
+            acquired: estimate.acquired,
             error,
         });
         if true_step.evaluate {
@@ -223,6 +226,7 @@ pub fn run_once(
     let threshold_mm = config.convergence_threshold_m * 1e3;
     let all_times: Vec<f32> = steps.iter().map(|s| s.t).collect();
     let plausible: Vec<bool> = steps.iter().map(|s| s.plausible).collect();
+    let acquired: Vec<bool> = steps.iter().map(|s| s.acquired).collect();
     let held: Vec<bool> = truth.iter().map(|s| s.held).collect();
     Ok(RunResult {
         run: index,
@@ -230,7 +234,13 @@ pub fn run_once(
         tracker: summarize(&times, &tracked, threshold_mm),
         baseline_static: summarize(&times, &static_errors, threshold_mm),
         baseline_palm: summarize(&times, &palm_errors, threshold_mm),
-        anomalies: anomalies(&all_times, &plausible, &held, setup.truth.removal_step),
+        anomalies: anomalies(
+            &all_times,
+            &plausible,
+            &acquired,
+            &held,
+            setup.truth.removal_step,
+        ),
         steps_per_second: (truth.len() as f64 / step_seconds.max(1e-9)) as f32,
         joint_bias_deg: sensor.bias().iter().map(|b| b.to_degrees()).collect(),
         steps,

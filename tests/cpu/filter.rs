@@ -532,7 +532,7 @@ fn implausible_steps_are_flagged_then_recovered() {
     let init = InitialGuess::single(guess, Spread::isotropic(0.002, 0.02));
     let mut tracker = line_tracker(init, shared.clone(), distances, ResamplePolicy::Always);
     let e = tracker.step(&still_measurement(0.0)).unwrap();
-    assert!(e.plausible && e.plausible_now && !e.recovered);
+    assert!(e.plausible && e.plausible_now && !e.recovered && e.acquired);
     let names = &rig().scene.sets;
     assert_eq!(
         e.contradicting_links,
@@ -552,6 +552,8 @@ fn implausible_steps_are_flagged_then_recovered() {
     for k in 1..=4 {
         let e = tracker.step(&still_measurement(k as f64 * 0.05)).unwrap();
         assert!(!e.plausible_now && e.log_likelihood < -500.0);
+        // Found at the first step: these are losses, not a search.
+        assert!(e.acquired);
         flags.push((e.plausible, e.recovered));
         if e.recovered {
             // Re-spread with the inflated initial spread (3 × 2 mm) around the estimate.
@@ -607,6 +609,8 @@ fn all_impossible_weights_are_implausible_not_nan() {
     let before = tracker.particles().to_vec();
     let e = tracker.step(&still_measurement(0.0)).unwrap();
     assert!(!e.plausible_now);
+    // Never plausible: still searching, not lost.
+    assert!(!e.acquired);
     assert_eq!(e.ess, 0.0);
     assert_eq!(e.log_likelihood, f32::MIN);
     assert!(e.pose.is_finite() && e.mean.is_finite());

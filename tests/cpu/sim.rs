@@ -357,14 +357,31 @@ fn metrics_on_a_synthetic_trajectory_with_known_errors() {
     assert_eq!(summary.convergence_s, Some(1.0));
     assert!((summary.final_add_s_mm - 1.0).abs() < 0.3, "{summary:?}");
 
-    // Anomalies: flagged from step 7; the object left at step 5; steps 0-4 held.
-    let plausible: Vec<bool> = (0..10).map(|k| k < 7).collect();
+    // Anomalies: implausible at step 0 (not found yet), found at step 1, flagged from step 7;
+    // the object left at step 5; steps 0-4 held.
+    let plausible: Vec<bool> = (0..10).map(|k| k >= 1 && k < 7).collect();
+    let acquired: Vec<bool> = (0..10).map(|k| k >= 1).collect();
     let held: Vec<bool> = (0..10).map(|k| k < 5).collect();
-    let a = anomalies(&times[..10], &plausible, &held, Some(5));
+    let a = anomalies(&times[..10], &plausible, &acquired, &held, Some(5));
     assert_eq!(a.anomaly_steps, 3);
+    assert_eq!(a.acquiring_steps, 1);
     assert_eq!(a.detection_latency_steps, Some(2));
     assert_eq!(a.false_alarm_steps, 0);
     assert_eq!(a.first_anomaly_s, Some(times[7]));
+    // The same implausible step after the object was found is a false alarm.
+    let acquired_from_start = vec![true; 10];
+    let b = anomalies(
+        &times[..10],
+        &plausible,
+        &acquired_from_start,
+        &held,
+        Some(5),
+    );
+    assert_eq!(
+        (b.anomaly_steps, b.acquiring_steps, b.false_alarm_steps),
+        (4, 0, 1)
+    );
+    assert_eq!(b.first_anomaly_s, Some(times[0]));
 }
 
 #[test]
@@ -469,8 +486,9 @@ fn tracker_config_file_is_read_and_bad_files_are_named() {
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("hysteresis_margin"));
-    // A valid file reaches the tracker: a plausibility threshold no log-likelihood can reach
-    // flags steps (after every k of them the cloud is re-spread), where the defaults flag none.
+    // A valid file reaches the tracker: under a plausibility threshold no log-likelihood can
+    // reach, the tracker never finds the object (every step counts as still searching, and
+    // after every k of them the cloud is re-spread), where the defaults find it at once.
     let strict = dir.join("strict.json");
     std::fs::write(&strict, r#"{"implausible_threshold": 1000.0}"#).unwrap();
     let run = |extra: &[&str]| -> serde_json::Value {
@@ -491,7 +509,10 @@ fn tracker_config_file_is_read_and_bad_files_are_named() {
     let plain = run(&[]);
     let flagged = run(&["--tracker-config", strict.to_str().unwrap()]);
     assert_eq!(plain["anomaly_steps"], 0, "{plain}");
-    assert!(flagged["anomaly_steps"].as_u64().unwrap() >= 5, "{flagged}");
+    assert_eq!(plain["acquiring_steps"], 0, "{plain}");
+    // k = 4: every 4th step is reported implausible, each followed by a re-spread.
+    assert_eq!(flagged["acquiring_steps"], 10, "{flagged}");
+    assert_eq!(flagged["anomaly_steps"], 0, "{flagged}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
