@@ -359,7 +359,7 @@ fn metrics_on_a_synthetic_trajectory_with_known_errors() {
 
     // Anomalies: implausible at step 0 (not found yet), found at step 1, flagged from step 7;
     // the object left at step 5; steps 0-4 held.
-    let plausible: Vec<bool> = (0..10).map(|k| k >= 1 && k < 7).collect();
+    let plausible: Vec<bool> = (0..10).map(|k| (1..7).contains(&k)).collect();
     let acquired: Vec<bool> = (0..10).map(|k| k >= 1).collect();
     let held: Vec<bool> = (0..10).map(|k| k < 5).collect();
     let a = anomalies(&times[..10], &plausible, &acquired, &held, Some(5));
