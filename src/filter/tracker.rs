@@ -7,8 +7,9 @@
 //! 3. Joint offsets (when [`TrackerConfig::joint_offsets`] is set; [`super::offsets`]): if
 //!    every cloud so far (the initial one included) had converged on a plausible estimate,
 //!    a Kalman update of the offsets with the predicted kept estimate taken as the object
-//!    pose; forward kinematics uses the corrected joints, the previous step's too (for the
-//!    prediction), so a change of the offsets does not move the object.
+//!    pose; the weighing and the next step's prediction use the corrected joints, and the
+//!    prediction runs before the update (on the offsets of the previous step on both of its
+//!    sides), so a change of the offsets does not move the object.
 //! 4. Weighing of the N particles plus the kept estimate in slot N, with pairs.
 //! 5. Estimate: the best particle replaces the kept estimate only if it beats it by
 //!    `hysteresis_margin`; weighted mean, tangent covariance, ESS; plausibility.
@@ -53,8 +54,7 @@ const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
 #[derive(Clone, Debug)]
 struct Previous {
     t: f64,
-    palm_world: Pose,
-    joints_measured: Vec<f32>,
+    /// From the joints corrected by the offsets as they are now (the step's update included).
     link_poses_world: Vec<Pose>,
 }
 
@@ -260,16 +260,6 @@ impl Tracker {
         self.poses.push(self.kept);
         self.contacts.clear();
         if let Some(prev) = &self.previous {
-            // With offsets, the previous links as the current offsets place them.
-            let recomputed;
-            let link_poses_before = match &self.offsets {
-                Some(offsets) => {
-                    let q = offsets.corrected(&self.hand, &prev.joints_measured);
-                    recomputed = self.hand.link_poses_world(&prev.palm_world, &q)?;
-                    &recomputed
-                }
-                None => &prev.link_poses_world,
-            };
             self.pairs.clear();
             if self.cloud.pairs.len() == n * s && self.kept_pairs.len() == s {
                 self.pairs.extend_from_slice(&self.cloud.pairs);
@@ -279,7 +269,7 @@ impl Tracker {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
                 unilateral: self.config.unilateral_contacts,
-                link_poses_before,
+                link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
                 pairs: &self.pairs,
                 active_sensors: &self.active,
@@ -299,9 +289,12 @@ impl Tracker {
             }
         }
 
-        // Offsets, on a copy: updated at the predicted kept estimate, then the links again.
-        let mut offsets = self.offsets.clone();
-        if let Some(estimator) = offsets.as_mut().filter(|_| self.calibrate_next) {
+        // Offsets, on a copy (committed with the weighing): updated at the predicted kept
+        // estimate, then the links again. The prediction above used the offsets of the
+        // previous step on both sides, so the update does not move the object.
+        let mut updated_offsets = None;
+        if let Some(estimator) = self.offsets.as_ref().filter(|_| self.calibrate_next) {
+            let mut estimator = estimator.clone();
             let rows = estimator.update(&OffsetEvidence {
                 hand: &self.hand,
                 scene: &self.scene,
@@ -314,6 +307,7 @@ impl Tracker {
                 let q = estimator.corrected(&self.hand, &joints_measured);
                 link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
             }
+            updated_offsets = Some(estimator);
         }
 
         weigh_checked(
@@ -326,7 +320,9 @@ impl Tracker {
         )?;
 
         // Commit the offsets, the prediction and the weighing.
-        self.offsets = offsets;
+        if updated_offsets.is_some() {
+            self.offsets = updated_offsets;
+        }
         let lw = &self.output.log_weights;
         self.cloud.poses.clear();
         self.cloud.poses.extend_from_slice(&self.poses[..n]);
@@ -406,8 +402,6 @@ impl Tracker {
         }
         self.previous = Some(Previous {
             t: m.t,
-            palm_world: m.palm_world,
-            joints_measured,
             link_poses_world: link_poses,
         });
         Ok(Estimate {
@@ -457,12 +451,15 @@ impl Tracker {
             ));
         }
         let q = m.joints.to_vector(&self.hand)?;
-        // Validates the measured vector (count, NaN, limits) before any correction.
-        let mut link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
-        if let Some(offsets) = &self.offsets {
-            let corrected = offsets.corrected(&self.hand, &q);
-            link_poses = self.hand.link_poses_world(&m.palm_world, &corrected)?;
-        }
+        let link_poses = match &self.offsets {
+            Some(offsets) => {
+                // The measured vector is checked (count, NaN, limits) before its correction.
+                self.hand.check_joint_vector(&q)?;
+                let corrected = offsets.corrected(&self.hand, &q);
+                self.hand.link_poses_world(&m.palm_world, &corrected)?
+            }
+            None => self.hand.link_poses_world(&m.palm_world, &q)?,
+        };
         let names: Vec<&str> = self.sensor_names.iter().map(String::as_str).collect();
         let mut active = Vec::new();
         m.active_sensors(&names, &mut active)?;
