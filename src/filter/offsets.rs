@@ -76,7 +76,7 @@ pub struct JointOffsetConfig {
     /// model's σ_s and σ_l on purpose: those are wide so that biased joints still leave
     /// plausible poses, which is what the offsets remove; with them the first update left
     /// 0.3-0.8 mm of a 3σ bias's 1-6 mm at the bundled grasp, and the filter followed the
-    /// rest (2° bias, 30 runs: 0.26° RMS with them, 0.08° with 0.5 mm).
+    /// rest (2° bias, 50 runs: 0.28° RMS with them, 0.08° with 0.5 mm).
     pub contact_sigma_m: f32,
 }
 
@@ -145,7 +145,6 @@ pub struct OffsetEvidence<'a> {
 struct Row {
     link: usize,
     point_link: Vec3,
-    sigma: f64,
 }
 
 /// The offset estimate: mean `b̂` and covariance.
@@ -216,12 +215,13 @@ impl JointOffsetEstimator {
         } else {
             f64::from(self.config.correlation_steps)
         };
+        let variance = f64::from(self.config.contact_sigma_m).powi(2) * inflation;
         let mut iterate = self.mean.clone();
         let mut last = None;
         for _ in 0..UPDATE_ITERATIONS {
             let q = corrected_by(e.hand, e.joints_measured, &iterate);
             let link_poses = e.hand.link_poses_world(e.palm_world, &q)?;
-            let rows = contact_rows(e, &link_poses, self.config.contact_sigma_m);
+            let rows = contact_rows(e, &link_poses);
             if rows.is_empty() {
                 break;
             }
@@ -234,7 +234,7 @@ impl JointOffsetEstimator {
                 - &c * (&self.mean - &iterate);
             let noise = DMatrix::from_diagonal(&DVector::from_iterator(
                 rows.len(),
-                rows.iter().map(|r| r.sigma * r.sigma * inflation),
+                rows.iter().map(|_| variance),
             ));
             let pc = &self.covariance * c.transpose();
             let Some(s_inv) = (&c * &pc + noise).try_inverse() else {
@@ -315,9 +315,8 @@ fn linearise(e: &OffsetEvidence<'_>, rows: &[Row], q: &[f32]) -> Result<(Vec<f32
 }
 
 /// The rows of the evidence: active sensors at their closest sample, penetrating links at
-/// their deepest sample (from the pair distances at the evidence's object pose), all with
-/// noise σ `sigma`.
-fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose], sigma: f32) -> Vec<Row> {
+/// their deepest sample (from the pair distances at the evidence's object pose).
+fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose]) -> Vec<Row> {
     let scene = e.scene;
     let links = scene.sets.len() - e.active_sensors.len();
     let to_object = e.object_world.inverse();
@@ -336,7 +335,6 @@ fn contact_rows(e: &OffsetEvidence<'_>, link_poses_world: &[Pose], sigma: f32) -
             usable.then(|| Row {
                 link: set.link,
                 point_link: set.points[pair.sample_index as usize],
-                sigma: f64::from(sigma),
             })
         })
         .collect()
