@@ -670,6 +670,30 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
             .zip(&prior_sigmas)
             .all(|(s, p)| *s <= *p * 1.0001));
         assert!(sigmas.iter().zip(&prior_sigmas).any(|(s, p)| *s < 0.7 * p));
+        // A second look at the same contacts moves them further only without `max_updates`.
+        let evidence = OffsetEvidence {
+            hand: &setup.hand,
+            scene: &setup.scene,
+            palm_world: &step.palm_world,
+            joints_measured: &measured,
+            active_sensors: &active,
+            object_world: &step.object_world,
+        };
+        let mut capped = JointOffsetEstimator::new(
+            JointOffsetConfig {
+                sigma,
+                max_updates: 1,
+                ..JointOffsetConfig::default()
+            },
+            setup.hand.dof(),
+        );
+        assert!(capped.update(&evidence).unwrap() > 0);
+        let first = capped.offsets();
+        assert_eq!(capped.update(&evidence).unwrap(), 0);
+        assert_eq!(capped.offsets(), first);
+        assert_eq!(capped.updates(), 1);
+        assert!(estimator.update(&evidence).unwrap() > 0);
+        assert_ne!(estimator.offsets(), first);
     }
 }
 
