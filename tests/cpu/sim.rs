@@ -641,16 +641,15 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
             setup.hand.dof(),
         );
         let prior_sigmas = estimator.sigmas();
-        let rows = estimator
-            .update(&OffsetEvidence {
-                hand: &setup.hand,
-                scene: &setup.scene,
-                palm_world: &step.palm_world,
-                joints_measured: &measured,
-                active_sensors: &active,
-                object_world: &step.object_world,
-            })
-            .unwrap();
+        let evidence = OffsetEvidence {
+            hand: &setup.hand,
+            scene: &setup.scene,
+            palm_world: &step.palm_world,
+            joints_measured: &measured,
+            active_sensors: &active,
+            object_world: &step.object_world,
+        };
+        let rows = estimator.update(&evidence).unwrap();
         assert!(rows >= 4, "{rows} rows");
         let after = residual(&estimator.corrected(&setup.hand, &measured));
         // The corrected fingers lie on the true surface again (most of the way: the prior
@@ -671,14 +670,6 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
             .all(|(s, p)| *s <= *p * 1.0001));
         assert!(sigmas.iter().zip(&prior_sigmas).any(|(s, p)| *s < 0.7 * p));
         // A second look at the same contacts moves them further only without `max_updates`.
-        let evidence = OffsetEvidence {
-            hand: &setup.hand,
-            scene: &setup.scene,
-            palm_world: &step.palm_world,
-            joints_measured: &measured,
-            active_sensors: &active,
-            object_world: &step.object_world,
-        };
         let mut capped = JointOffsetEstimator::new(
             JointOffsetConfig {
                 sigma,
@@ -689,6 +680,10 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
         );
         assert!(capped.update(&evidence).unwrap() > 0);
         let first = capped.offsets();
+        assert_eq!(
+            first, offsets,
+            "the cap changes nothing before it is reached"
+        );
         assert_eq!(capped.update(&evidence).unwrap(), 0);
         assert_eq!(capped.offsets(), first);
         assert_eq!(capped.updates(), 1);
