@@ -89,7 +89,8 @@ pub struct TrackerConfig {
     /// Recovery: after k implausible steps the particles are re-drawn around the estimate with
     /// the initial spread times this factor (>= 1). Default 3.
     pub recovery_inflation: f32,
-    /// The grasp-matrix solver (rank tolerance, refinement). Default [`GraspSolver::default`].
+    /// The grasp-matrix solver (rank tolerance, refinement, sliding contacts). Default
+    /// [`GraspSolver::default`].
     pub grasp: GraspSolver,
     /// How many penetrating links an [`super::Estimate`] lists at most. Default 5.
     pub reported_links: usize,
@@ -202,6 +203,18 @@ impl TrackerConfig {
             return Err(Error::invalid(
                 "grasp.rank_tolerance",
                 format!("{} must be in [0, 1)", g.rank_tolerance),
+            ));
+        }
+        if !(g.tangential_weight.is_finite() && (0.0..=1.0).contains(&g.tangential_weight)) {
+            return Err(Error::invalid(
+                "grasp.tangential_weight",
+                format!("{} must be in [0, 1]", g.tangential_weight),
+            ));
+        }
+        if g.slip_speed_m_per_s.is_nan() || g.slip_speed_m_per_s < 0.0 {
+            return Err(Error::invalid(
+                "grasp.slip_speed_m_per_s",
+                format!("{} must be >= 0 (m/s)", g.slip_speed_m_per_s),
             ));
         }
         SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;

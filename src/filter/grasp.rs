@@ -17,9 +17,41 @@
 //! and an exactly rigid motion of three or more non-collinear contacts is recovered exactly.
 //! Everything is computed in f64 (nalgebra) on the 6x6 normal matrix `G Gᵀ`, whose singular
 //! values are the squares of those of `Gᵀ` (so the tolerance is squared too).
+//!
+//! Sliding contacts (an addition to the paper): a contact that knows the object's surface
+//! normal `n_k` there may weigh the tangential part of its displacement by
+//! [`GraspSolver::tangential_weight`] `w` instead of 1, i.e. each block's rows are weighted by
+//! `W_k = n nᵀ + w²(I − n nᵀ)`. The normal part is a hard fact (a finger can neither enter nor
+//! leave the object it presses), the tangential part only holds while friction holds: a finger
+//! wrapped around an object rolls and slides on it as the object turns, and a sticking model
+//! then drags the object along with the slip. `w = 1` is the paper's sticking contact; `w < 1`
+//! lets the normal rows decide what they determine, and the tangential rows fill in the rest
+//! (e.g. a pinch's motion along the fingers' common line).
+//!
+//! Sliding is slow creep, not a free pass: [`GraspSolver::solve_with_slip_budget`] lets a
+//! contact slide only while its tangential slip in the solved motion stays within a budget
+//! (the tracker's: [`GraspSolver::slip_speed_m_per_s`] times the step). A contact beyond it is
+//! solved again as sticking (weight 1), until no contact changes (contacts only ever switch
+//! from sliding to sticking, so this ends). Why: a wrapped thumb that cannot follow a slow
+//! tilt creeps along the bottle by micrometres per step, and must not drag the estimate with
+//! it; fingers that curl centimetres per second (closing on an object that is gone) drag what
+//! they hold, and a model that let them slip would squeeze the estimate out of the hand as a
+//! consistent explanation instead of reporting that no pose fits.
+//!
+//! Most contacts of a grasp stick and a few creep, so the sliding contacts' tangential
+//! weights are also robust (an M-estimator): `w_k = w / √(1 + (s_k / (c·σ̂))²)` with `s_k`
+//! the contact's tangential slip in the current solution, `σ̂ = 1.4826 · median(s)` and the
+//! Cauchy constant `c = 2.385`. Without it the tangential rows of a creeping thumb and of
+//! three sticking fingers count alike wherever the normal rows cannot decide (a box pinched
+//! between parallel faces: its in-plane motion), and the estimate follows the thumb by 2/5.
+//! Contacts that all agree (a rigid motion) keep their weights' answer exactly. The slips are
+//! those of the linear solutions (the refinement runs once, with the final weights), which is
+//! exact to ~r·θ²/2 per step: 0.03 µm for a milliradian step 6 cm from the centre.
 
 use glam::{DQuat, DVec3, Vec3};
-use nalgebra::{Matrix6, Vector6};
+use std::ops::AddAssign;
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
@@ -31,6 +63,20 @@ pub struct ContactMotion {
     pub point_before_world: Vec3,
     /// The same link point at this step (world frame).
     pub point_after_world: Vec3,
+    /// The object's outward unit surface normal at the contact at the previous step (world
+    /// frame), or zero when unknown (then every direction weighs 1: a sticking contact).
+    pub normal_world: Vec3,
+}
+
+impl ContactMotion {
+    /// A contact whose surface normal is unknown (a sticking contact in every direction).
+    pub fn sticking(point_before_world: Vec3, point_after_world: Vec3) -> Self {
+        Self {
+            point_before_world,
+            point_after_world,
+            normal_world: Vec3::ZERO,
+        }
+    }
 }
 
 /// An object motion about a centre `o`, world frame: `p ↦ o + translation + R(rotation)(p − o)`.
@@ -57,8 +103,10 @@ impl CentredTwist {
     }
 }
 
-/// Solves the object motion from contact motions.
+/// Solves the object motion from contact motions. Fields missing from a serialised solver take
+/// their defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GraspSolver {
     /// Singular values of the stacked contact matrix `Gᵀ` below `rank_tolerance · σ_max` count
     /// as zero (metre-radian units: with contacts ~5 cm from the centre, 1e-3 ignores rotations
@@ -67,6 +115,15 @@ pub struct GraspSolver {
     /// Gauss-Newton refinements on the exact rigid model after the linear solution (0: the
     /// paper's linear eq. 15 only).
     pub refine_iterations: u32,
+    /// Weight `w` in [0, 1] of a sliding contact's displacement along the surface against
+    /// its displacement along the normal (module docs; contacts without a normal weigh 1 in
+    /// every direction). 1: the paper's sticking contacts. Default 0.2.
+    pub tangential_weight: f64,
+    /// The fastest a contact may creep along the surface and still count as sliding, metres
+    /// per second (module docs); faster contacts stick. Default 0.005 (0.25 mm per step at
+    /// 20 Hz: the simulated Allegro thumb creeps 0.16 mm/s along the tilting bottle, fingers
+    /// closing on nothing move ~75 mm/s).
+    pub slip_speed_m_per_s: f64,
 }
 
 impl Default for GraspSolver {
@@ -74,6 +131,8 @@ impl Default for GraspSolver {
         Self {
             rank_tolerance: 1e-3,
             refine_iterations: 3,
+            tangential_weight: 0.2,
+            slip_speed_m_per_s: 0.005,
         }
     }
 }
@@ -81,40 +140,106 @@ impl Default for GraspSolver {
 /// Residual below which the refinement stops, metres (far below f32 resolution of poses).
 const REFINE_STOP_M: f64 = 1e-12;
 
+/// Passes of the slip budget and the robust reweighting of sliding contacts.
+const ROBUST_PASSES: usize = 3;
+
+/// Cauchy constant of the robust tangential weights, in units of the robust scale (95 %
+/// efficiency at Gaussian residuals: the textbook value).
+const CAUCHY_C: f64 = 2.385;
+
+/// Smallest robust scale, metres: contacts that agree to a tenth of a micrometre are all
+/// inliers (f32 poses resolve ~0.03 µm at 0.3 m).
+const MIN_SCALE_M: f64 = 1e-7;
+
+/// The Cauchy scale `c · 1.4826 · median(slips)` (at least [`MIN_SCALE_M`]).
+fn robust_scale(slips: &[f64]) -> f64 {
+    let mut sorted = slips.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    CAUCHY_C * (1.4826 * median).max(MIN_SCALE_M)
+}
+
 impl GraspSolver {
     /// The paper's linear solution: the minimum-norm least-squares twist of
-    /// `Δc_k = v + ω × (c_k − o)`. No contacts: zero.
+    /// `Δc_k = v + ω × (c_k − o)`, every contact weighted as [`GraspSolver::tangential_weight`]
+    /// says (no slip budget). No contacts: zero.
     pub fn solve_linear(&self, contacts: &[ContactMotion], centre_world: Vec3) -> CentredTwist {
-        let o = centre_world.as_dvec3();
-        let points: Vec<(DVec3, DVec3)> = contacts
-            .iter()
-            .map(|c| {
-                let before = c.point_before_world.as_dvec3();
-                (before, c.point_after_world.as_dvec3() - before)
-            })
-            .collect();
-        self.solve_increment(&points, o)
+        let weights = self.initial_weights(contacts);
+        self.solve_weighted_linear(contacts, &weights, centre_world.as_dvec3())
     }
 
-    /// The linear solution refined on the exact rigid model (module docs). No contacts: zero.
+    /// The linear solution refined on the exact rigid model (module docs), without a slip
+    /// budget: every contact with a normal slides. No contacts: zero.
     pub fn solve(&self, contacts: &[ContactMotion], centre_world: Vec3) -> CentredTwist {
-        let mut twist = self.solve_linear(contacts, centre_world);
+        self.solve_with_slip_budget(contacts, centre_world, f64::INFINITY)
+    }
+
+    /// Like [`GraspSolver::solve`], but a contact whose tangential slip in the solved motion
+    /// exceeds `slip_budget_m` (metres) sticks (module docs). No contacts: zero.
+    pub fn solve_with_slip_budget(
+        &self,
+        contacts: &[ContactMotion],
+        centre_world: Vec3,
+        slip_budget_m: f64,
+    ) -> CentredTwist {
         if contacts.is_empty() {
-            return twist;
+            return CentredTwist::default();
         }
         let o = centre_world.as_dvec3();
+        let sliding_weights = self.initial_weights(contacts);
+        let mut weights = sliding_weights.clone();
+        let mut sticks: Vec<bool> = weights.iter().map(|&w| w >= 1.0).collect();
+        let mut twist = self.solve_weighted_linear(contacts, &weights, o);
+        let mut slips = Vec::with_capacity(contacts.len());
+        // Each pass sticks the contacts beyond the budget, reweighs the sliding ones robustly
+        // and solves again; it ends after ROBUST_PASSES passes once no contact was newly
+        // stuck. A stuck contact never slides again, so that happens within
+        // ROBUST_PASSES + contacts passes.
+        for pass in 1.. {
+            if sticks.iter().all(|&s| s) {
+                break;
+            }
+            let motion = twist.to_pose(centre_world);
+            slips.clear();
+            slips.extend(contacts.iter().map(|c| tangential_slip(c, &motion)));
+            let mut newly_stuck = false;
+            for ((slip, stick), w) in slips.iter().zip(&mut sticks).zip(&mut weights) {
+                if !*stick && *slip > slip_budget_m {
+                    *stick = true;
+                    *w = 1.0;
+                    newly_stuck = true;
+                }
+            }
+            if pass > ROBUST_PASSES && !newly_stuck {
+                break;
+            }
+            let scale = robust_scale(&slips);
+            for k in 0..contacts.len() {
+                if !sticks[k] {
+                    let r = slips[k] / scale;
+                    weights[k] = sliding_weights[k] / (1.0 + r * r).sqrt();
+                }
+            }
+            twist = self.solve_weighted_linear(contacts, &weights, o);
+        }
         let mut rotation = DQuat::from_scaled_axis(twist.rotation);
-        let mut moved: Vec<(DVec3, DVec3)> = Vec::with_capacity(contacts.len());
+        let mut moved: Vec<Row> = Vec::with_capacity(contacts.len());
         for _ in 0..self.refine_iterations {
             let centre_now = o + twist.translation;
             moved.clear();
             let mut worst = 0.0f64;
-            for c in contacts {
+            for (c, &w) in contacts.iter().zip(&weights) {
                 let before = c.point_before_world.as_dvec3();
                 let predicted = centre_now + rotation * (before - o);
                 let residual = c.point_after_world.as_dvec3() - predicted;
                 worst = worst.max(residual.length());
-                moved.push((predicted, residual));
+                moved.push(Row {
+                    point: predicted,
+                    displacement: residual,
+                    // The surface turned with the object.
+                    normal: rotation * c.normal_world.as_dvec3(),
+                    tangential_weight: w,
+                });
             }
             if worst < REFINE_STOP_M {
                 break;
@@ -127,32 +252,72 @@ impl GraspSolver {
         twist
     }
 
-    /// Minimum-norm solution of `d_k = v + ω × (p_k − o)` for `(p_k, d_k)` pairs.
-    fn solve_increment(&self, points: &[(DVec3, DVec3)], o: DVec3) -> CentredTwist {
-        if points.is_empty() {
+    /// Every contact's tangential weight before the slip budget: `tangential_weight` where
+    /// the normal is known, 1 where it is not.
+    fn initial_weights(&self, contacts: &[ContactMotion]) -> Vec<f64> {
+        let w = self.tangential_weight.clamp(0.0, 1.0);
+        contacts
+            .iter()
+            .map(|c| {
+                if c.normal_world.length_squared() > 0.0 {
+                    w
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    }
+
+    /// The linear solution with the given per-contact tangential weights.
+    fn solve_weighted_linear(
+        &self,
+        contacts: &[ContactMotion],
+        weights: &[f64],
+        o: DVec3,
+    ) -> CentredTwist {
+        let rows: Vec<Row> = contacts
+            .iter()
+            .zip(weights)
+            .map(|(c, &w)| {
+                let before = c.point_before_world.as_dvec3();
+                Row {
+                    point: before,
+                    displacement: c.point_after_world.as_dvec3() - before,
+                    normal: c.normal_world.as_dvec3(),
+                    tangential_weight: w,
+                }
+            })
+            .collect();
+        self.solve_increment(&rows, o)
+    }
+
+    /// Weighted minimum-norm solution of `d_k = v + ω × (p_k − o)` for the rows' points `p_k`
+    /// and displacements `d_k`.
+    fn solve_increment(&self, rows: &[Row], o: DVec3) -> CentredTwist {
+        if rows.is_empty() {
             return CentredTwist::default();
         }
-        // Normal equations of the stacked blocks B_k = [I, S_k], S_k = −[r]×:
-        // BᵀB = [[I, S], [Sᵀ, SᵀS]] with Sᵀ = [r]×, SᵀS = |r|² I − r rᵀ; Bᵀd = [d, r × d].
+        // Normal equations of the stacked blocks B_k = [I, S_k], S_k = −[r]×, each weighted
+        // by W_k: Σ BᵀWB x = Σ BᵀW d, with BᵀWB = [[W, WS], [SᵀW, SᵀWS]].
         let mut normal = Matrix6::<f64>::zeros();
         let mut rhs = Vector6::<f64>::zeros();
-        for &(p, d) in points {
-            let r = p - o;
-            let skew = [[0.0, -r.z, r.y], [r.z, 0.0, -r.x], [-r.y, r.x, 0.0]];
-            let rr = r.length_squared();
-            let rxd = r.cross(d);
-            for a in 0..3 {
-                normal[(a, a)] += 1.0;
-                for b in 0..3 {
-                    // Top-right S = −[r]×, bottom-left Sᵀ = [r]×.
-                    normal[(a, 3 + b)] -= skew[a][b];
-                    normal[(3 + a, b)] += skew[a][b];
-                    let rot = if a == b { rr } else { 0.0 } - r[a] * r[b];
-                    normal[(3 + a, 3 + b)] += rot;
-                }
-                rhs[a] += d[a];
-                rhs[3 + a] += rxd[a];
-            }
+        for row in rows {
+            let r = row.point - o;
+            let s = Matrix3::new(0.0, r.z, -r.y, -r.z, 0.0, r.x, r.y, -r.x, 0.0);
+            let w = row.weight();
+            let d = Vector3::new(row.displacement.x, row.displacement.y, row.displacement.z);
+            let ws = w * s;
+            let wd = w * d;
+            normal.fixed_view_mut::<3, 3>(0, 0).add_assign(&w);
+            normal.fixed_view_mut::<3, 3>(0, 3).add_assign(&ws);
+            normal
+                .fixed_view_mut::<3, 3>(3, 0)
+                .add_assign(&ws.transpose());
+            normal
+                .fixed_view_mut::<3, 3>(3, 3)
+                .add_assign(&(s.transpose() * ws));
+            rhs.fixed_rows_mut::<3>(0).add_assign(&wd);
+            rhs.fixed_rows_mut::<3>(3).add_assign(&(s.transpose() * wd));
         }
         let svd = normal.svd(true, true);
         let largest = svd.singular_values.max();
@@ -170,4 +335,41 @@ impl GraspSolver {
             rotation: DVec3::new(x[3], x[4], x[5]),
         }
     }
+}
+
+/// One contact row of the least-squares problem: a point, its displacement, its normal and
+/// the weight of its tangential part.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    point: DVec3,
+    displacement: DVec3,
+    normal: DVec3,
+    tangential_weight: f64,
+}
+
+impl Row {
+    /// The row weight `W = n nᵀ + w²(I − n nᵀ)` (I without a normal or with w >= 1).
+    fn weight(&self) -> Matrix3<f64> {
+        let length = self.normal.length();
+        if length.is_nan() || length <= 0.0 || self.tangential_weight >= 1.0 {
+            return Matrix3::identity();
+        }
+        let n = Vector3::new(self.normal.x, self.normal.y, self.normal.z) / length;
+        let w2 = self.tangential_weight.max(0.0).powi(2);
+        Matrix3::identity() * w2 + n * n.transpose() * (1.0 - w2)
+    }
+}
+
+/// How far (metres) contact `c` slides along the surface if the object moves by `motion`
+/// (world frame): its link point's displacement minus the object point's, tangential part.
+fn tangential_slip(c: &ContactMotion, motion: &Pose) -> f64 {
+    let carried = motion.transform_point(c.point_before_world).as_dvec3();
+    let slip = c.point_after_world.as_dvec3() - carried;
+    let normal = motion.transform_vector(c.normal_world).as_dvec3();
+    let length = normal.length();
+    if length.is_nan() || length <= 0.0 {
+        return slip.length();
+    }
+    let n = normal / length;
+    (slip - n * slip.dot(n)).length()
 }

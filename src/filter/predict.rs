@@ -17,6 +17,11 @@
 //! object's pseudo-normal at the closest surface feature. An active tactile sensor is kept
 //! whatever its motion: it still touches the object now, so the object went with it.
 //!
+//! With [`GraspSolver::tangential_weight`] below 1, every contact (sensors too) also carries
+//! that normal, and the solver weighs the contact's slide along the surface less than its push
+//! along the normal, as long as it creeps slower than [`GraspSolver::slip_speed_m_per_s`]
+//! (see [`super::grasp`]).
+//!
 //! [`StaticPredictor`] never moves anything; [`GivenMotionPredictor`] applies a planner's
 //! expected object trajectory. Process noise is added by the tracker afterwards, to the
 //! particles only: the kept estimate is predicted without noise.
@@ -43,6 +48,9 @@ pub struct PredictContext<'a> {
     pub field: &'a DistanceField,
     /// Drop separating link contacts (module docs).
     pub unilateral: bool,
+    /// Give each contact the object's surface normal, so that the solver may let it slide
+    /// ([`GraspSolver::tangential_weight`] < 1).
+    pub sliding: bool,
     /// Link poses in the world at the previous step, `T_WL(t−1)`.
     pub link_poses_before: &'a [Pose],
     /// Link poses in the world now, `T_WL(t)`.
@@ -149,40 +157,50 @@ impl PredictContext<'_> {
                 }
             };
             if let Some(p) = point_link {
-                let contact = ContactMotion {
-                    point_before_world: self.link_poses_before[set.link].transform_point(p),
-                    point_after_world: self.link_poses_now[set.link].transform_point(p),
-                };
-                let separating = set.kind == SetKind::Link
-                    && self.unilateral
-                    && self.is_separating(pose, &contact, pair.distance);
-                if !separating {
-                    out.push(contact);
+                let before = self.link_poses_before[set.link].transform_point(p);
+                let after = self.link_poses_now[set.link].transform_point(p);
+                let mut contact = ContactMotion::sticking(before, after);
+                if self.unilateral || self.sliding {
+                    let normal = self.surface_normal(pose, before, pair.distance);
+                    let separating = set.kind == SetKind::Link
+                        && self.unilateral
+                        && normal.is_some_and(|n| is_separating(&contact, n));
+                    if separating {
+                        continue;
+                    }
+                    if self.sliding {
+                        contact.normal_world = normal.unwrap_or(Vec3::ZERO);
+                    }
                 }
+                out.push(contact);
             }
         }
     }
 
-    /// Whether a link contact of the object at `pose` moves out along the surface normal.
-    fn is_separating(&self, pose: &Pose, contact: &ContactMotion, distance: f32) -> bool {
-        let motion = contact.point_after_world - contact.point_before_world;
-        let length = motion.length();
-        if length == 0.0 {
-            return false;
-        }
-        let point_object = pose.inverse().transform_point(contact.point_before_world);
-        // The pair distance bounds the search: the closest feature lies within |d| (+ slack).
-        let radius = distance.abs() + self.contact_distance.max(1e-4) + 1e-3;
-        let Some((_, triangle)) = self.field.closest(point_object, radius) else {
-            return false;
+    /// The object's outward pseudo-normal (world frame) at the surface feature closest to
+    /// `point_world`, for the object at `pose`; `distance` (the pair's) bounds the search.
+    fn surface_normal(&self, pose: &Pose, point_world: Vec3, distance: f32) -> Option<Vec3> {
+        let point_object = pose.inverse().transform_point(point_world);
+        // The closest feature lies within |d| (+ slack); a far or unknown distance (an active
+        // sensor without a sample) falls back to a search of a few millimetres.
+        let reach = if distance.is_finite() {
+            distance.abs().min(0.01)
+        } else {
+            0.0
         };
-        let Some(record) = self.field.triangles.get(triangle as usize) else {
-            return false;
-        };
+        let radius = reach + self.contact_distance.max(1e-4) + 1e-3;
+        let (_, triangle) = self.field.closest(point_object, radius)?;
+        let record = self.field.triangles.get(triangle as usize)?;
         let (_, feature) = record.closest_point(point_object);
-        let normal_world = pose.transform_vector(record.feature_normal(feature));
-        motion.dot(normal_world) > SEPARATION_SLOPE * length
+        Some(pose.transform_vector(record.feature_normal(feature)))
     }
+}
+
+/// Whether a link contact moves out along the surface normal `normal_world` (module docs).
+fn is_separating(contact: &ContactMotion, normal_world: Vec3) -> bool {
+    let motion = contact.point_after_world - contact.point_before_world;
+    let length = motion.length();
+    length > 0.0 && motion.dot(normal_world) > SEPARATION_SLOPE * length
 }
 
 /// A prediction model: moves every particle (object pose in the world) from `t_before` to
@@ -230,6 +248,7 @@ impl Predictor for GraspMatrixPredictor {
         contacts.clear();
         contacts.resize(particles.len(), 0);
         let solver = self.solver;
+        let slip_budget_m = solver.slip_speed_m_per_s * (ctx.t_now - ctx.t_before).max(0.0);
         // Each particle is independent and no randomness is used: the parallel loop gives
         // the same bits as a sequential one.
         particles
@@ -244,7 +263,7 @@ impl Predictor for GraspMatrixPredictor {
                     return;
                 }
                 let centre_world = pose.transform_point(ctx.centroid_object);
-                let twist = solver.solve(buffer, centre_world);
+                let twist = solver.solve_with_slip_budget(buffer, centre_world, slip_budget_m);
                 if !twist.is_zero() {
                     *pose = twist.to_pose(centre_world) * *pose;
                 }

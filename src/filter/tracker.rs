@@ -269,6 +269,7 @@ impl Tracker {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
                 unilateral: self.config.unilateral_contacts,
+                sliding: self.config.grasp.tangential_weight < 1.0,
                 link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
                 pairs: &self.pairs,

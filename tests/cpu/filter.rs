@@ -27,10 +27,7 @@ use inhand::{Error, Pose};
 fn moved_contacts(points: &[Vec3], motion: &Pose) -> Vec<ContactMotion> {
     points
         .iter()
-        .map(|&p| ContactMotion {
-            point_before_world: p,
-            point_after_world: motion.transform_point(p),
-        })
+        .map(|&p| ContactMotion::sticking(p, motion.transform_point(p)))
         .collect()
 }
 
@@ -87,10 +84,7 @@ fn grasp_one_contact_gives_the_minimum_norm_twist() {
     let centre = Vec3::new(0.0, 0.0, 0.05);
     let point = Vec3::new(0.03, -0.01, 0.02);
     let displacement = Vec3::new(0.002, 0.001, -0.003);
-    let contact = [ContactMotion {
-        point_before_world: point,
-        point_after_world: point + displacement,
-    }];
+    let contact = [ContactMotion::sticking(point, point + displacement)];
     let solver = GraspSolver {
         refine_iterations: 0,
         ..GraspSolver::default()
@@ -135,6 +129,236 @@ fn grasp_without_contacts_is_zero() {
     let pose = twist.to_pose(Vec3::new(0.1, 0.2, 0.3));
     assert!(pose.translation.length() < 1e-7);
     assert!(pose.rotation.angle_between(Quat::IDENTITY) < 1e-6);
+}
+
+/// Eight contacts on the faces of a 6 cm cube about `centre`: (point, outward normal). Their
+/// normal rows alone fix all six coordinates of a motion.
+fn cube_contacts(centre: Vec3) -> Vec<(Vec3, Vec3)> {
+    let h = 0.03;
+    [
+        (Vec3::new(h, 0.01, 0.01), Vec3::X),
+        (Vec3::new(h, -0.015, -0.01), Vec3::X),
+        (Vec3::new(-h, 0.005, 0.012), Vec3::NEG_X),
+        (Vec3::new(0.01, h, -0.012), Vec3::Y),
+        (Vec3::new(-0.012, h, 0.01), Vec3::Y),
+        (Vec3::new(0.0, -h, 0.004), Vec3::NEG_Y),
+        (Vec3::new(0.01, 0.012, h), Vec3::Z),
+        (Vec3::new(-0.01, -0.005, -h), Vec3::NEG_Z),
+    ]
+    .map(|(p, n)| (centre + p, n))
+    .to_vec()
+}
+
+/// The largest error (metres, radians) of `twist` against the centred twist of `motion`.
+fn twist_error(twist: &inhand::filter::CentredTwist, motion: &Pose, centre: Vec3) -> (f64, f64) {
+    let expected_v = motion.transform_point(centre).as_dvec3() - centre.as_dvec3();
+    let expected_w = motion.rotation.as_dquat().to_scaled_axis();
+    (
+        (twist.translation - expected_v).length(),
+        (twist.rotation - expected_w).length(),
+    )
+}
+
+fn with_tangential_weight(weight: f64) -> GraspSolver {
+    GraspSolver {
+        tangential_weight: weight,
+        ..GraspSolver::default()
+    }
+}
+
+#[test]
+fn grasp_sliding_contacts_still_recover_a_rigid_motion_exactly() {
+    let centre = Vec3::new(0.02, -0.01, 0.05);
+    let motion = Pose::new(
+        DQuat::from_scaled_axis(DVec3::new(0.03, -0.02, 0.04)).as_quat(),
+        Vec3::new(0.002, -0.001, 0.0015),
+    );
+    let contacts: Vec<ContactMotion> = cube_contacts(centre)
+        .into_iter()
+        .map(|(p, n)| ContactMotion {
+            normal_world: n,
+            ..ContactMotion::sticking(p, motion.transform_point(p))
+        })
+        .collect();
+    // Contacts that agree on one rigid motion give it whatever their weights.
+    for weight in [1.0, 0.2, 0.0] {
+        let (v, w) = twist_error(
+            &with_tangential_weight(weight).solve(&contacts, centre),
+            &motion,
+            centre,
+        );
+        assert!(
+            v < 1e-6 && w < 1e-5,
+            "weight {weight}: errors {v} m, {w} rad"
+        );
+    }
+}
+
+#[test]
+fn grasp_a_contact_sliding_along_the_surface_moves_the_object_only_through_its_weight() {
+    let centre = Vec3::new(0.02, -0.01, 0.05);
+    let motion = Pose::new(
+        DQuat::from_scaled_axis(DVec3::new(0.03, -0.02, 0.04)).as_quat(),
+        Vec3::new(0.002, -0.001, 0.0015),
+    );
+    let mut contacts: Vec<ContactMotion> = cube_contacts(centre)
+        .into_iter()
+        .map(|(p, n)| ContactMotion {
+            normal_world: n,
+            ..ContactMotion::sticking(p, motion.transform_point(p))
+        })
+        .collect();
+    // The first finger also slides 1 mm along the (moved) face it presses.
+    contacts[0].point_after_world += motion.rotation * Vec3::Y * 0.001;
+    let error = |weight: f64| {
+        twist_error(
+            &with_tangential_weight(weight).solve(&contacts, centre),
+            &motion,
+            centre,
+        )
+    };
+    let (sticking_v, sticking_w) = error(1.0);
+    let (sliding_v, sliding_w) = error(0.2);
+    let (free_v, free_w) = error(0.0);
+    // A sticking model drags the object along with the slip...
+    assert!(sticking_v > 5e-5, "sticking error {sticking_v} m");
+    // ...a sliding one follows it by w² of a normal row's weight, and not at all with w = 0.
+    assert!(
+        sliding_v < 0.25 * sticking_v && sliding_w < 0.25 * sticking_w,
+        "w = 0.2: {sliding_v} m, {sliding_w} rad; sticking {sticking_v} m, {sticking_w} rad"
+    );
+    assert!(
+        free_v < 1e-6 && free_w < 1e-5,
+        "w = 0: {free_v} m, {free_w} rad"
+    );
+}
+
+/// A box pinched between two parallel faces (normals ±x), 7 contacts: their normal rows
+/// cannot tell the in-plane motion (y, z, rotation about x); only the tangential rows can.
+fn pinch_contacts(centre: Vec3) -> Vec<(Vec3, Vec3)> {
+    let h = 0.02;
+    [
+        (Vec3::new(h, 0.01, 0.01), Vec3::X),
+        (Vec3::new(h, -0.012, 0.008), Vec3::X),
+        (Vec3::new(h, 0.004, -0.015), Vec3::X),
+        (Vec3::new(h, -0.006, -0.004), Vec3::X),
+        (Vec3::new(-h, 0.008, 0.012), Vec3::NEG_X),
+        (Vec3::new(-h, -0.01, -0.006), Vec3::NEG_X),
+        (Vec3::new(-h, 0.002, -0.012), Vec3::NEG_X),
+    ]
+    .map(|(p, n)| (centre + p, n))
+    .to_vec()
+}
+
+/// The pinch moved by `motion`, its first contact also sliding by `slide` (world frame).
+fn pinch_with_a_slide(centre: Vec3, motion: &Pose, slide: Vec3) -> Vec<ContactMotion> {
+    let mut contacts: Vec<ContactMotion> = pinch_contacts(centre)
+        .into_iter()
+        .map(|(p, n)| ContactMotion {
+            normal_world: n,
+            ..ContactMotion::sticking(p, motion.transform_point(p))
+        })
+        .collect();
+    contacts[0].point_after_world += slide;
+    contacts
+}
+
+/// How far (metres) the solved motion carries the contact points from where `motion`
+/// carries them, at worst.
+fn carried_error(
+    twist: &inhand::filter::CentredTwist,
+    motion: &Pose,
+    centre: Vec3,
+    points: &[Vec3],
+) -> f32 {
+    let solved = twist.to_pose(centre);
+    points
+        .iter()
+        .map(|&p| (solved.transform_point(p) - motion.transform_point(p)).length())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn grasp_one_creeping_contact_among_sticking_ones_is_outvoted_where_normals_cannot_decide() {
+    let centre = Vec3::new(0.01, 0.02, 0.05);
+    // One step of a slow in-hand motion (the robust scale comes from the linear solution, so
+    // a step must be small enough for its second-order error, ~r·θ²/2, to stay below the
+    // creep: 0.03 µm here).
+    let motion = Pose::new(
+        DQuat::from_scaled_axis(DVec3::new(0.001, 0.0015, -0.001)).as_quat(),
+        Vec3::new(0.0001, -0.00005, 0.00008),
+    );
+    // 20 µm of creep in one step: far inside the tracker's budget (0.25 mm at 20 Hz).
+    let slide = 20e-6;
+    let contacts = pinch_with_a_slide(centre, &motion, Vec3::new(0.0, slide, 0.0));
+    let points: Vec<Vec3> = contacts.iter().map(|c| c.point_before_world).collect();
+    let sticking = carried_error(
+        &with_tangential_weight(1.0).solve(&contacts, centre),
+        &motion,
+        centre,
+        &points,
+    );
+    let sliding = carried_error(
+        &GraspSolver::default().solve(&contacts, centre),
+        &motion,
+        centre,
+        &points,
+    );
+    // Least squares with equal tangential weights spreads the slide over the grasp (a
+    // seventh of it at the centre, more at the far contacts); the robust weights give the
+    // creeping contact almost no say.
+    assert!(sticking > 0.1 * slide, "sticking error {sticking} m");
+    assert!(
+        sliding < 0.25 * sticking,
+        "robust sliding error {sliding} m vs sticking {sticking} m"
+    );
+}
+
+#[test]
+fn grasp_a_contact_sliding_faster_than_the_budget_sticks() {
+    let centre = Vec3::new(0.01, 0.02, 0.05);
+    let motion = Pose::new(
+        DQuat::from_scaled_axis(DVec3::new(0.01, 0.02, -0.01)).as_quat(),
+        Vec3::new(0.0005, -0.0003, 0.0004),
+    );
+    // A finger dragging 2 mm in one step (40 mm/s at 20 Hz): beyond a 0.25 mm budget.
+    let contacts = pinch_with_a_slide(centre, &motion, Vec3::new(0.0, 0.002, 0.0));
+    let points: Vec<Vec3> = contacts.iter().map(|c| c.point_before_world).collect();
+    let solver = GraspSolver::default();
+    let error = |budget: f64| {
+        carried_error(
+            &solver.solve_with_slip_budget(&contacts, centre, budget),
+            &motion,
+            centre,
+            &points,
+        )
+    };
+    let sticking = carried_error(
+        &with_tangential_weight(1.0).solve(&contacts, centre),
+        &motion,
+        centre,
+        &points,
+    );
+    let unbudgeted = error(f64::INFINITY);
+    let budgeted = error(0.00025);
+    // Without a budget the drag is outvoted as creep would be; within one it moves the
+    // object as a sticking contact does (the other contacts still slide, so not exactly).
+    assert!(unbudgeted < 0.25 * sticking, "{unbudgeted} vs {sticking}");
+    assert!(budgeted > 0.5 * sticking, "{budgeted} vs {sticking}");
+}
+
+#[test]
+fn grasp_contacts_without_a_normal_stick_whatever_the_weight() {
+    let centre = Vec3::new(0.0, 0.0, 0.05);
+    let contacts: Vec<ContactMotion> = cube_contacts(centre)
+        .into_iter()
+        .enumerate()
+        .map(|(k, (p, _))| ContactMotion::sticking(p, p + Vec3::new(0.001, 0.0, 0.0005 * k as f32)))
+        .collect();
+    assert_eq!(
+        with_tangential_weight(0.2).solve(&contacts, centre),
+        with_tangential_weight(1.0).solve(&contacts, centre)
+    );
 }
 
 // ---------------------------------------------------------------- resampling
@@ -649,6 +873,25 @@ fn bad_config_and_measurements_are_errors() {
     };
     assert!(
         matches!(bad_spread.validate(), Err(Error::InvalidInput { field, .. }) if field == "init.spread")
+    );
+    for weight in [1.5, -0.1, f64::NAN] {
+        let bad_weight = TrackerConfig {
+            grasp: with_tangential_weight(weight),
+            ..TrackerConfig::default()
+        };
+        assert!(
+            matches!(bad_weight.validate(), Err(Error::InvalidInput { field, .. }) if field == "grasp.tangential_weight"),
+            "tangential weight {weight} accepted"
+        );
+    }
+    // A config written before the weight existed still reads, with the default weight.
+    let older: TrackerConfig =
+        serde_json::from_str(r#"{"grasp": {"rank_tolerance": 0.002, "refine_iterations": 3}}"#)
+            .expect("a solver without tangential_weight reads");
+    assert_eq!(older.grasp.rank_tolerance, 0.002);
+    assert_eq!(
+        older.grasp.tangential_weight,
+        GraspSolver::default().tangential_weight
     );
 
     let mut tracker = cpu_tracker(TrackerConfig {

@@ -775,3 +775,47 @@ fn joint_offset_settings_are_validated_by_name() {
         JointOffsetConfig::default().correlation_steps
     );
 }
+
+#[test]
+fn sliding_contacts_track_the_allegro_thumb_creeping_along_a_box() {
+    // The Allegro's thumb wraps the box with two phalanges that cannot follow the tilt: in
+    // the truth they creep up to ~1.9 mm along the box while the three fingertips stick.
+    let hand = HandModel::load_urdf(
+        &root().join("../shared/data/hands/allegro_hand/allegro_hand_right.urdf"),
+        &HandOptions::default(),
+    )
+    .expect("the Allegro hand loads");
+    let object = ObjectModel::load(
+        &root().join("../shared/data/objects/cracker_box.obj"),
+        Vec3::ONE,
+    )
+    .expect("the cracker box loads");
+    let (hand, object) = (Arc::new(hand), Arc::new(object));
+    let report = |tangential_weight: f64| {
+        let mut tracker = TrackerConfig::default();
+        tracker.grasp.tangential_weight = tangential_weight;
+        let setup = SimSetup::new(
+            hand.clone(),
+            object.clone(),
+            SimConfig {
+                particles: 60,
+                tracker,
+                ..short_config(8.0)
+            },
+        )
+        .unwrap();
+        let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
+        SimReport::new(&setup, "cpu".into(), &results)
+    };
+    let (sliding, sticking) = (report(0.2), report(1.0));
+    // Sticking contacts drag the estimate with the thumb (measured 0.34 mm ADD-S); sliding,
+    // robustly weighted contacts let the fingertips decide (0.06 mm).
+    assert!(
+        sliding.add_s_mm < 0.5 * sticking.add_s_mm,
+        "sliding {} mm, sticking {} mm",
+        sliding.add_s_mm,
+        sticking.add_s_mm
+    );
+    assert!(sliding.add_s_mm < 0.15, "{} mm", sliding.add_s_mm);
+    assert_eq!(sliding.anomaly_steps, 0);
+}
