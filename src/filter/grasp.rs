@@ -186,9 +186,9 @@ impl GraspSolver {
             return CentredTwist::default();
         }
         let o = centre_world.as_dvec3();
-        let sliding_weights = self.initial_weights(contacts);
-        let mut weights = sliding_weights.clone();
-        let mut sticks: Vec<bool> = weights.iter().map(|&w| w >= 1.0).collect();
+        // A contact's tangential weight; 1 means it sticks (no normal, or beyond the budget).
+        let sliding = self.tangential_weight.clamp(0.0, 1.0);
+        let mut weights = self.initial_weights(contacts);
         let mut twist = self.solve_weighted_linear(contacts, &weights, o);
         let mut slips = Vec::with_capacity(contacts.len());
         // Each pass sticks the contacts beyond the budget, reweighs the sliding ones robustly
@@ -196,16 +196,15 @@ impl GraspSolver {
         // stuck. A stuck contact never slides again, so that happens within
         // ROBUST_PASSES + contacts passes.
         for pass in 1.. {
-            if sticks.iter().all(|&s| s) {
+            if weights.iter().all(|&w| w >= 1.0) {
                 break;
             }
             let motion = twist.to_pose(centre_world);
             slips.clear();
             slips.extend(contacts.iter().map(|c| tangential_slip(c, &motion)));
             let mut newly_stuck = false;
-            for ((slip, stick), w) in slips.iter().zip(&mut sticks).zip(&mut weights) {
-                if !*stick && *slip > slip_budget_m {
-                    *stick = true;
+            for (slip, w) in slips.iter().zip(&mut weights) {
+                if *w < 1.0 && *slip > slip_budget_m {
                     *w = 1.0;
                     newly_stuck = true;
                 }
@@ -214,37 +213,37 @@ impl GraspSolver {
                 break;
             }
             let scale = robust_scale(&slips);
-            for k in 0..contacts.len() {
-                if !sticks[k] {
-                    let r = slips[k] / scale;
-                    weights[k] = sliding_weights[k] / (1.0 + r * r).sqrt();
+            for (slip, w) in slips.iter().zip(&mut weights) {
+                if *w < 1.0 {
+                    let r = slip / scale;
+                    *w = sliding / (1.0 + r * r).sqrt();
                 }
             }
             twist = self.solve_weighted_linear(contacts, &weights, o);
         }
         let mut rotation = DQuat::from_scaled_axis(twist.rotation);
-        let mut moved: Vec<Row> = Vec::with_capacity(contacts.len());
         for _ in 0..self.refine_iterations {
             let centre_now = o + twist.translation;
-            moved.clear();
-            let mut worst = 0.0f64;
-            for (c, &w) in contacts.iter().zip(&weights) {
+            // Each contact at the current motion: where its object point went, how far its
+            // link point is from there, and the normal turned with the object.
+            let moved = contacts.iter().zip(&weights).map(|(c, &w)| {
                 let before = c.point_before_world.as_dvec3();
                 let predicted = centre_now + rotation * (before - o);
-                let residual = c.point_after_world.as_dvec3() - predicted;
-                worst = worst.max(residual.length());
-                moved.push(Row {
+                Row {
                     point: predicted,
-                    displacement: residual,
-                    // The surface turned with the object.
+                    displacement: c.point_after_world.as_dvec3() - predicted,
                     normal: rotation * c.normal_world.as_dvec3(),
                     tangential_weight: w,
-                });
-            }
+                }
+            });
+            let worst = moved
+                .clone()
+                .map(|row| row.displacement.length())
+                .fold(0.0, f64::max);
             if worst < REFINE_STOP_M {
                 break;
             }
-            let step = self.solve_increment(&moved, centre_now);
+            let step = self.solve_increment(moved, centre_now);
             twist.translation += step.translation;
             rotation = (DQuat::from_scaled_axis(step.rotation) * rotation).normalize();
         }
@@ -275,28 +274,21 @@ impl GraspSolver {
         weights: &[f64],
         o: DVec3,
     ) -> CentredTwist {
-        let rows: Vec<Row> = contacts
-            .iter()
-            .zip(weights)
-            .map(|(c, &w)| {
-                let before = c.point_before_world.as_dvec3();
-                Row {
-                    point: before,
-                    displacement: c.point_after_world.as_dvec3() - before,
-                    normal: c.normal_world.as_dvec3(),
-                    tangential_weight: w,
-                }
-            })
-            .collect();
-        self.solve_increment(&rows, o)
+        let rows = contacts.iter().zip(weights).map(|(c, &w)| {
+            let before = c.point_before_world.as_dvec3();
+            Row {
+                point: before,
+                displacement: c.point_after_world.as_dvec3() - before,
+                normal: c.normal_world.as_dvec3(),
+                tangential_weight: w,
+            }
+        });
+        self.solve_increment(rows, o)
     }
 
     /// Weighted minimum-norm solution of `d_k = v + ω × (p_k − o)` for the rows' points `p_k`
     /// and displacements `d_k`.
-    fn solve_increment(&self, rows: &[Row], o: DVec3) -> CentredTwist {
-        if rows.is_empty() {
-            return CentredTwist::default();
-        }
+    fn solve_increment(&self, rows: impl Iterator<Item = Row>, o: DVec3) -> CentredTwist {
         // Normal equations of the stacked blocks B_k = [I, S_k], S_k = −[r]×, each weighted
         // by W_k: Σ BᵀWB x = Σ BᵀW d, with BᵀWB = [[W, WS], [SᵀW, SᵀWS]].
         let mut normal = Matrix6::<f64>::zeros();

@@ -250,6 +250,17 @@ fn pinch_contacts(centre: Vec3) -> Vec<(Vec3, Vec3)> {
     .to_vec()
 }
 
+/// The pinch's centre and one step of a slow in-hand motion. The robust scale comes from the
+/// linear solution, so a step must be small enough for its second-order error, ~r·θ²/2, to
+/// stay below the creep it is to tell apart: 0.03 µm here.
+fn slow_step() -> (Vec3, Pose) {
+    let motion = Pose::new(
+        DQuat::from_scaled_axis(DVec3::new(0.001, 0.0015, -0.001)).as_quat(),
+        Vec3::new(0.0001, -0.00005, 0.00008),
+    );
+    (Vec3::new(0.01, 0.02, 0.05), motion)
+}
+
 /// The pinch moved by `motion`, its first contact also sliding by `slide` (world frame).
 fn pinch_with_a_slide(centre: Vec3, motion: &Pose, slide: Vec3) -> Vec<ContactMotion> {
     let mut contacts: Vec<ContactMotion> = pinch_contacts(centre)
@@ -280,14 +291,7 @@ fn carried_error(
 
 #[test]
 fn grasp_one_creeping_contact_among_sticking_ones_is_outvoted_where_normals_cannot_decide() {
-    let centre = Vec3::new(0.01, 0.02, 0.05);
-    // One step of a slow in-hand motion (the robust scale comes from the linear solution, so
-    // a step must be small enough for its second-order error, ~r·θ²/2, to stay below the
-    // creep: 0.03 µm here).
-    let motion = Pose::new(
-        DQuat::from_scaled_axis(DVec3::new(0.001, 0.0015, -0.001)).as_quat(),
-        Vec3::new(0.0001, -0.00005, 0.00008),
-    );
+    let (centre, motion) = slow_step();
     // 20 µm of creep in one step: far inside the tracker's budget (0.25 mm at 20 Hz).
     let slide = 20e-6;
     let contacts = pinch_with_a_slide(centre, &motion, Vec3::new(0.0, slide, 0.0));
@@ -316,11 +320,7 @@ fn grasp_one_creeping_contact_among_sticking_ones_is_outvoted_where_normals_cann
 
 #[test]
 fn grasp_a_contact_sliding_faster_than_the_budget_sticks() {
-    let centre = Vec3::new(0.01, 0.02, 0.05);
-    let motion = Pose::new(
-        DQuat::from_scaled_axis(DVec3::new(0.01, 0.02, -0.01)).as_quat(),
-        Vec3::new(0.0005, -0.0003, 0.0004),
-    );
+    let (centre, motion) = slow_step();
     // A finger dragging 2 mm in one step (40 mm/s at 20 Hz): beyond a 0.25 mm budget.
     let contacts = pinch_with_a_slide(centre, &motion, Vec3::new(0.0, 0.002, 0.0));
     let points: Vec<Vec3> = contacts.iter().map(|c| c.point_before_world).collect();

@@ -37,6 +37,12 @@ fn bundled_object(name: &str) -> ObjectModel {
     ObjectModel::load(&root().join("assets/objects").join(name), Vec3::ONE).expect("object loads")
 }
 
+/// Every run of `setup` on the CPU backend, summarised.
+fn cpu_report(setup: &SimSetup) -> SimReport {
+    let results = run_all(setup, &SimBackend::Cpu, |_, _| {}).unwrap();
+    SimReport::new(setup, "cpu".into(), &results)
+}
+
 fn short_config(seconds: f32) -> SimConfig {
     SimConfig {
         seconds,
@@ -707,8 +713,7 @@ fn self_calibration_keeps_a_biased_grasp_at_the_pose_vision_gave() {
             },
         )
         .unwrap();
-        let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
-        SimReport::new(&setup, "cpu".into(), &results)
+        cpu_report(&setup)
     };
     let (on, off) = (report(true), report(false));
     // Without the offsets the filter settles on the pose that fits the biased fingers
@@ -804,8 +809,7 @@ fn sliding_contacts_track_the_allegro_thumb_creeping_along_a_box() {
             },
         )
         .unwrap();
-        let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
-        SimReport::new(&setup, "cpu".into(), &results)
+        cpu_report(&setup)
     };
     let (sliding, sticking) = (report(0.2), report(1.0));
     // Sticking contacts drag the estimate with the thumb (measured 0.34 mm ADD-S); sliding,
