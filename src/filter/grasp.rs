@@ -56,7 +56,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
 
-/// One sticking contact, world frame, metres: where it was and where its link carried it.
+/// One contact, world frame, metres: where it was, where its link carried it, and the
+/// object's surface normal there (for sliding).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactMotion {
     /// The contact point at the previous step (world frame).
