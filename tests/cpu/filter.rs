@@ -149,6 +149,17 @@ fn cube_contacts(centre: Vec3) -> Vec<(Vec3, Vec3)> {
     .to_vec()
 }
 
+/// Contacts at `points` (with their surface normals) carried rigidly by `motion`.
+fn carried_with_normals(points: &[(Vec3, Vec3)], motion: &Pose) -> Vec<ContactMotion> {
+    points
+        .iter()
+        .map(|&(p, n)| ContactMotion {
+            normal_world: n,
+            ..ContactMotion::sticking(p, motion.transform_point(p))
+        })
+        .collect()
+}
+
 /// The largest error (metres, radians) of `twist` against the centred twist of `motion`.
 fn twist_error(twist: &inhand::filter::CentredTwist, motion: &Pose, centre: Vec3) -> (f64, f64) {
     let expected_v = motion.transform_point(centre).as_dvec3() - centre.as_dvec3();
@@ -173,13 +184,7 @@ fn grasp_sliding_contacts_still_recover_a_rigid_motion_exactly() {
         DQuat::from_scaled_axis(DVec3::new(0.03, -0.02, 0.04)).as_quat(),
         Vec3::new(0.002, -0.001, 0.0015),
     );
-    let contacts: Vec<ContactMotion> = cube_contacts(centre)
-        .into_iter()
-        .map(|(p, n)| ContactMotion {
-            normal_world: n,
-            ..ContactMotion::sticking(p, motion.transform_point(p))
-        })
-        .collect();
+    let contacts = carried_with_normals(&cube_contacts(centre), &motion);
     // Contacts that agree on one rigid motion give it whatever their weights.
     for weight in [1.0, 0.2, 0.0] {
         let (v, w) = twist_error(
@@ -201,13 +206,7 @@ fn grasp_a_contact_sliding_along_the_surface_moves_the_object_only_through_its_w
         DQuat::from_scaled_axis(DVec3::new(0.03, -0.02, 0.04)).as_quat(),
         Vec3::new(0.002, -0.001, 0.0015),
     );
-    let mut contacts: Vec<ContactMotion> = cube_contacts(centre)
-        .into_iter()
-        .map(|(p, n)| ContactMotion {
-            normal_world: n,
-            ..ContactMotion::sticking(p, motion.transform_point(p))
-        })
-        .collect();
+    let mut contacts = carried_with_normals(&cube_contacts(centre), &motion);
     // The first finger also slides 1 mm along the (moved) face it presses.
     contacts[0].point_after_world += motion.rotation * Vec3::Y * 0.001;
     let error = |weight: f64| {
@@ -263,13 +262,7 @@ fn slow_step() -> (Vec3, Pose) {
 
 /// The pinch moved by `motion`, its first contact also sliding by `slide` (world frame).
 fn pinch_with_a_slide(centre: Vec3, motion: &Pose, slide: Vec3) -> Vec<ContactMotion> {
-    let mut contacts: Vec<ContactMotion> = pinch_contacts(centre)
-        .into_iter()
-        .map(|(p, n)| ContactMotion {
-            normal_world: n,
-            ..ContactMotion::sticking(p, motion.transform_point(p))
-        })
-        .collect();
+    let mut contacts = carried_with_normals(&pinch_contacts(centre), &motion);
     contacts[0].point_after_world += slide;
     contacts
 }
