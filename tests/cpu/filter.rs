@@ -262,7 +262,7 @@ fn slow_step() -> (Vec3, Pose) {
 
 /// The pinch moved by `motion`, its first contact also sliding by `slide` (world frame).
 fn pinch_with_a_slide(centre: Vec3, motion: &Pose, slide: Vec3) -> Vec<ContactMotion> {
-    let mut contacts = carried_with_normals(&pinch_contacts(centre), &motion);
+    let mut contacts = carried_with_normals(&pinch_contacts(centre), motion);
     contacts[0].point_after_world += slide;
     contacts
 }
