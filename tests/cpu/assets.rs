@@ -395,3 +395,83 @@ fn thumb_opposes_the_index_for_a_pinch_of_the_box() {
         "pinch above the palm: {thumb} {index}"
     );
 }
+
+/// Every file under `dir` (recursively), in a fixed order.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return files;
+    };
+    let mut paths: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).collect();
+    paths.sort();
+    for path in paths {
+        if path.is_dir() {
+            files.extend(files_under(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
+}
+
+#[test]
+fn no_source_test_bench_example_or_readme_names_the_shared_folder() {
+    // Built from two pieces so that this file does not name it itself.
+    let shared = format!("{}/shared", "..");
+    let mut checked = 0;
+    let mut offenders = Vec::new();
+    let mut candidates = vec![PathBuf::from("README.md")];
+    for dir in ["src", "tests", "benches", "examples"] {
+        candidates.extend(files_under(Path::new(dir)));
+    }
+    for path in candidates {
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue; // binary files cannot name a path we would read
+        };
+        checked += 1;
+        if text.contains(&shared) {
+            offenders.push(path.display().to_string());
+        }
+    }
+    assert!(
+        checked > 50,
+        "only {checked} files were checked: the walk is broken"
+    );
+    assert!(
+        offenders.is_empty(),
+        "these files name {shared}, which a clone does not have (use assets/third_party/): {offenders:?}"
+    );
+}
+
+#[test]
+fn third_party_models_carry_their_licences() {
+    let root = Path::new(ASSETS).join("third_party");
+    for (folder, licences) in [
+        (
+            "allegro_hand",
+            &["LICENSE", "DEX_URDF_REPO_LICENSE_MIT.txt", "SOURCE.md"][..],
+        ),
+        (
+            "ycb",
+            &["LICENSE_YCB.md", "ELPIS_YCB_DATASET_REPO_LICENSE_MIT.txt"][..],
+        ),
+    ] {
+        for licence in licences {
+            let path = root.join(folder).join(licence);
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(
+                text.len() > 100,
+                "{} is too short to be a licence",
+                path.display()
+            );
+        }
+    }
+    // The models themselves load (they are what the cross-checks run on).
+    let allegro = root.join("allegro_hand/allegro_hand_right.urdf");
+    HandModel::load_urdf(&allegro, &HandOptions::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", allegro.display()));
+    for object in ["mustard_bottle.obj", "cracker_box.obj"] {
+        load_solid(&root.join("ycb").join(object));
+    }
+}

@@ -6,9 +6,9 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-const ALLEGRO: &str = "../shared/data/hands/allegro_hand/allegro_hand_right.urdf";
-const MUSTARD: &str = "../shared/data/objects/mustard_bottle.obj";
-const CRACKER: &str = "../shared/data/objects/cracker_box.obj";
+const ALLEGRO: &str = "assets/third_party/allegro_hand/allegro_hand_right.urdf";
+const MUSTARD: &str = "assets/third_party/ycb/mustard_bottle.obj";
+const CRACKER: &str = "assets/third_party/ycb/cracker_box.obj";
 const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
 const BOTTLE: &str = "assets/objects/bottle.obj";
 

@@ -28,9 +28,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 /// The YCB mustard bottle (16k triangles, scan frame).
-pub const MUSTARD: &str = "../shared/data/objects/mustard_bottle.obj";
+pub const MUSTARD: &str = "assets/third_party/ycb/mustard_bottle.obj";
 /// The Allegro right hand (visual meshes).
-pub const ALLEGRO: &str = "../shared/data/hands/allegro_hand/allegro_hand_right.urdf";
+pub const ALLEGRO: &str = "assets/third_party/allegro_hand/allegro_hand_right.urdf";
 /// The bundled hand.
 pub const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
 /// The bundled bottle.

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use inhand::hand::{HandModel, HandOptions};
 
-pub const ALLEGRO: &str = "../shared/data/hands/allegro_hand/allegro_hand_right.urdf";
+pub const ALLEGRO: &str = "assets/third_party/allegro_hand/allegro_hand_right.urdf";
 
 /// A fresh, empty folder for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {

@@ -15,9 +15,9 @@ mod shapes;
 mod topology;
 
 /// Allegro visual meshes (closed only after welding).
-const ALLEGRO_VISUAL: &str = "../shared/data/hands/allegro_hand/meshes/visual";
+const ALLEGRO_VISUAL: &str = "assets/third_party/allegro_hand/meshes/visual";
 /// YCB objects (closed, outward; `textured.mtl` missing).
-const YCB: &str = "../shared/data/objects";
+const YCB: &str = "assets/third_party/ycb";
 
 /// A fresh file path in a per-process temp folder; `name` keeps its extension.
 pub fn temp_path(name: &str) -> PathBuf {

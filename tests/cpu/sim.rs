@@ -786,12 +786,12 @@ fn sliding_contacts_track_the_allegro_thumb_creeping_along_a_box() {
     // The Allegro's thumb wraps the box with two phalanges that cannot follow the tilt: in
     // the truth they creep up to ~1.9 mm along the box while the three fingertips stick.
     let hand = HandModel::load_urdf(
-        &root().join("../shared/data/hands/allegro_hand/allegro_hand_right.urdf"),
+        &root().join("assets/third_party/allegro_hand/allegro_hand_right.urdf"),
         &HandOptions::default(),
     )
     .expect("the Allegro hand loads");
     let object = ObjectModel::load(
-        &root().join("../shared/data/objects/cracker_box.obj"),
+        &root().join("assets/third_party/ycb/cracker_box.obj"),
         Vec3::ONE,
     )
     .expect("the cracker box loads");

@@ -1,5 +1,5 @@
 //! GPU tests: the GPU backend against the parry reference over >= 100,000 random pairs on
-//! the bundled hand + bottle and on ../shared/data (Allegro with the YCB mustard bottle and
+//! the bundled hand + bottle and on the third-party models in assets/third_party (Allegro with the YCB mustard bottle and
 //! cracker box), penetrating poses included; a perturbed result is rejected; N = 1, N not a
 //! multiple of the workgroup, N over several dispatches; outputs NaN-filled before dispatch;
 //! the embedding path (host encoder, exposed buffers) gives what `weigh` gives.
@@ -22,9 +22,9 @@ use super::common::gpu;
 
 const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
 const BUNDLED_BOTTLE: &str = "assets/objects/bottle.obj";
-const ALLEGRO: &str = "../shared/data/hands/allegro_hand/allegro_hand_right.urdf";
-const MUSTARD: &str = "../shared/data/objects/mustard_bottle.obj";
-const CRACKER: &str = "../shared/data/objects/cracker_box.obj";
+const ALLEGRO: &str = "assets/third_party/allegro_hand/allegro_hand_right.urdf";
+const MUSTARD: &str = "assets/third_party/ycb/mustard_bottle.obj";
+const CRACKER: &str = "assets/third_party/ycb/cracker_box.obj";
 
 struct Models {
     hand: HandModel,
