@@ -5,16 +5,23 @@
 //! `--repetitions` times; the GPU time includes the submit, the wait and the readback of the
 //! log-weights, so it is what a filter step pays. Inputs come from the cross-check scenario
 //! generator (half the particles with a penetrating link), seeded.
+//!
+//! GPU-side time: when the adapter offers `Features::TIMESTAMP_QUERY` the bench asks for it
+//! (the weigher itself never needs it) and, after the wall-clock repetitions, records the
+//! same weighing `--repetitions` more times with timestamps around each pass
+//! ([`GpuWeigher::record_timed`]): the median GPU time of the pair-distance pass and of the
+//! particle-weight pass is printed beside the wall time. Without the feature the report says
+//! so (`gpu_timing` in the JSON) and the GPU columns stay empty.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use inhand::weigh::fast_cpu::FastCpuWeigher;
 use inhand::weigh::gpu::scenario::random_scenario;
-use inhand::weigh::gpu::{GpuContext, GpuWeigher, GpuWeigherOptions};
+use inhand::weigh::gpu::{GpuContext, GpuWeigher, GpuWeigherOptions, PassTimer, PassTimes};
 use inhand::weigh::parry_ref::ParryWeigher;
-use inhand::weigh::{Weigh, WeighOutput};
+use inhand::weigh::{Weigh, WeighInput, WeighOutput};
 use inhand::{Error, Result};
 
 use super::crosscheck::load_models;
@@ -55,12 +62,66 @@ struct Row {
     links: usize,
     median_seconds: f64,
     pairs_per_second: f64,
+    /// Median GPU time of the pair-distance pass (timestamp queries); `null` without them
+    /// or for a CPU backend.
+    gpu_pair_distance_seconds: Option<f64>,
+    /// Median GPU time of the particle-weight pass.
+    gpu_particle_weight_seconds: Option<f64>,
 }
 
 #[derive(serde::Serialize)]
 struct Report {
     adapter: String,
+    /// "timestamp queries", or why there are no GPU pass times.
+    gpu_timing: String,
     results: Vec<Row>,
+}
+
+/// A backend under test; the GPU one is kept concrete for its timed recordings.
+enum Backend {
+    Gpu(GpuWeigher),
+    Other(Box<dyn Weigh>),
+}
+
+impl Backend {
+    fn weigh(&mut self) -> &mut dyn Weigh {
+        match self {
+            Backend::Gpu(w) => w,
+            Backend::Other(w) => w.as_mut(),
+        }
+    }
+}
+
+/// The median of each pass's GPU time over `repetitions` timed recordings of `input`.
+fn gpu_pass_times(
+    weigher: &mut GpuWeigher,
+    timer: &PassTimer,
+    ctx: &GpuContext,
+    input: &WeighInput<'_>,
+    repetitions: usize,
+) -> Result<PassTimes> {
+    let mut pairs = Vec::with_capacity(repetitions);
+    let mut weights = Vec::with_capacity(repetitions);
+    for _ in 0..repetitions {
+        weigher.upload(input)?;
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("inhand bench timed"),
+            });
+        weigher.record_timed(&mut encoder, Some(&timer.timestamps()));
+        timer.record_resolve(&mut encoder);
+        ctx.queue.submit([encoder.finish()]);
+        let times = timer.read(&ctx.device, Duration::from_secs(600))?;
+        pairs.push(times.pair_distance);
+        weights.push(times.particle_weight);
+    }
+    pairs.sort();
+    weights.sort();
+    Ok(PassTimes {
+        pair_distance: pairs[pairs.len() / 2],
+        particle_weight: weights[weights.len() / 2],
+    })
 }
 
 /// Runs the subcommand.
@@ -87,38 +148,62 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let models = load_models(&args.hand, &args.object)?;
     let links = models.scene.sets.len();
     let wants_gpu = args.backends.iter().any(|b| b == "gpu");
+    // Timestamp queries where the adapter offers them; the device works without.
     let ctx = if wants_gpu {
-        Some(GpuContext::new_default()?)
+        Some(GpuContext::with_optional_features(
+            wgpu::Features::TIMESTAMP_QUERY,
+        )?)
     } else {
         None
     };
     let adapter = ctx
         .as_ref()
         .map_or("none".to_owned(), GpuContext::adapter_description);
-    let mut backends: Vec<(String, Box<dyn Weigh>)> = Vec::new();
+    let timer = match &ctx {
+        Some(ctx)
+            if ctx
+                .device
+                .features()
+                .contains(wgpu::Features::TIMESTAMP_QUERY) =>
+        {
+            Some(PassTimer::new(&ctx.device, &ctx.queue)?)
+        }
+        _ => None,
+    };
+    let gpu_timing = match (&ctx, &timer) {
+        (None, _) => "no gpu backend".to_owned(),
+        (Some(_), Some(_)) => "timestamp queries".to_owned(),
+        (Some(_), None) => {
+            "unavailable: the adapter does not offer TIMESTAMP_QUERY (wall time only)".to_owned()
+        }
+    };
+    let mut backends: Vec<(String, Backend)> = Vec::new();
     for name in &args.backends {
-        let backend: Box<dyn Weigh> = match name.as_str() {
+        let backend = match name.as_str() {
             "gpu" => {
                 let ctx = ctx.as_ref().expect("created above");
                 let options = GpuWeigherOptions {
                     label: adapter.clone(),
                     ..Default::default()
                 };
-                Box::new(GpuWeigher::with_options(
+                Backend::Gpu(GpuWeigher::with_options(
                     &ctx.device,
                     &ctx.queue,
                     models.scene.clone(),
                     options,
                 )?)
             }
-            "cpu" => Box::new(FastCpuWeigher::new(models.scene.clone())),
-            _ => Box::new(ParryWeigher::new(models.scene.clone(), &models.object)?),
+            "cpu" => Backend::Other(Box::new(FastCpuWeigher::new(models.scene.clone()))),
+            _ => Backend::Other(Box::new(ParryWeigher::new(
+                models.scene.clone(),
+                &models.object,
+            )?)),
         };
         backends.push((name.clone(), backend));
     }
     if !args.json {
         println!(
-            "adapter: {adapter}; {links} sets; {} threads",
+            "adapter: {adapter}; {links} sets; {} threads; GPU pass times: {gpu_timing}",
             rayon::current_num_threads()
         );
     }
@@ -128,25 +213,45 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let scenario = random_scenario(&models.hand, &models.object, &models.scene, n, args.seed)?;
         let input = scenario.input();
         for (name, backend) in backends.iter_mut() {
-            backend.weigh(&input, args.with_pairs, &mut out)?;
+            backend.weigh().weigh(&input, args.with_pairs, &mut out)?;
             let mut times = Vec::with_capacity(args.repetitions);
             for _ in 0..args.repetitions {
                 let start = Instant::now();
-                backend.weigh(&input, args.with_pairs, &mut out)?;
+                backend.weigh().weigh(&input, args.with_pairs, &mut out)?;
                 times.push(start.elapsed().as_secs_f64());
             }
             times.sort_by(f64::total_cmp);
             let median = times[times.len() / 2];
+            let passes = match (backend, &timer, &ctx) {
+                (Backend::Gpu(weigher), Some(timer), Some(ctx)) => Some(gpu_pass_times(
+                    weigher,
+                    timer,
+                    ctx,
+                    &input,
+                    args.repetitions,
+                )?),
+                _ => None,
+            };
             let row = Row {
                 backend: name.clone(),
                 particles: n,
                 links,
                 median_seconds: median,
                 pairs_per_second: (n * links) as f64 / median,
+                gpu_pair_distance_seconds: passes.map(|p| p.pair_distance.as_secs_f64()),
+                gpu_particle_weight_seconds: passes.map(|p| p.particle_weight.as_secs_f64()),
             };
             if !args.json {
+                let gpu = match passes {
+                    Some(p) => format!(
+                        "  GPU: pairs {:.3} ms + weights {:.3} ms",
+                        p.pair_distance.as_secs_f64() * 1e3,
+                        p.particle_weight.as_secs_f64() * 1e3
+                    ),
+                    None => String::new(),
+                };
                 println!(
-                    "{:<6} N = {:>7}  L = {links}  median {:>10.3} ms  {:>12.0} pairs/s  ({:.2} µs/particle)",
+                    "{:<6} N = {:>7}  L = {links}  median {:>10.3} ms  {:>12.0} pairs/s  ({:.2} µs/particle){gpu}",
                     row.backend,
                     n,
                     median * 1e3,
@@ -158,8 +263,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     }
     if args.json {
-        let text = serde_json::to_string_pretty(&Report { adapter, results })
-            .map_err(|e| Error::invalid("--json", e.to_string()))?;
+        let text = serde_json::to_string_pretty(&Report {
+            adapter,
+            gpu_timing,
+            results,
+        })
+        .map_err(|e| Error::invalid("--json", e.to_string()))?;
         println!("{text}");
     }
     Ok(ExitCode::SUCCESS)

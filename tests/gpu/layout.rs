@@ -2,7 +2,7 @@
 //! layouter on the compiled shader modules vs `size_of` / `offset_of!`), both modules
 //! validate, and every file under `shaders/` is part of a module.
 
-use std::mem::{offset_of, size_of};
+use std::mem::size_of;
 
 use inhand::distance::{BvhNode, GridHeader, TriangleRecord};
 use inhand::pose::GpuPose;
@@ -12,9 +12,10 @@ use inhand::weigh::gpu::{
 use inhand::weigh::PairDistance;
 
 /// (struct name, size, [(member, offset)]) as naga lays them out.
-type Layout = (String, u32, Vec<(String, u32)>);
+pub type Layout = (String, u32, Vec<(String, u32)>);
 
-fn layouts(source: &str) -> Vec<Layout> {
+/// Every struct of `source` (parsed and validated by naga) with its size and member offsets.
+pub fn layouts(source: &str) -> Vec<Layout> {
     let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| {
         panic!("WGSL does not parse:\n{}", e.emit_to_string(source));
     });
@@ -71,15 +72,18 @@ fn compare(
     Ok(())
 }
 
-fn check(all: &[Layout], name: &str, size: usize, members: &[(&str, usize)]) {
+/// Panics unless the WGSL struct `name` has the Rust size and member offsets.
+pub fn check(all: &[Layout], name: &str, size: usize, members: &[(&str, usize)]) {
     compare(all, name, size, members).unwrap_or_else(|e| panic!("{e}"));
 }
 
 macro_rules! members {
     ($ty:ty: $($field:ident),*) => {
-        &[$((stringify!($field), offset_of!($ty, $field))),*]
+        &[$((stringify!($field), std::mem::offset_of!($ty, $field))),*]
     };
 }
+// Shared with the embedding example's layout test (`embed_render.rs`).
+pub(crate) use members;
 
 #[test]
 fn structs_match_rust_layouts() {

@@ -221,16 +221,17 @@ impl ParticleBuffers {
         )?;
         let chunks = capacity.div_ceil(chunk_particles);
         let out = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        // A host draws the cloud straight from the particles and their log-weights, bound as
+        // instance vertex buffers (see the module docs of `weigh::gpu`): VERTEX usage works
+        // on every adapter, where reading them as storage in a vertex shader needs the
+        // VERTEX_STORAGE downlevel capability.
+        let drawable = storage | out | wgpu::BufferUsages::VERTEX;
         let readback = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
         let mut buffers = Self {
             capacity,
-            particles: create(
-                "inhand particles",
-                capacity as u64 * POSE_BYTES,
-                storage | out,
-            ),
+            particles: create("inhand particles", capacity as u64 * POSE_BYTES, drawable),
             pairs: create("inhand pairs", pair_bytes, storage | out),
-            log_weights: create("inhand log-weights", weight_bytes, storage | out),
+            log_weights: create("inhand log-weights", weight_bytes, drawable),
             nan,
             pairs_staging: create("inhand pairs readback", pair_bytes, readback),
             log_weights_staging: create("inhand log-weights readback", weight_bytes, readback),

@@ -18,6 +18,13 @@ impl GpuContext {
     /// default features (none) and the adapter's own limits, so large storage bindings work.
     /// Errors when there is no adapter or the device request fails.
     pub fn new_default() -> Result<Self> {
+        Self::with_optional_features(wgpu::Features::empty())
+    }
+
+    /// As [`new_default`](Self::new_default), but also requesting those of `wanted` that the
+    /// adapter offers (e.g. `Features::TIMESTAMP_QUERY` for [`super::PassTimer`]); the
+    /// device's `features()` say which were granted. Never fails for a missing feature.
+    pub fn with_optional_features(wanted: wgpu::Features) -> Result<Self> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -28,7 +35,7 @@ impl GpuContext {
         let adapter_info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("inhand"),
-            required_features: wgpu::Features::empty(),
+            required_features: adapter.features() & wanted,
             required_limits: adapter.limits(),
             ..Default::default()
         }))

@@ -9,7 +9,21 @@
 //! Embedding: [`GpuWeigher::new`] takes the host's `&Device` and `&Queue` (cheap handle
 //! clones), [`GpuWeigher::upload`] writes one step's particles and link poses,
 //! [`GpuWeigher::record`] records both passes into the host's encoder, and the particle,
-//! pair and log-weight buffers are exposed. [`Weigh::weigh`] does all of it plus readback.
+//! pair, log-weight and link-pose buffers are exposed. [`Weigh::weigh`] does all of it plus
+//! readback. `examples/embed_render/` is such a host: it records the weighing, a compute
+//! pass of its own over the log-weights and a render pass that draws the cloud from the
+//! particle and log-weight buffers into one encoder, with no copy and no readback between.
+//!
+//! For that host the particle and log-weight buffers carry `VERTEX` usage besides `STORAGE`
+//! (a host binds them as instance vertex buffers). Reading them as read-only storage in a
+//! vertex shader would need the `VERTEX_STORAGE` downlevel capability (absent on WebGL2 and
+//! some GLES devices; lavapipe and desktop GPUs have it); a vertex buffer works on every
+//! adapter and costs nothing. The layouts are unchanged: `GpuPose` (32 bytes) and `f32`.
+//!
+//! GPU timing: [`GpuWeigher::record_timed`] writes the start and end of each pass into a
+//! host's timestamp query set ([`PassTimestamps`]; [`PassTimer`] is a ready-made one). Only a
+//! host whose device was created with `Features::TIMESTAMP_QUERY` can make a query set, so
+//! the weigher itself still requires no feature.
 //!
 //! Requirements: no features. Limits: 7 storage buffers and 5 uniform buffers per compute
 //! stage (WebGPU defaults: 8 and 12), 4 KiB uniform bindings, the scene's triangles and grid
@@ -33,6 +47,7 @@ mod particle_weight;
 mod readback;
 pub mod scenario;
 mod shaders;
+mod timing;
 
 pub use context::GpuContext;
 pub use layout::{
@@ -40,6 +55,7 @@ pub use layout::{
     SET_KIND_SENSOR, STATUS_STACK_OVERFLOW, WORKGROUP_SIZE,
 };
 pub use shaders::{PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES};
+pub use timing::{PassTimer, PassTimes, PassTimestamps, TIMESTAMPS_PER_RECORDING};
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -206,15 +222,34 @@ impl GpuWeigher {
         &self.scene
     }
 
-    /// Particle poses (`GpuPose`, N of them after [`upload`](Self::upload)); `None` before
-    /// the first upload. May be replaced by a larger buffer when N grows.
+    /// Particles of the last [`upload`](Self::upload) (0 before the first): how many
+    /// entries of the particle, log-weight and pair buffers the next recording fills.
+    pub fn particle_count(&self) -> u32 {
+        self.uploaded
+    }
+
+    /// Particle poses (`GpuPose`, 32 bytes each: rotation `[x, y, z, w]`, then translation
+    /// `[x, y, z, 0]`, metres; N of them after [`upload`](Self::upload)); `None` before the
+    /// first upload. Usages: `STORAGE | VERTEX | COPY_SRC | COPY_DST`, so a host may bind it
+    /// as an instance vertex buffer (two `Float32x4` attributes at offsets 0 and 16, stride
+    /// 32). May be replaced by a larger buffer when N grows: fetch it after each upload.
     pub fn particle_buffer(&self) -> Option<&wgpu::Buffer> {
         self.particle_buffers.as_ref().map(|b| &b.particles)
     }
 
-    /// Log-weights (`f32`, one per particle), written by [`record`](Self::record).
+    /// Log-weights (`f32`, one per particle, stride 4), written by [`record`](Self::record).
+    /// Usages: `STORAGE | VERTEX | COPY_SRC | COPY_DST` (an instance vertex buffer with one
+    /// `Float32` attribute, or read-only storage in a host's compute or fragment pass).
     pub fn log_weight_buffer(&self) -> Option<&wgpu::Buffer> {
         self.particle_buffers.as_ref().map(|b| &b.log_weights)
+    }
+
+    /// The link poses of the last upload: a `UNIFORM | COPY_DST` buffer holding
+    /// `array<Pose, MAX_LINKS>` (WGSL `Pose` of `shaders/common/pose.wgsl`, i.e. `GpuPose`),
+    /// indexed like `HandModel::links`; entries past the hand's links are zero. A host that
+    /// draws the hand may bind it (vertex stage) instead of uploading the poses again.
+    pub fn link_pose_buffer(&self) -> &wgpu::Buffer {
+        &self.scene_buffers.link_poses
     }
 
     /// Pair distances (`PairDistance`, particle-major, N × sets), written by
@@ -276,6 +311,22 @@ impl GpuWeigher {
     /// Records both passes for the last upload into the host's encoder (NaN fill first when
     /// enabled, and the status word cleared). Records nothing before the first upload.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.record_timed(encoder, None);
+    }
+
+    /// [`record`](Self::record), and with `timestamps` the GPU's start and end time of each
+    /// pass written into the host's query set (see [`PassTimestamps`]; needs a device with
+    /// `Features::TIMESTAMP_QUERY`, which only the host can request: the weigher itself never
+    /// needs it).
+    ///
+    /// The passes are two compute passes, pair distances then particle weights, so that each
+    /// can be timed on its own without `TIMESTAMP_QUERY_INSIDE_PASSES`; wgpu orders the
+    /// second pass's reads of the pairs after the first pass's writes.
+    pub fn record_timed(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<&PassTimestamps<'_>>,
+    ) {
         let Some(bufs) = self.particle_buffers.as_ref() else {
             return;
         };
@@ -284,18 +335,22 @@ impl GpuWeigher {
         }
         encoder.clear_buffer(&self.scene_buffers.status, 0, None);
         let sets = self.scene.sets.len() as u32;
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("inhand weigh"),
-            timestamp_writes: None,
-        });
         let chunks = self.dispatch_count();
-        for k in 0..chunks {
-            let (_, count) = buffers::chunk_range(k, self.chunk_particles, self.uploaded);
-            self.pair_pass
-                .record(&mut pass, &bufs.pair_groups[k as usize], count * sets);
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("inhand pair distances"),
+                timestamp_writes: timestamps.map(|t| t.pass_writes(0)),
+            });
+            for k in 0..chunks {
+                let (_, count) = buffers::chunk_range(k, self.chunk_particles, self.uploaded);
+                self.pair_pass
+                    .record(&mut pass, &bufs.pair_groups[k as usize], count * sets);
+            }
         }
-        // Each dispatch is its own usage scope: wgpu orders pass 2's reads of the pairs
-        // after pass 1's writes.
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("inhand particle weights"),
+            timestamp_writes: timestamps.map(|t| t.pass_writes(1)),
+        });
         for k in 0..chunks {
             let (_, count) = buffers::chunk_range(k, self.chunk_particles, self.uploaded);
             self.weight_pass

@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# scripts/gpu-check.sh OUT_DIR
+#
+# The GPU checks for a machine with a real GPU, in one run (budget: under 8 minutes on a
+# 16-core machine with one discrete GPU, the build included):
+#   1. builds the CLI and the embedding example in release;
+#   2. prints the adapter (`inhand adapter`) - a warning if it is lavapipe, not a GPU;
+#   3. `inhand crosscheck` with 10^6 pairs on the bundled hand + bottle and on the Allegro
+#      hand + YCB mustard bottle (GPU vs the parry reference vs the fast CPU backend);
+#   4. `inhand bench` at 10^4, 10^5 and 10^6 particles for every backend, with the GPU time
+#      of each pass where the adapter has TIMESTAMP_QUERY;
+#   5. one frame of `examples/embed_render` at 10^4 and 10^5 particles (its own timing).
+# Every command's output goes to OUT_DIR (JSON where the command has --json, text
+# otherwise); the terminal shows each stage with the elapsed time. The exit status is
+# non-zero if any stage failed (a broken cross-check tolerance included); later stages
+# still run.
+#
+# The CPU backends are limited so that the whole run fits the budget (measured on the 2-core
+# development machine, extrapolated by the core count; see the README): the fast CPU
+# backend weighs 10^6 particles once (one warm-up + 1 timed), the parry reference only up to
+# 10^5 particles (1 timed). The parry reference at 10^6 particles would take ~10 minutes of
+# 16 cores by itself.
+set -uo pipefail
+
+if [[ $# -ne 1 ]]; then
+    echo "usage: $0 OUT_DIR" >&2
+    exit 2
+fi
+out=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+mkdir -p "$out" || exit 2
+out=$(cd "$out" && pwd)
+cd "$root" || exit 2
+
+SECONDS=0
+failed=()
+stage() { printf '\n== [%dm%02ds] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
+# run NAME FILE CMD...: runs CMD, its stdout into OUT_DIR/FILE and the terminal (stderr:
+# the terminal only, so the JSON files stay JSON).
+run() {
+    local name=$1 file=$2
+    shift 2
+    stage "$name"
+    if ! "$@" | tee "$out/$file"; then
+        failed+=("$name")
+    fi
+}
+
+stage "build (release)"
+cargo build --release --bin inhand --example embed_render || {
+    echo "build failed" >&2
+    exit 1
+}
+target=${CARGO_TARGET_DIR:-$root/target}
+bin=$target/release/inhand
+example=$target/release/examples/embed_render
+
+run "adapter" adapter.txt "$bin" adapter
+if grep -qi llvmpipe "$out/adapter.txt"; then
+    echo "WARNING: the adapter is lavapipe (the CPU), not a GPU: these are not GPU figures"
+fi
+
+bundled=(--hand assets/hands/inhand_hand/inhand_hand.urdf --object assets/objects/bottle.obj)
+allegro=(--hand assets/third_party/allegro_hand/allegro_hand_right.urdf
+    --object assets/third_party/ycb/mustard_bottle.obj)
+
+run "crosscheck: bundled hand + bottle, 10^6 pairs" crosscheck-bundled.json \
+    "$bin" crosscheck "${bundled[@]}" --pairs 1000000 --json
+run "crosscheck: Allegro + mustard bottle, 10^6 pairs" crosscheck-allegro-mustard.json \
+    "$bin" crosscheck "${allegro[@]}" --pairs 1000000 --json
+
+run "bench gpu: 10^4, 10^5, 10^6 particles" bench-gpu.json \
+    "$bin" bench "${bundled[@]}" --backends gpu --particles 10000,100000,1000000 --json
+run "bench cpu: 10^4, 10^5 particles" bench-cpu.json \
+    "$bin" bench "${bundled[@]}" --backends cpu --particles 10000,100000 --json
+run "bench cpu: 10^6 particles (1 timed)" bench-cpu-1m.json \
+    "$bin" bench "${bundled[@]}" --backends cpu --particles 1000000 --repetitions 1 --json
+run "bench parry: 10^4, 10^5 particles (1 timed)" bench-parry.json \
+    "$bin" bench "${bundled[@]}" --backends parry --particles 10000,100000 --repetitions 1 --json
+
+run "embed_render: 10^4 particles, 3 frames" embed-render-10k.txt \
+    "$example" --out "$out/embed_10k.png" --particles 10000 --frames 3
+run "embed_render: 10^5 particles, 3 frames" embed-render-100k.txt \
+    "$example" --out "$out/embed_100k.png" --particles 100000 --frames 3
+
+stage "done"
+if [[ ${#failed[@]} -gt 0 ]]; then
+    printf 'FAILED: %s\n' "${failed[@]}"
+    exit 1
+fi
+echo "all stages passed; outputs in $out"
