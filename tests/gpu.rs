@@ -6,5 +6,6 @@ mod gpu {
     pub mod crosscheck;
     pub mod embed_render;
     pub mod layout;
+    pub mod timing;
     pub mod tracking;
 }

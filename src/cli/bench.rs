@@ -79,14 +79,14 @@ struct Report {
 
 /// A backend under test; the GPU one is kept concrete for its timed recordings.
 enum Backend {
-    Gpu(GpuWeigher),
+    Gpu(Box<GpuWeigher>),
     Other(Box<dyn Weigh>),
 }
 
 impl Backend {
     fn weigh(&mut self) -> &mut dyn Weigh {
         match self {
-            Backend::Gpu(w) => w,
+            Backend::Gpu(w) => w.as_mut(),
             Backend::Other(w) => w.as_mut(),
         }
     }
@@ -186,12 +186,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     label: adapter.clone(),
                     ..Default::default()
                 };
-                Backend::Gpu(GpuWeigher::with_options(
+                Backend::Gpu(Box::new(GpuWeigher::with_options(
                     &ctx.device,
                     &ctx.queue,
                     models.scene.clone(),
                     options,
-                )?)
+                )?))
             }
             "cpu" => Backend::Other(Box::new(FastCpuWeigher::new(models.scene.clone()))),
             _ => Backend::Other(Box::new(ParryWeigher::new(

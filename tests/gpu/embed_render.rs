@@ -1,8 +1,8 @@
 //! The embedding example's frame (`examples/embed_render/render/`, compiled in here by
 //! `#[path]`) on the shared device, checked on its picture: the hand and the object are
 //! drawn, the object where the estimate projects, every particle's marker exactly as bright
-//! as its log-weight says (from an independent CPU weighing), and the same frame is
-//! bit-identical when rendered again.
+//! as its log-weight says (from an independent CPU weighing; the heaviest brighter than the
+//! lightest), and the same frame is bit-identical when rendered again.
 //!
 //! The scene: the bundled hand closed on the bottle (the simulation's power grasp, step 0),
 //! the estimate at the truth, and 25 particles: the estimate shifted on a 5 x 5 grid across
@@ -25,7 +25,7 @@ use inhand::Pose;
 
 use render::camera::{grasp_view, Camera};
 use render::picture::Picture;
-use render::{marker_brightness, FrameInput, Renderer, Style};
+use render::{marker_brightness, marker_colour, FrameInput, Renderer, Style};
 
 use super::common::gpu;
 use super::layout::{check, layouts, members};
@@ -155,12 +155,10 @@ fn host_frame_draws_the_weighed_cloud_from_the_weighers_buffers() {
         scene.camera,
     )
     .unwrap();
-    // Gain 0.25: no channel but the object's red can saturate under a marker.
     let style = Style {
         marker_radius_px: 3.0,
-        cloud_gain: 0.25,
-        weight_window: 12.0,
-        floor: 0.15,
+        cloud_gain: 0.8,
+        floor: 0.1,
     };
     let mut frame = |estimate: Pose, style: Style| {
         renderer
@@ -237,8 +235,11 @@ fn host_frame_draws_the_weighed_cloud_from_the_weighers_buffers() {
         "{n} object pixels in a {box_area} px box"
     );
 
-    // Each marker's centre pixel gains exactly the colour its log-weight gives it, computed
-    // here from an independent CPU weighing of the same particles.
+    // Each marker's centre pixel is its colour laid over the frame without the cloud, at the
+    // brightness its log-weight gives it, computed here from an independent CPU weighing of
+    // the same particles. The brightness is read back from the picture: the b in [0, 1]
+    // whose colour and opacity (`marker_colour`) turn the pixel without the cloud into the
+    // pixel with it.
     let mut cpu = FastCpuWeigher::new(Arc::clone(&scene.setup.scene));
     let mut out = WeighOutput::default();
     cpu.weigh(
@@ -256,8 +257,13 @@ fn host_frame_draws_the_weighed_cloud_from_the_weighers_buffers() {
         .iter()
         .copied()
         .fold(f32::NEG_INFINITY, f32::max);
+    let min = out
+        .log_weights
+        .iter()
+        .copied()
+        .fold(f32::INFINITY, f32::min);
     let centroid: Vec3 = scene.setup.object.centroid;
-    let mut gains = Vec::new();
+    let mut seen = Vec::new();
     for (particle, &log_weight) in scene.particles.iter().zip(&out.log_weights) {
         let (x, y) = scene
             .camera
@@ -266,33 +272,41 @@ fn host_frame_draws_the_weighed_cloud_from_the_weighers_buffers() {
         assert!(x >= 0.0 && y >= 0.0 && x < SIZE.0 as f32 && y < SIZE.1 as f32);
         let (x, y) = (x as u32, y as u32);
         let (lit, dark) = (with_cloud.pixel(x, y), without_cloud.pixel(x, y));
-        let gain = |c: usize| lit[c] as f32 - dark[c] as f32;
-        let b = marker_brightness(&style, log_weight, max);
-        // cloud.wgsl: colour = gain * b * mix(dim blue, warm white, b); green and blue
-        // channels (the object's red may saturate).
-        let expected_g = 255.0 * style.cloud_gain * b * (0.35 + (0.95 - 0.35) * b);
-        let expected_b = 255.0 * style.cloud_gain * b * (1.0 + (0.6 - 1.0) * b);
+        let predict = |b: f32| -> [f32; 3] {
+            let (colour, alpha) = marker_colour(&style, b);
+            std::array::from_fn(|c| 255.0 * colour[c] * alpha + (1.0 - alpha) * dark[c] as f32)
+        };
+        let miss = |b: f32| {
+            let p = predict(b);
+            (0..3)
+                .map(|c| (p[c] - lit[c] as f32).abs())
+                .fold(0.0, f32::max)
+        };
+        let read = (0..=1000)
+            .map(|k| k as f32 / 1000.0)
+            .min_by(|a, b| miss(*a).total_cmp(&miss(*b)))
+            .unwrap();
+        let expected = marker_brightness(&style, log_weight, (min, max));
         assert!(
-            (gain(1) - expected_g).abs() <= 2.0 && (gain(2) - expected_b).abs() <= 2.0,
-            "marker at ({x}, {y}), log-weight {log_weight} (max {max}): gained G {} B {}, \
-             expected {expected_g:.1} {expected_b:.1}",
-            gain(1),
-            gain(2)
+            miss(expected) <= 2.0 && (read - expected).abs() <= 0.05,
+            "marker at ({x}, {y}), log-weight {log_weight} (max {max}): pixel {lit:?} over \
+             {dark:?} reads brightness {read}, expected {expected} ({:?})",
+            predict(expected)
         );
-        gains.push((log_weight, gain(1) + gain(2)));
+        seen.push((log_weight, read));
     }
-    let heaviest = gains.iter().max_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
-    let lightest = gains.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+    let heaviest = seen.iter().max_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+    let lightest = seen.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
     println!(
-        "log-weights {:.1} .. {:.1}; marker gains {} .. {}",
+        "log-weights {:.1} .. {:.1}; brightness read from the picture {} .. {}",
         lightest.0, heaviest.0, lightest.1, heaviest.1
     );
     assert!(
-        heaviest.0 - lightest.0 > style.weight_window,
+        heaviest.0 - lightest.0 > 100.0,
         "the test cloud has no weight range"
     );
     assert!(
-        heaviest.1 > lightest.1 + 20.0,
+        heaviest.1 > lightest.1 + 0.5,
         "heaviest marker {heaviest:?} not brighter than the lightest {lightest:?}"
     );
 

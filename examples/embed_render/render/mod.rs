@@ -52,23 +52,20 @@ const TIMEOUT: Duration = Duration::from_secs(120);
 pub struct Style {
     /// Marker radius, pixels.
     pub marker_radius_px: f32,
-    /// Scale of every marker's colour, added to the scene (0: no cloud).
+    /// Opacity of the heaviest marker (a quarter of it for the lightest); 0: no cloud.
     pub cloud_gain: f32,
-    /// Log-weights this far (nats) below the heaviest are drawn at `floor` brightness.
-    pub weight_window: f32,
-    /// Brightness of the lightest markers, 0..1.
+    /// Brightness of the lightest marker, 0..1 (the heaviest has 1).
     pub floor: f32,
 }
 
 impl Style {
-    /// A style for `particles` markers: the gain falls with the square root of the count so
-    /// that a dense cloud glows rather than burning out at once.
+    /// A style for `particles` markers: more translucent the more there are, so that a
+    /// dense cloud still shows which of its particles are heavy.
     pub fn for_particles(particles: usize) -> Self {
         Self {
             marker_radius_px: 3.0,
-            cloud_gain: (6.0 / (particles.max(1) as f32).sqrt()).clamp(0.03, 0.7),
-            weight_window: 12.0,
-            floor: 0.15,
+            cloud_gain: (3.0 / (particles.max(1) as f32).powf(0.25)).clamp(0.25, 0.8),
+            floor: 0.1,
         }
     }
 }
@@ -376,14 +373,30 @@ impl Renderer {
                 style.marker_radius_px,
                 style.cloud_gain,
             ],
-            shading: [style.weight_window, style.floor, 0.0, 0.0],
+            shading: [style.floor, 0.0, 0.0, 0.0],
         }
     }
 }
 
-/// The brightness the cloud shader gives a particle of `log_weight` when the heaviest drawn
-/// one has `max_log_weight` (a mirror of `brightness` in `shaders/cloud.wgsl`, for tests).
-pub fn marker_brightness(style: &Style, log_weight: f32, max_log_weight: f32) -> f32 {
-    let t = (1.0 - (max_log_weight - log_weight) / style.weight_window).clamp(0.0, 1.0);
-    style.floor + (1.0 - style.floor) * t
+/// The brightness the cloud shader gives a particle of `log_weight` when the drawn ones
+/// range from `min_log_weight` to `max_log_weight` (a mirror of `brightness` in
+/// `shaders/cloud.wgsl`, for tests).
+pub fn marker_brightness(style: &Style, log_weight: f32, range: (f32, f32)) -> f32 {
+    let (min_log_weight, max_log_weight) = range;
+    let gap = (max_log_weight - log_weight).max(0.0);
+    let spread = (max_log_weight - min_log_weight).max(1e-6);
+    let t = 1.0 - (1.0 + gap).ln() / (1.0 + spread).ln();
+    style.floor + (1.0 - style.floor) * t.clamp(0.0, 1.0)
+}
+
+/// A marker's colour (linear RGB, not premultiplied) and opacity at brightness `b` (a mirror
+/// of `shaders/cloud.wgsl`, for tests): its centre pixel is `colour * alpha + (1 - alpha) *
+/// what lies under it`.
+pub fn marker_colour(style: &Style, b: f32) -> ([f32; 3], f32) {
+    let (light, heavy) = ([0.15, 0.25, 0.85], [0.75, 1.0, 0.95]);
+    let alpha = style.cloud_gain * (0.25 + 0.75 * b);
+    (
+        std::array::from_fn(|c| light[c] + (heavy[c] - light[c]) * b),
+        alpha,
+    )
 }

@@ -1,6 +1,6 @@
 //! The two render pipelines of the frame and their shared bind group layout: the opaque
-//! scene (hand and object, depth-tested) and the cloud (instanced markers over everything,
-//! added to the picture).
+//! scene (hand and object, depth-tested) and the cloud (instanced translucent markers over
+//! everything).
 
 /// Shared bind group layout and both pipelines.
 pub struct Pipelines {
@@ -132,11 +132,11 @@ impl Pipelines {
             true,
             None,
         );
-        // Additive: a marker's colour adds to whatever is under it, so the cloud shows over
-        // the object it sits inside, and overlapping markers glow brighter.
-        let add = wgpu::BlendComponent {
+        // Premultiplied "over": a marker shows through as much of what lies under it as its
+        // opacity leaves, whatever the order (rasterisation keeps the instance order).
+        let over = wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
             operation: wgpu::BlendOperation::Add,
         };
         let cloud = build(
@@ -145,8 +145,8 @@ impl Pipelines {
             &[Some(PARTICLE_LAYOUT), Some(WEIGHT_LAYOUT)],
             false,
             Some(wgpu::BlendState {
-                color: add,
-                alpha: add,
+                color: over,
+                alpha: over,
             }),
         );
         Self {

@@ -19,7 +19,7 @@ pub struct FrameUniform {
     pub centroid: [f32; 4],
     /// Width, height (pixels), marker radius (pixels), cloud gain.
     pub viewport: [f32; 4],
-    /// Weight window (nats), floor brightness, padding.
+    /// Floor brightness, padding.
     pub shading: [f32; 4],
 }
 

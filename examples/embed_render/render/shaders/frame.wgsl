@@ -20,7 +20,7 @@ struct FrameUniform {
     centroid: vec4<f32>,
     // Image width, height (pixels), marker radius (pixels), cloud gain (0: no cloud).
     viewport: vec4<f32>,
-    // Weight window (nats below the heaviest that fade to the floor), floor brightness.
+    // Floor brightness (of the lightest marker), then padding.
     shading: vec4<f32>,
 }
 
