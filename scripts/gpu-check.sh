@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/gpu-check.sh OUT_DIR
+# scripts/gpu-check.sh [--smoke] OUT_DIR
 #
 # The GPU checks for a machine with a real GPU, in one run (budget: under 8 minutes on a
 # 16-core machine with one discrete GPU, the build included):
@@ -22,8 +22,16 @@
 # 16 cores by itself.
 set -uo pipefail
 
+# --smoke: the same stages at tiny sizes, to check the script itself on a machine without a
+# GPU (lavapipe); its figures mean nothing.
+pairs=1000000 gpu_n=10000,100000,1000000 cpu_n=10000,100000 cpu_big=1000000
+parry_n=10000,100000 embed_n=(10000 100000) frames=3
+if [[ ${1:-} == --smoke ]]; then
+    shift
+    pairs=2000 gpu_n=64,128,256 cpu_n=64,128 cpu_big=256 parry_n=64,128 embed_n=(50 100) frames=2
+fi
 if [[ $# -ne 1 ]]; then
-    echo "usage: $0 OUT_DIR" >&2
+    echo "usage: $0 [--smoke] OUT_DIR" >&2
     exit 2
 fi
 out=$1
@@ -64,24 +72,24 @@ bundled=(--hand assets/hands/inhand_hand/inhand_hand.urdf --object assets/object
 allegro=(--hand assets/third_party/allegro_hand/allegro_hand_right.urdf
     --object assets/third_party/ycb/mustard_bottle.obj)
 
-run "crosscheck: bundled hand + bottle, 10^6 pairs" crosscheck-bundled.json \
-    "$bin" crosscheck "${bundled[@]}" --pairs 1000000 --json
-run "crosscheck: Allegro + mustard bottle, 10^6 pairs" crosscheck-allegro-mustard.json \
-    "$bin" crosscheck "${allegro[@]}" --pairs 1000000 --json
+run "crosscheck: bundled hand + bottle, $pairs pairs" crosscheck-bundled.json \
+    "$bin" crosscheck "${bundled[@]}" --pairs "$pairs" --json
+run "crosscheck: Allegro + mustard bottle, $pairs pairs" crosscheck-allegro-mustard.json \
+    "$bin" crosscheck "${allegro[@]}" --pairs "$pairs" --json
 
-run "bench gpu: 10^4, 10^5, 10^6 particles" bench-gpu.json \
-    "$bin" bench "${bundled[@]}" --backends gpu --particles 10000,100000,1000000 --json
-run "bench cpu: 10^4, 10^5 particles" bench-cpu.json \
-    "$bin" bench "${bundled[@]}" --backends cpu --particles 10000,100000 --json
-run "bench cpu: 10^6 particles (1 timed)" bench-cpu-1m.json \
-    "$bin" bench "${bundled[@]}" --backends cpu --particles 1000000 --repetitions 1 --json
-run "bench parry: 10^4, 10^5 particles (1 timed)" bench-parry.json \
-    "$bin" bench "${bundled[@]}" --backends parry --particles 10000,100000 --repetitions 1 --json
+run "bench gpu: $gpu_n particles" bench-gpu.json \
+    "$bin" bench "${bundled[@]}" --backends gpu --particles "$gpu_n" --json
+run "bench cpu: $cpu_n particles" bench-cpu.json \
+    "$bin" bench "${bundled[@]}" --backends cpu --particles "$cpu_n" --json
+run "bench cpu: $cpu_big particles (1 timed)" bench-cpu-1m.json \
+    "$bin" bench "${bundled[@]}" --backends cpu --particles "$cpu_big" --repetitions 1 --json
+run "bench parry: $parry_n particles (1 timed)" bench-parry.json \
+    "$bin" bench "${bundled[@]}" --backends parry --particles "$parry_n" --repetitions 1 --json
 
-run "embed_render: 10^4 particles, 3 frames" embed-render-10k.txt \
-    "$example" --out "$out/embed_10k.png" --particles 10000 --frames 3
-run "embed_render: 10^5 particles, 3 frames" embed-render-100k.txt \
-    "$example" --out "$out/embed_100k.png" --particles 100000 --frames 3
+for n in "${embed_n[@]}"; do
+    run "embed_render: $n particles, $frames frames" "embed-render-$n.txt" \
+        "$example" --out "$out/embed_$n.png" --particles "$n" --frames "$frames"
+done
 
 stage "done"
 if [[ ${#failed[@]} -gt 0 ]]; then
