@@ -9,17 +9,20 @@
 #      hand + YCB mustard bottle (GPU vs the parry reference vs the fast CPU backend);
 #   4. `inhand bench` at 10^4, 10^5 and 10^6 particles for every backend, with the GPU time
 #      of each pass where the adapter has TIMESTAMP_QUERY;
-#   5. one frame of `examples/embed_render` at 10^4 and 10^5 particles (its own timing).
+#   5. three frames of `examples/embed_render` at 10^4 and at 10^5 particles (its own
+#      timing output: frame wall time and the GPU time of each pass).
 # Every command's output goes to OUT_DIR (JSON where the command has --json, text
 # otherwise); the terminal shows each stage with the elapsed time. The exit status is
 # non-zero if any stage failed (a broken cross-check tolerance included); later stages
 # still run.
 #
-# The CPU backends are limited so that the whole run fits the budget (measured on the 2-core
-# development machine, extrapolated by the core count; see the README): the fast CPU
-# backend weighs 10^6 particles once (one warm-up + 1 timed), the parry reference only up to
-# 10^5 particles (1 timed). The parry reference at 10^6 particles would take ~10 minutes of
-# 16 cores by itself.
+# The CPU backends are limited so that the whole run fits the budget. Measured on the 2-core
+# development machine (README bench: 3.8 us of one core per pair for the fast CPU backend,
+# 75 us for parry) and extrapolated to 16 cores: the fast CPU backend needs ~5 s per
+# weighing of 10^6 particles (1.7e7 pairs), so it weighs them twice (warm-up + 1 timed);
+# parry would need ~100 s per weighing at 10^6, so it stops at 10^5 (warm-up + 1 timed,
+# ~10 s each). Estimated total with a ~2-minute release build: 5-6 minutes. Not yet run on
+# a GPU.
 set -uo pipefail
 
 # --smoke: the same stages at tiny sizes, to check the script itself on a machine without a

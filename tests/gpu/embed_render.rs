@@ -4,6 +4,11 @@
 //! as its log-weight says (from an independent CPU weighing; the heaviest brighter than the
 //! lightest), and the same frame is bit-identical when rendered again.
 //!
+//! The rendering stays in the example, included here by `#[path]`, rather than moving into a
+//! library module: drawing is the host's job, not the library's (its API ends at the weigher
+//! and its buffers), and the example is exactly the code a host would write; the test checks
+//! that very code, not a copy.
+//!
 //! The scene: the bundled hand closed on the bottle (the simulation's power grasp, step 0),
 //! the estimate at the truth, and 25 particles: the estimate shifted on a 5 x 5 grid across
 //! the image (2.5 cm apart, so no two markers overlap and most shifts push the bottle into
