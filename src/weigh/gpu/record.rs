@@ -56,7 +56,8 @@ impl GpuWeigher {
     }
 
     /// Records only the NaN fill of the outputs the passes will write for the last upload
-    /// (what [`record`](Self::record) does first with [`GpuWeigherOptions::nan_fill`](super::GpuWeigherOptions::nan_fill)).
+    /// (what [`record`](Self::record) does first with
+    /// [`GpuWeigherOptions::nan_fill`](super::GpuWeigherOptions::nan_fill)).
     pub fn record_nan_fill(&self, encoder: &mut wgpu::CommandEncoder) {
         let Some(bufs) = self.particle_buffers.as_ref() else {
             return;
