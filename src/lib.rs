@@ -66,6 +66,7 @@ pub mod distance;
 pub mod error;
 pub mod filter;
 pub mod hand;
+pub mod io;
 pub mod mesh;
 pub mod model;
 pub mod object;

@@ -1,4 +1,5 @@
-//! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, generate-assets).
+//! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, track,
+//! generate-assets).
 
 mod cli;
 
@@ -24,6 +25,9 @@ enum Command {
     Bench(cli::bench::Args),
     /// Simulate a grasp and track it end to end (the main job).
     Simulate(cli::simulate::Args),
+    /// Track a recording (ROS 2 bag in MCAP) or a JSON-lines stream; estimates as JSON lines
+    /// and/or MCAP with a Foxglove 3-D scene.
+    Track(cli::track::Args),
     /// Measured figures: step time vs particles (Fig. 15), the particle cloud (Fig. 14-like).
     Figures(cli::figures::Args),
     /// Regenerate the bundled hand and objects in assets/.
@@ -38,6 +42,7 @@ fn main() -> std::process::ExitCode {
         Command::Crosscheck(args) => cli::crosscheck::run(args),
         Command::Bench(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
+        Command::Track(args) => cli::track::run(args),
         Command::Figures(args) => cli::figures::run(args),
         Command::GenerateAssets(args) => cli::generate_assets::run(args),
     };

@@ -6,4 +6,6 @@ pub mod crosscheck;
 pub mod figures;
 pub mod generate_assets;
 pub mod inspect;
+pub mod record;
 pub mod simulate;
+pub mod track;

@@ -12,7 +12,7 @@ use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMod
 use inhand::Error;
 
 /// Bundled hand, relative to the crate root.
-const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
+pub(crate) const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
 
 /// Weighing backend of the tracker.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -115,6 +115,11 @@ pub struct Args {
     /// told the bias σ as the hand's calibration accuracy and estimates the offsets).
     #[arg(long)]
     no_self_calibration: bool,
+    /// Write the first run's measurements and truth as a ROS 2 bag (F.mcap) or JSON lines
+    /// (any other name), with its tracker configuration beside it (F without extension +
+    /// .tracker.json), for `inhand track` (see `inhand::io::record`).
+    #[arg(long)]
+    record: Option<PathBuf>,
 }
 
 impl Args {
@@ -179,7 +184,7 @@ fn bundled_object(scenario: Scenario) -> &'static str {
 }
 
 /// Resolves a bundled asset against the working directory, then the crate root.
-fn bundled(path: &str) -> PathBuf {
+pub(crate) fn bundled(path: &str) -> PathBuf {
     let here = PathBuf::from(path);
     if here.exists() {
         return here;
@@ -230,6 +235,9 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
             }
         }
     })?;
+    if let Some(path) = &args.record {
+        super::record::write(path, &setup, args.tactile, &object)?;
+    }
     let report = SimReport::new(&setup, backend_name, &results);
     if let Some(path) = &args.trajectory {
         write_trajectory(path, &setup, &results[0])?;

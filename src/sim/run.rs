@@ -16,8 +16,8 @@ use super::measure::{JointSensor, SimMeasurement};
 use super::metrics::{anomalies, summarize, AnomalySummary, ErrorModel, ErrorSummary, StepError};
 use super::scenario::{SimConfig, TactileMode};
 use super::track::{initial_guess, to_measurement, tracker_config};
-use super::truth_run::{true_trajectory, TrueTrajectory};
-use crate::filter::{BackendChoice, Tracker};
+use super::truth_run::{true_trajectory, TrueStep, TrueTrajectory};
+use crate::filter::{BackendChoice, Tracker, TrackerConfig};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
 use crate::object::ObjectModel;
 use crate::pose::Pose;
@@ -164,6 +164,48 @@ pub fn run_seed(master: u64, index: usize) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The tracker configuration of run `index` and its initial guess.
+pub fn run_tracker_config(setup: &SimSetup, index: usize) -> (TrackerConfig, Pose) {
+    let config = &setup.config;
+    let seed = run_seed(config.seed, index);
+    let first = &setup.truth.steps[0];
+    let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);
+    (tracker_config(config, guess, seed), guess)
+}
+
+/// The joint sensor (bias and noise) of run `index`.
+pub fn run_joint_sensor(setup: &SimSetup, index: usize) -> Result<JointSensor> {
+    let config = &setup.config;
+    JointSensor::new(
+        &setup.hand,
+        config.joint_bias_deg.to_radians(),
+        config.joint_noise_deg.to_radians(),
+        run_seed(config.seed, index).wrapping_add(1),
+    )
+}
+
+/// The measurement of one true step (the sensor draws its noise in step order).
+pub fn measure(sensor: &mut JointSensor, true_step: &TrueStep) -> SimMeasurement {
+    SimMeasurement {
+        t: true_step.t,
+        joints: sensor.read(&true_step.q),
+        palm_world: true_step.palm_world,
+        tactile: true_step.tactile.clone(),
+    }
+}
+
+/// Every measurement of run `index`, as [`run_once`] feeds them to its tracker (for
+/// recording a run: `crate::io::record`).
+pub fn run_measurements(setup: &SimSetup, index: usize) -> Result<Vec<SimMeasurement>> {
+    let mut sensor = run_joint_sensor(setup, index)?;
+    Ok(setup
+        .truth
+        .steps
+        .iter()
+        .map(|s| measure(&mut sensor, s))
+        .collect())
+}
+
 /// Runs run `index` of a simulation; `on_step` is called after every tracker step.
 pub fn run_once(
     setup: &SimSetup,
@@ -175,32 +217,22 @@ pub fn run_once(
     let seed = run_seed(config.seed, index);
     let truth = &setup.truth.steps;
     let first = &truth[0];
-    let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);
+    let (tracker_config, guess) = run_tracker_config(setup, index);
     let mut tracker = Tracker::with_scene(
         setup.hand.clone(),
         setup.object.clone(),
         setup.scene.clone(),
-        tracker_config(config, guess, seed),
+        tracker_config,
         backend.choice(),
     )?;
-    let mut sensor = JointSensor::new(
-        &setup.hand,
-        config.joint_bias_deg.to_radians(),
-        config.joint_noise_deg.to_radians(),
-        seed.wrapping_add(1),
-    )?;
+    let mut sensor = run_joint_sensor(setup, index)?;
     let palm_at_start = first.palm_world;
     let mut steps = Vec::with_capacity(truth.len());
     let (mut times, mut tracked, mut static_errors, mut palm_errors) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut step_seconds = 0.0f64;
     for true_step in truth {
-        let measurement = SimMeasurement {
-            t: true_step.t,
-            joints: sensor.read(&true_step.q),
-            palm_world: true_step.palm_world,
-            tactile: true_step.tactile.clone(),
-        };
+        let measurement = measure(&mut sensor, true_step);
         let start = Instant::now();
         let estimate = tracker.step(&to_measurement(&measurement))?;
         step_seconds += start.elapsed().as_secs_f64();

@@ -74,10 +74,14 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
     }
 }
 
-/// The tracker's form of a simulated measurement.
+/// The tracker's form of a simulated measurement. Its time is the simulated `f32` time on a
+/// nanosecond clock ([`crate::io::time::quantize_seconds`]), the time a recording of the run
+/// carries, so that replaying the recording gives the tracker the very same `f64`.
 pub fn to_measurement(m: &SimMeasurement) -> Measurement {
+    let t = f64::from(m.t);
     Measurement {
-        t: m.t as f64,
+        // Beyond the clock's 13 days the time stays as it is (and a recording refuses it).
+        t: crate::io::time::quantize_seconds(t).unwrap_or(t),
         joints: JointReading::Ordered(m.joints.clone()),
         palm_world: m.palm_world,
         tactile: m

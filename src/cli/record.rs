@@ -1,0 +1,79 @@
+//! `inhand simulate --record F`: the first run's measurements and truth as a ROS 2 bag or JSON
+//! lines (`inhand::io::record`), its tracker configuration beside it, and the `inhand track`
+//! command that replays it.
+
+use std::path::{Path, PathBuf};
+
+use inhand::io::record::{
+    write_bag, write_json_lines, RecordedStep, JOINTS_TOPIC, TACTILE_PREFIX, WORLD_FRAME,
+};
+use inhand::sim::run::{run_measurements, run_tracker_config, SimSetup};
+use inhand::sim::TactileMode;
+use inhand::Error;
+
+/// The tracker configuration's file beside a recording: `run.mcap` -> `run.tracker.json`.
+pub fn config_path(recording: &Path) -> PathBuf {
+    recording.with_extension("tracker.json")
+}
+
+/// Writes the recording of run 0 and its tracker configuration; prints the replay command.
+pub fn write(
+    path: &Path,
+    setup: &SimSetup,
+    sensors: TactileMode,
+    object: &Path,
+) -> inhand::Result<()> {
+    let measurements = run_measurements(setup, 0)?;
+    let steps: Vec<RecordedStep<'_>> = measurements
+        .iter()
+        .zip(&setup.truth.steps)
+        .map(|(measurement, truth)| RecordedStep {
+            measurement,
+            truth: &truth.object_world,
+        })
+        .collect();
+    let bag = path.extension().is_some_and(|e| e == "mcap");
+    if bag {
+        write_bag(path, &setup.hand, &steps)?;
+    } else {
+        write_json_lines(path, &setup.hand, &steps)?;
+    }
+    let (config, _) = run_tracker_config(setup, 0);
+    let config_file = config_path(path);
+    let text = serde_json::to_string_pretty(&config)
+        .map_err(|e| Error::invalid("--record", e.to_string()))?;
+    // The replay must start from exactly this configuration: refuse a file that would not
+    // read back as it (nothing in the config should be lost in its decimal form).
+    let back: inhand::filter::TrackerConfig =
+        serde_json::from_str(&text).map_err(|e| Error::invalid("--record", e.to_string()))?;
+    if back != config {
+        return Err(Error::invalid(
+            "--record",
+            "the tracker configuration does not survive JSON exactly",
+        ));
+    }
+    std::fs::write(&config_file, text).map_err(|e| Error::io(&config_file, e))?;
+    let sensors = match sensors {
+        TactileMode::Skin => "skin",
+        TactileMode::Hand => "hand",
+    };
+    let mut command = format!(
+        "inhand track --hand {} --object {} --input {} --config {} --sensors {sensors} --rate 0",
+        setup.hand.source.display(),
+        object.display(),
+        path.display(),
+        config_file.display(),
+    );
+    if bag {
+        command.push_str(&format!(
+            " --tactile-prefix {TACTILE_PREFIX} --world-frame {WORLD_FRAME} \
+             --joints-topic {JOINTS_TOPIC}"
+        ));
+    }
+    eprintln!(
+        "recorded run 0 ({} steps) to {}; replay: {command}",
+        steps.len(),
+        path.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,33 @@
+//! Recorded and streamed data in and out: ROS 2 bags (MCAP, CDR), JSON lines, and the 3-D
+//! recording of a tracked run in Foxglove's schemas. The tracker never sees a file format:
+//! every input becomes [`Reading`]s, whose [`Reading::measurement`] the tracker steps on.
+//!
+//! - [`time`]: nanosecond stamps <-> the tracker's seconds, exact both ways;
+//! - [`cdr`], [`ros`]: the CDR codec and the ROS 2 messages;
+//! - [`tf`]: the TF buffer (static and dynamic transforms, chains, slerp);
+//! - [`reading`]: the common input form, joints matched by name;
+//! - [`bag`]: MCAP input; [`jsonl`]: JSON-lines input;
+//! - [`replay`]: the loop from readings to the tracker to the sinks;
+//! - [`sink`]: the JSON-lines output; [`scene`], [`foxglove`]: the MCAP output;
+//! - [`record`]: a simulated run written as a ROS 2 bag or JSON lines.
+//!
+//! Tests: `tests/cpu/io/`.
+
+pub mod bag;
+pub mod cdr;
+pub mod foxglove;
+pub mod jsonl;
+pub mod reading;
+pub mod record;
+pub mod replay;
+pub mod ros;
+pub mod scene;
+pub mod sink;
+pub mod tf;
+pub mod time;
+
+pub use bag::{read_bag, BagOptions, BagReport};
+pub use jsonl::{JsonLinesDecoder, JsonLinesOptions};
+pub use reading::Reading;
+pub use replay::{track_readings, track_stream, OnError, RunSummary};
+pub use sink::{EstimateSink, JsonLinesSink};

@@ -1,0 +1,215 @@
+//! A simulated run written in the form `inhand track` reads: a ROS 2 bag (MCAP, CDR) or JSON
+//! lines, so that tracking the recording can be compared with the in-process run.
+//!
+//! The bag: `sensor_msgs/msg/JointState` on `/joint_states` (the actuated joints, URDF
+//! order, as measured: biased and noisy), `tf2_msgs/msg/TFMessage` on `/tf` (world -> the
+//! URDF's root link), one `std_msgs/msg/Bool` topic per tactile sensor ([`tactile_topic`]),
+//! and the truth as `geometry_msgs/msg/PoseStamped` on `/inhand/truth`. Every message of a
+//! step has the step's stamp, `seconds_to_nanos(t)` ([`super::time`]), which reads back as
+//! exactly the time the in-process run gives its tracker ([`crate::sim::track::to_measurement`]).
+//! The `f32` values are written as `f64` (exact) and read back as `f32` (exact).
+//!
+//! The JSON lines carry the same values in the schema of [`super::jsonl`], every number the
+//! shortest decimal of its `f64` (serde_json's `float_roundtrip` parses it back exactly).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use serde_json::{json, Map, Value};
+
+use super::ros::{self, Header, JointState, PoseStamped, RosType, TfMessage, TransformStamped};
+use super::time::{nanos_to_stamp, seconds_to_nanos};
+use crate::hand::HandModel;
+use crate::pose::Pose;
+use crate::sim::measure::SimMeasurement;
+use crate::{Error, Result};
+
+/// The world frame of a recording.
+pub const WORLD_FRAME: &str = "world";
+/// The joint topic of a recording.
+pub const JOINTS_TOPIC: &str = "/joint_states";
+/// The truth topic of a recording.
+pub const TRUTH_TOPIC: &str = "/inhand/truth";
+/// The prefix of the tactile topics of a recording.
+pub const TACTILE_PREFIX: &str = "/tactile";
+
+/// One recorded step: the measurement and the true object pose.
+#[derive(Clone, Copy, Debug)]
+pub struct RecordedStep<'a> {
+    /// What the hand measured.
+    pub measurement: &'a SimMeasurement,
+    /// Where the object really was.
+    pub truth: &'a Pose,
+}
+
+/// The topic of tactile sensor `sensor` under `prefix`: `prefix/name`, with every character
+/// a ROS topic name cannot hold (other than `A-Z a-z 0-9 _`) replaced by `_`, e.g.
+/// `skin:index_distal` -> `/tactile/skin_index_distal`.
+pub fn tactile_topic(prefix: &str, sensor: &str) -> String {
+    let name: String = sensor
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{}/{name}", prefix.trim_end_matches('/'))
+}
+
+/// `(sensor, topic)` for every sensor of `hand` under `prefix`. Errors: two sensors whose
+/// names map to one topic.
+pub fn tactile_topics(hand: &HandModel, prefix: &str) -> Result<Vec<(String, String)>> {
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
+    let mut out = Vec::new();
+    for sensor in &hand.sensors {
+        let topic = tactile_topic(prefix, &sensor.name);
+        if let Some(other) = seen.insert(topic.clone(), sensor.name.clone()) {
+            return Err(Error::invalid(
+                format!("tactile topic '{topic}'"),
+                format!(
+                    "sensors '{other}' and '{}' map to the same topic",
+                    sensor.name
+                ),
+            ));
+        }
+        out.push((sensor.name.clone(), topic));
+    }
+    Ok(out)
+}
+
+fn header(nanos: i64, frame: &str) -> Result<Header> {
+    let (sec, nanosec) = nanos_to_stamp(nanos)?;
+    Ok(Header {
+        sec,
+        nanosec,
+        frame_id: frame.into(),
+    })
+}
+
+fn f64s<const N: usize>(v: [f32; N]) -> [f64; N] {
+    v.map(f64::from)
+}
+
+/// Writes `steps` as a ROS 2 bag at `path` (module docs).
+pub fn write_bag(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> Result<()> {
+    let file = File::create(path).map_err(|e| Error::io(path, e))?;
+    let fail = |e: mcap::McapError| Error::invalid(path.display().to_string(), e.to_string());
+    let mut writer = mcap::WriteOptions::new()
+        .profile("ros2")
+        .create(BufWriter::new(file))
+        .map_err(fail)?;
+    let none = BTreeMap::new();
+    let channel = |w: &mut mcap::Writer<_>, kind: RosType, topic: &str| {
+        let schema = w.add_schema(
+            kind.name(),
+            ros::SCHEMA_ENCODING,
+            kind.definition().as_bytes(),
+        )?;
+        w.add_channel(schema, topic, ros::MESSAGE_ENCODING, &none)
+    };
+    let joints = channel(&mut writer, RosType::JointState, JOINTS_TOPIC).map_err(fail)?;
+    let tf = channel(&mut writer, RosType::TfMessage, "/tf").map_err(fail)?;
+    let truth = channel(&mut writer, RosType::PoseStamped, TRUTH_TOPIC).map_err(fail)?;
+    let mut tactile = BTreeMap::new();
+    for (sensor, topic) in tactile_topics(hand, TACTILE_PREFIX)? {
+        tactile.insert(
+            sensor,
+            channel(&mut writer, RosType::Bool, &topic).map_err(fail)?,
+        );
+    }
+    let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
+    let palm_frame = hand.links[0].name.clone();
+    let mut sequence = 0u32;
+    let mut put = |w: &mut mcap::Writer<_>, channel_id: u16, nanos: i64, data: &[u8]| {
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence,
+            log_time: nanos as u64,
+            publish_time: nanos as u64,
+        };
+        sequence = sequence.wrapping_add(1);
+        w.write_to_known_channel(&header, data)
+    };
+    for step in steps {
+        let m = step.measurement;
+        let nanos = seconds_to_nanos(f64::from(m.t))?;
+        if nanos < 0 {
+            return Err(Error::invalid("time", "a recording starts at t >= 0"));
+        }
+        let tf_message = TfMessage {
+            transforms: vec![TransformStamped {
+                header: header(nanos, WORLD_FRAME)?,
+                child_frame_id: palm_frame.clone(),
+                translation: f64s(m.palm_world.translation.to_array()),
+                rotation: f64s(m.palm_world.rotation.to_array()),
+            }],
+        };
+        put(&mut writer, tf, nanos, &tf_message.encode()).map_err(fail)?;
+        let joint_state = JointState {
+            header: header(nanos, "")?,
+            name: names.clone(),
+            position: m.joints.iter().map(|&q| f64::from(q)).collect(),
+            ..JointState::default()
+        };
+        put(&mut writer, joints, nanos, &joint_state.encode()).map_err(fail)?;
+        for (sensor, active) in &m.tactile {
+            let Some(&id) = tactile.get(sensor) else {
+                return Err(Error::invalid(
+                    format!("tactile '{sensor}'"),
+                    "is not a sensor of the recorded hand",
+                ));
+            };
+            put(&mut writer, id, nanos, &ros::encode_bool(*active)).map_err(fail)?;
+        }
+        let truth_message = PoseStamped {
+            header: header(nanos, WORLD_FRAME)?,
+            position: f64s(step.truth.translation.to_array()),
+            orientation: f64s(step.truth.rotation.to_array()),
+        };
+        put(&mut writer, truth, nanos, &truth_message.encode()).map_err(fail)?;
+    }
+    writer.finish().map_err(fail)?;
+    Ok(())
+}
+
+fn pose_value(p: &Pose) -> Value {
+    json!({
+        "p": f64s(p.translation.to_array()),
+        "q": f64s(p.rotation.to_array()),
+    })
+}
+
+/// Writes `steps` as JSON lines at `path` (module docs).
+pub fn write_json_lines(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> Result<()> {
+    let file = File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut out = BufWriter::new(file);
+    let names = hand.joint_names();
+    for step in steps {
+        let m = step.measurement;
+        let t = super::time::quantize_seconds(f64::from(m.t))?;
+        let joints: Map<String, Value> = names
+            .iter()
+            .zip(&m.joints)
+            .map(|(n, &q)| (n.to_string(), json!(f64::from(q))))
+            .collect();
+        let tactile: Map<String, Value> = m
+            .tactile
+            .iter()
+            .map(|(s, a)| (s.clone(), Value::Bool(*a)))
+            .collect();
+        let line = json!({
+            "t": t,
+            "joints": joints,
+            "palm": pose_value(&m.palm_world),
+            "tactile": tactile,
+            "truth": pose_value(step.truth),
+        });
+        writeln!(out, "{line}").map_err(|e| Error::io(path, e))?;
+    }
+    out.flush().map_err(|e| Error::io(path, e))
+}
