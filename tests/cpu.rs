@@ -7,6 +7,7 @@ mod cpu {
     pub mod distance;
     pub mod filter;
     pub mod hand;
+    pub mod io;
     pub mod mesh;
     pub mod model;
     pub mod sim;
