@@ -37,7 +37,12 @@ fn cpu_seconds() -> f64 {
     let fields: Vec<&str> = stat
         .rsplit_once(')')
         .map_or(vec![], |(_, rest)| rest.split_whitespace().collect());
-    let ticks = |i: usize| fields.get(i).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0);
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|s| s.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
     (ticks(11) + ticks(12)) / 100.0
 }
 
@@ -65,7 +70,12 @@ fn upsample(
         let (a, b) = (&measurements[i], &measurements[i + 1]);
         ms.push(SimMeasurement {
             t,
-            joints: a.joints.iter().zip(&b.joints).map(|(x, y)| x + (y - x) * u).collect(),
+            joints: a
+                .joints
+                .iter()
+                .zip(&b.joints)
+                .map(|(x, y)| x + (y - x) * u)
+                .collect(),
             palm_world: lerp_pose(&a.palm_world, &b.palm_world, u),
             tactile: a.tactile.clone(),
         });
@@ -98,7 +108,8 @@ fn main() {
         &HandOptions::default(),
     )
     .unwrap();
-    let object = ObjectModel::load(&root.join("assets/objects/bottle.obj"), glam::Vec3::ONE).unwrap();
+    let object =
+        ObjectModel::load(&root.join("assets/objects/bottle.obj"), glam::Vec3::ONE).unwrap();
     let config = SimConfig {
         particles: 200,
         ..SimConfig::default()
@@ -172,7 +183,11 @@ fn main() {
     let lines = dir.join("run_20hz.jsonl");
     write_json_lines(&lines, &setup.hand, &steps(&measurements, &truths)).unwrap();
     let config_path = dir.join("tracker.json");
-    std::fs::write(&config_path, serde_json::to_string(&tracker_config).unwrap()).unwrap();
+    std::fs::write(
+        &config_path,
+        serde_json::to_string(&tracker_config).unwrap(),
+    )
+    .unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_inhand"))
         .args(["track", "--input", "-", "--sensors", "skin", "--config"])
         .arg(&config_path)
@@ -199,7 +214,10 @@ fn main() {
     let stderr = String::from_utf8_lossy(&finished.stderr);
     let step_ms: f64 = stderr
         .split("; ")
-        .find_map(|s| s.strip_suffix(" ms per step)\n").or(s.strip_suffix(" ms per step)")))
+        .find_map(|s| {
+            s.strip_suffix(" ms per step)\n")
+                .or(s.strip_suffix(" ms per step)"))
+        })
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or(f64::NAN);
     latencies.sort_by(f64::total_cmp);

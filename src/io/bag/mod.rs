@@ -1,0 +1,115 @@
+//! ROS 2 bags in MCAP: the joint, TF, tactile and truth topics of a recording, turned into
+//! one [`Reading`] per tracker step.
+//!
+//! - Joints: `sensor_msgs/msg/JointState` on `joints_topic`, matched by name to the hand's
+//!   actuated joints (any order); other names (extra joints, mimic joints, which the hand
+//!   model computes) are ignored and listed in [`BagReport::ignored_joints`]. A message
+//!   without some actuated joint is an error naming them, unless `hold_missing`.
+//! - Palm: the TF chain from `world_frame` to `palm_frame` ([`super::tf`]), looked up at each
+//!   joint stamp; steps before or after the chain's stamps are skipped and counted.
+//! - Tactile: per sensor a topic of `std_msgs/msg/Bool` (true: contact),
+//!   `std_msgs/msg/Float32|Float64` or `geometry_msgs/msg/WrenchStamped` (contact when the
+//!   value, or the force's norm, exceeds `tactile_threshold`); the latest reading at or
+//!   before the step counts. Messages without a header are stamped with their MCAP log time.
+//! - Truth (optional): `geometry_msgs/msg/PoseStamped` on `truth_topic`, the latest at or
+//!   before the step.
+//! - Rate: the tracker steps once per tick of a `rate_hz` clock started at the first joint
+//!   stamp, on the joint message nearest the tick (earlier on a tie; a message is used at
+//!   most once); `rate_hz = 0` steps on every joint message. Times are header stamps.
+//!
+//! The file is read in one pass; the decoded topics are held in memory (about 100 bytes
+//! per joint message), then sorted by stamp.
+//!
+//! `decode` reads the topics, `steps` chooses the steps and assembles the readings.
+
+mod decode;
+mod steps;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use super::reading::{JointNames, Reading};
+use crate::hand::HandModel;
+use crate::{Error, Result};
+
+pub use steps::step_indices;
+
+/// Topics and options of a bag.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BagOptions {
+    /// JointState topic. Default `/joint_states`.
+    pub joints_topic: String,
+    /// The world frame the palm pose is wanted in. Default `world`.
+    pub world_frame: String,
+    /// The palm frame (default: the URDF's root link).
+    pub palm_frame: Option<String>,
+    /// `(sensor, topic)` pairs.
+    pub tactile: Vec<(String, String)>,
+    /// Contact threshold of Float32/Float64/WrenchStamped tactile topics (newtons).
+    pub tactile_threshold: f64,
+    /// Truth topic, read when the file has it. Default `/inhand/truth`.
+    pub truth_topic: String,
+    /// Tracker rate, Hz (0: every joint message). Default 20.
+    pub rate_hz: f64,
+    /// Hold missing joints at their last values instead of refusing the message.
+    pub hold_missing: bool,
+}
+
+impl Default for BagOptions {
+    fn default() -> Self {
+        Self {
+            joints_topic: "/joint_states".into(),
+            world_frame: "world".into(),
+            palm_frame: None,
+            tactile: Vec::new(),
+            tactile_threshold: 0.5,
+            truth_topic: "/inhand/truth".into(),
+            rate_hz: 20.0,
+            hold_missing: false,
+        }
+    }
+}
+
+/// What reading a bag found besides the readings.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BagReport {
+    /// Joint messages read.
+    pub joint_messages: usize,
+    /// Joint names in the messages that are not actuated joints of the hand (ignored).
+    pub ignored_joints: BTreeSet<String>,
+    /// Actuated joints held at 0 (clamped) before any message gave them (`hold_missing`).
+    pub never_received: BTreeSet<String>,
+    /// Steps skipped before the TF chain's first stamp.
+    pub skipped_before_tf: usize,
+    /// Steps skipped after its last stamp.
+    pub skipped_after_tf: usize,
+    /// The TF chain, in words.
+    pub chain: String,
+    /// Whether the file had a truth topic.
+    pub has_truth: bool,
+}
+
+/// Reads a bag and returns its steps. Errors name the file, topic, message and field: a
+/// missing topic (listing the file's topics), a topic of another type, undecodable CDR, a
+/// missing actuated joint, a NaN joint, an unknown tactile sensor, no TF chain.
+pub fn read_bag(
+    path: &Path,
+    hand: &HandModel,
+    options: &BagOptions,
+) -> Result<(Vec<Reading>, BagReport)> {
+    let names = JointNames::new(hand);
+    for (sensor, _) in &options.tactile {
+        if hand.sensor_index(sensor).is_none() {
+            let known: Vec<&str> = hand.sensors.iter().map(|s| s.name.as_str()).collect();
+            return Err(Error::invalid(
+                format!("--tactile {sensor}"),
+                format!(
+                    "is not a tactile sensor of this hand (sensors: {})",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    let topics = decode::decode_topics(path, &names, options)?;
+    steps::choose_steps(path, hand, &names, options, topics)
+}
