@@ -18,6 +18,16 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// An output file (a trajectory, a plot, a dump) could not be created or written.
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        /// The file we tried to write.
+        path: PathBuf,
+        /// What the operating system (or the encoder) said.
+        #[source]
+        source: std::io::Error,
+    },
+
     /// A mesh file (OBJ, STL) is malformed: truncated, bad indices, NaN coordinates, ...
     #[error("{}{}: {reason}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
     MeshFormat {
@@ -85,6 +95,14 @@ impl Error {
         Error::InvalidInput {
             field: field.into(),
             reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for [`Error::Write`].
+    pub fn write(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Write {
+            path: path.into(),
+            source,
         }
     }
 

@@ -67,6 +67,7 @@ pub mod error;
 pub mod filter;
 pub mod hand;
 pub mod io;
+pub mod limits;
 pub mod mesh;
 pub mod model;
 pub mod object;

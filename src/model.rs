@@ -25,8 +25,13 @@
 
 use crate::{Error, Result};
 
+/// The range of every length of [`ModelParams`], metres: from 1 µm (below it a sensor term
+/// `½ (d_max/σ)²` could overflow) to 1 m (a hand's size).
+pub const MODEL_LENGTH_RANGE: (f32, f32) = (1e-6, 1.0);
+
 /// Parameters of the measurement model, metres.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ModelParams {
     /// σ_l of the link term (paper eq. 8): how much a link may seem to penetrate the object.
     pub sigma_link: f32,
@@ -61,7 +66,7 @@ impl Default for ModelParams {
 }
 
 impl ModelParams {
-    /// Checks that every parameter is positive and finite and that `d_max >= 5 σ_l` (below
+    /// Checks that every parameter is within [`MODEL_LENGTH_RANGE`] and that `d_max >= 5 σ_l` (below
     /// that the clamp would visibly change the link term: `log Φ(5) ≈ −2.9e−7`).
     pub fn validate(&self) -> Result<()> {
         for (field, value) in [
@@ -69,10 +74,11 @@ impl ModelParams {
             ("sigma_sensor", self.sigma_sensor),
             ("d_max", self.d_max),
         ] {
-            if !(value.is_finite() && value > 0.0) {
+            let (lo, hi) = MODEL_LENGTH_RANGE;
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
                 return Err(Error::invalid(
                     field,
-                    format!("must be a positive finite length in metres, got {value}"),
+                    format!("must be a length in [{lo:e}, {hi}] metres, got {value}"),
                 ));
             }
         }

@@ -40,7 +40,8 @@ impl ObjectModel {
     /// # Errors
     /// [`Error::MeshTopology`] naming the mesh unless the welded mesh is solid
     /// ([`MeshReport::is_solid`]): the message gives the open, non-manifold and inconsistent
-    /// edge counts and the coordinates of a few open edges, or says the mesh is inward.
+    /// edge counts and the coordinates of a few open edges, names two triangles that
+    /// intersect (with their corners), or says the mesh is inward.
     pub fn from_mesh(mesh: TriMesh) -> Result<ObjectModel> {
         let welded = mesh.weld(DEFAULT_WELD_TOLERANCE);
         let report = welded.validate();
@@ -63,6 +64,21 @@ impl ObjectModel {
 fn topology_reason(welded: &TriMesh, report: &MeshReport) -> String {
     if welded.triangles.is_empty() {
         return "no triangles left after welding: nothing to track".into();
+    }
+    if let Some([a, b]) = report.self_intersection {
+        let corners = |t: usize| {
+            let c = welded.triangles[t].map(|i| {
+                let p = welded.positions[i as usize];
+                format!("({:.4}, {:.4}, {:.4})", p.x, p.y, p.z)
+            });
+            c.join(" ")
+        };
+        return format!(
+            "the surface intersects itself: triangles {a} [{}] and {b} [{}] (welded mesh, m) \
+             cross, overlap or are folded onto each other, so signed distances would be wrong",
+            corners(a),
+            corners(b)
+        );
     }
     if report.closed() && report.inconsistent_edges == 0 {
         return format!(

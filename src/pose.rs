@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 /// A rigid transform: rotation (unit quaternion) then translation, in metres.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Pose {
     /// Unit quaternion, `[x, y, z, w]` when serialised.
     pub rotation: Quat,

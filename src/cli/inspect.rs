@@ -91,6 +91,8 @@ struct ObjectReport {
     open_edges: usize,
     non_manifold_edges: usize,
     inconsistent_edges: usize,
+    /// The first two triangles that intersect each other (welded mesh), `null` if none.
+    self_intersection: Option<[usize; 2]>,
     /// Signed volume, m³ (positive: outward).
     volume_m3: f64,
     aabb_min: [f32; 3],
@@ -209,6 +211,7 @@ fn inspect_object(path: &std::path::Path) -> inhand::Result<ObjectReport> {
         open_edges: report.open_edges,
         non_manifold_edges: report.non_manifold_edges,
         inconsistent_edges: report.inconsistent_edges,
+        self_intersection: report.self_intersection,
         volume_m3: report.signed_volume,
         aabb_min: lo.to_array(),
         aabb_max: hi.to_array(),
@@ -268,7 +271,8 @@ fn tables(r: &Report) -> String {
         let _ = writeln!(
             out,
             "\nobject {}: {} triangles, {} welded vertices, closed: {}, open edges {}, \
-             non-manifold {}, inconsistent {}, volume {:.3} cm³, bbox {} .. {} mm",
+             non-manifold {}, inconsistent {}, self-intersection {}, volume {:.3} cm³, \
+             bbox {} .. {} mm",
             o.path,
             o.triangles,
             o.welded_vertices,
@@ -276,6 +280,8 @@ fn tables(r: &Report) -> String {
             o.open_edges,
             o.non_manifold_edges,
             o.inconsistent_edges,
+            o.self_intersection
+                .map_or("none".to_string(), |[a, b]| format!("triangles {a} and {b}")),
             o.volume_m3 * 1e6,
             mm(o.aabb_min),
             mm(o.aabb_max)

@@ -4,7 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use super::grasp::GraspSolver;
 use super::offsets::JointOffsetConfig;
-use super::particles::{InitialGuess, Spread, SpreadSampler};
+use super::particles::{
+    InitialGuess, Spread, SpreadSampler, MAX_SPREAD_POSITION_M, MAX_SPREAD_ROTATION_RAD,
+};
 use super::resample::ResamplePolicy;
 use crate::model::ModelParams;
 use crate::pose::Pose;
@@ -28,6 +30,7 @@ pub enum NoiseScaling {
 /// prediction cannot see (paper III.E: the prediction "reduces" the needed spread, it does
 /// not remove it).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ProcessNoise {
     /// Position σ, metres (per step or per √s).
     pub position_m: f32,
@@ -38,20 +41,27 @@ pub struct ProcessNoise {
 }
 
 impl ProcessNoise {
-    /// The spread for a step of `dt` seconds.
+    /// The spread for a step of `dt` seconds. Per √second, a long gap between two
+    /// measurements saturates at [`MAX_SPREAD_POSITION_M`] and [`MAX_SPREAD_ROTATION_RAD`]
+    /// (the widest spreads accepted), so no gap can make the noise infinite.
     pub fn spread(&self, dt: f64) -> Spread {
         let f = match self.scaling {
             NoiseScaling::PerStep => 1.0,
-            NoiseScaling::PerSqrtSecond => dt.max(0.0).sqrt() as f32,
+            NoiseScaling::PerSqrtSecond => dt.max(0.0).sqrt(),
         };
-        Spread::isotropic(self.position_m * f, self.rotation_rad * f)
+        let scaled = |sigma: f32, max: f32| (f64::from(sigma) * f).min(f64::from(max)) as f32;
+        Spread::isotropic(
+            scaled(self.position_m, MAX_SPREAD_POSITION_M),
+            scaled(self.rotation_rad, MAX_SPREAD_ROTATION_RAD),
+        )
     }
 }
 
 /// Everything the tracker needs besides the hand, the object and the backend. Fields missing
-/// from a serialised config take their defaults.
+/// from a serialised config take their defaults; a field it does not know is an error
+/// ([`TrackerConfig::from_json`]), so a misspelt one is never silently ignored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
     /// Number of particles N, constant over the run. Default 500 (the paper found 20 enough
     /// on its CPU; the GPU backend makes thousands cheap).
@@ -98,6 +108,11 @@ pub struct TrackerConfig {
     /// offset per actuated joint and weighs the corrected joints. Default `None` (the joints
     /// are taken as measured, as in the paper).
     pub joint_offsets: Option<JointOffsetConfig>,
+    /// The most memory the tracker may take, bytes: [`super::memory::MemoryEstimate`] of N
+    /// and the scene is checked against it before anything large is allocated. Default `None`:
+    /// the memory the operating system reports available (Linux: `MemAvailable`, the
+    /// process's address-space limit and its cgroup's limit, whichever is least).
+    pub memory_budget_bytes: Option<u64>,
 }
 
 impl Default for TrackerConfig {
@@ -122,6 +137,7 @@ impl Default for TrackerConfig {
             grasp: GraspSolver::default(),
             reported_links: 5,
             joint_offsets: None,
+            memory_budget_bytes: None,
         }
     }
 }
@@ -137,8 +153,55 @@ fn finite_nonneg(field: &str, value: f32, unit: &str) -> Result<()> {
     }
 }
 
+/// Most Gauss-Newton refinements per prediction ([`GraspSolver::refine_iterations`]).
+pub const MAX_REFINE_ITERATIONS: u32 = 100;
+
 impl TrackerConfig {
-    /// Checks every field; the error names the first offending one.
+    /// A configuration from JSON: any subset of the fields, the rest at their defaults.
+    /// `source` names the text in errors (a file name).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] naming `source`, the line and the column: malformed JSON, a
+    /// value of the wrong type, or a field that does not exist (at any depth; the message
+    /// names it and lists the fields that do). The values are not checked here: see
+    /// [`TrackerConfig::validate`].
+    pub fn from_json(source: &str, text: &str) -> Result<TrackerConfig> {
+        serde_json::from_str(text).map_err(|e| {
+            Error::invalid(
+                format!("{source}:{}:{}", e.line(), e.column()),
+                e.to_string(),
+            )
+        })
+    }
+
+    /// [`TrackerConfig::from_json`] of a file (a regular file of at most
+    /// [`crate::limits::MAX_CONFIG_FILE_BYTES`]), then [`TrackerConfig::validate`].
+    ///
+    /// # Errors
+    /// Those of reading the file, of [`TrackerConfig::from_json`] and of
+    /// [`TrackerConfig::validate`] (the field prefixed with the file name).
+    pub fn from_json_file(path: &std::path::Path) -> Result<TrackerConfig> {
+        let text = crate::limits::read_text(
+            path,
+            crate::limits::MAX_CONFIG_FILE_BYTES,
+            "tracker configuration",
+        )?;
+        let source = path.display().to_string();
+        let config = Self::from_json(&source, &text)?;
+        config.validate().map_err(|e| match e {
+            Error::InvalidInput { field, reason } => {
+                Error::invalid(format!("{source}: {field}"), reason)
+            }
+            other => other,
+        })?;
+        Ok(config)
+    }
+
+    /// Checks every field; the error names the first offending one. Beyond each field's own
+    /// range, values that would break later steps are refused here: spreads wider than
+    /// [`MAX_SPREAD_POSITION_M`] / [`MAX_SPREAD_ROTATION_RAD`] (the initial one, its
+    /// recovery inflation and the process noise), a contact distance beyond `model.d_max`,
+    /// more than [`MAX_REFINE_ITERATIONS`] refinements.
     pub fn validate(&self) -> Result<()> {
         if self.particles == 0 {
             return Err(Error::invalid(
@@ -163,6 +226,15 @@ impl TrackerConfig {
             other => other,
         })?;
         finite_nonneg("contact_distance", self.contact_distance, "metres")?;
+        if self.contact_distance > self.model.d_max {
+            return Err(Error::invalid(
+                "contact_distance",
+                format!(
+                    "{} m is beyond model.d_max = {} m: pair distances stop there",
+                    self.contact_distance, self.model.d_max
+                ),
+            ));
+        }
         finite_nonneg(
             "process_noise.position_m",
             self.process_noise.position_m,
@@ -186,8 +258,11 @@ impl TrackerConfig {
                 ));
             }
         }
-        if self.implausible_threshold.is_nan() {
-            return Err(Error::invalid("implausible_threshold", "is NaN"));
+        if !self.implausible_threshold.is_finite() {
+            return Err(Error::invalid(
+                "implausible_threshold",
+                format!("{} must be a finite log-likelihood", self.implausible_threshold),
+            ));
         }
         if self.implausible_steps == 0 {
             return Err(Error::invalid("implausible_steps", "must be at least 1"));
@@ -198,7 +273,21 @@ impl TrackerConfig {
                 format!("{} must be finite and >= 1", self.recovery_inflation),
             ));
         }
+        // The recovery re-draws with the initial spread times the inflation.
+        SpreadSampler::new(
+            &self.init.spread.scaled(self.recovery_inflation),
+            "recovery_inflation (times init.spread)",
+        )?;
         let g = &self.grasp;
+        if g.refine_iterations > MAX_REFINE_ITERATIONS {
+            return Err(Error::invalid(
+                "grasp.refine_iterations",
+                format!(
+                    "{} exceeds the maximum of {MAX_REFINE_ITERATIONS}",
+                    g.refine_iterations
+                ),
+            ));
+        }
         if !(g.rank_tolerance.is_finite() && g.rank_tolerance >= 0.0 && g.rank_tolerance < 1.0) {
             return Err(Error::invalid(
                 "grasp.rank_tolerance",
@@ -211,7 +300,7 @@ impl TrackerConfig {
                 format!("{} must be in [0, 1]", g.tangential_weight),
             ));
         }
-        if g.slip_speed_m_per_s.is_nan() || g.slip_speed_m_per_s < 0.0 {
+        if !g.slip_speed_m_per_s.is_finite() || g.slip_speed_m_per_s < 0.0 {
             return Err(Error::invalid(
                 "grasp.slip_speed_m_per_s",
                 format!("{} must be >= 0 (m/s)", g.slip_speed_m_per_s),
@@ -220,6 +309,12 @@ impl TrackerConfig {
         SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;
         if let Some(offsets) = &self.joint_offsets {
             offsets.validate()?;
+        }
+        if self.memory_budget_bytes == Some(0) {
+            return Err(Error::invalid(
+                "memory_budget_bytes",
+                "0 bytes hold no tracker: give a budget in bytes, or null for the memory available",
+            ));
         }
         Ok(())
     }

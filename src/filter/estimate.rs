@@ -33,8 +33,10 @@ pub struct Estimate {
     /// Whether this step's best log-likelihood reached the plausibility threshold.
     pub plausible_now: bool,
     /// Whether the best log-likelihood reached the threshold in at least one of the last k
-    /// steps (`TrackerConfig::implausible_steps`). False means the measurements contradict
-    /// every hypothesis: look at `contradicting_links`.
+    /// steps (`TrackerConfig::implausible_steps`; before the k-th step, the steps not yet
+    /// taken count as plausible). False means the measurements contradict every hypothesis:
+    /// look at `contradicting_links`. It stays false, through the recoveries the tracker
+    /// makes every k implausible steps, until a step is plausible again.
     pub plausible: bool,
     /// Whether some step so far had a plausible best estimate (`plausible_now`). While it is
     /// false, `plausible == false` means the cloud has not found the object yet (a guess far

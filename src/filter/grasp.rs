@@ -107,7 +107,7 @@ impl CentredTwist {
 /// Solves the object motion from contact motions. Fields missing from a serialised solver take
 /// their defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GraspSolver {
     /// Singular values of the stacked contact matrix `Gᵀ` below `rank_tolerance · σ_max` count
     /// as zero (metre-radian units: with contacts ~5 cm from the centre, 1e-3 ignores rotations

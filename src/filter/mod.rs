@@ -8,6 +8,7 @@
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
+//! - [`memory`]: the memory a tracker needs, checked before it is allocated;
 //! - [`offsets`]: joint-offset self-calibration (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
 //! - [`tracker`]: the loop.
@@ -19,6 +20,7 @@ pub mod config;
 pub mod estimate;
 pub mod grasp;
 pub mod measurement;
+pub mod memory;
 pub mod offsets;
 pub mod particles;
 pub mod predict;
@@ -30,6 +32,7 @@ pub use config::{NoiseScaling, ProcessNoise, TrackerConfig};
 pub use estimate::Estimate;
 pub use grasp::{CentredTwist, ContactMotion, GraspSolver};
 pub use measurement::{JointReading, Measurement};
+pub use memory::MemoryEstimate;
 pub use offsets::{JointOffsetConfig, JointOffsetEstimator};
 pub use particles::{InitialGuess, ParticleCloud, Spread};
 pub use predict::{

@@ -55,7 +55,7 @@ const FD_STEP: f32 = 1e-4;
 
 /// Settings of the joint-offset estimate ([`super::TrackerConfig::joint_offsets`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct JointOffsetConfig {
     /// Prior σ_b of every joint's constant offset, radians (metres for prismatic joints): the
     /// hand's expected calibration accuracy. Default 0.035 (2°).
@@ -108,17 +108,18 @@ impl JointOffsetConfig {
                 self.converged_rotation_rad,
             ),
         ] {
-            if !(value.is_finite() && value > 0.0) {
+            if !(value.is_finite() && value > 0.0 && value <= 1.0) {
                 return Err(Error::invalid(
                     field,
-                    format!("must be a positive finite number, got {value}"),
+                    format!("must be a positive number of at most 1 (rad or m), got {value}"),
                 ));
             }
         }
-        if !(self.correlation_steps.is_finite() && self.correlation_steps >= 1.0) {
+        if !(self.correlation_steps.is_finite() && (1.0..=1e6).contains(&self.correlation_steps))
+        {
             return Err(Error::invalid(
                 "joint_offsets.correlation_steps",
-                format!("must be finite and >= 1, got {}", self.correlation_steps),
+                format!("must be in [1, 1e6], got {}", self.correlation_steps),
             ));
         }
         Ok(())

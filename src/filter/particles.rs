@@ -17,15 +17,25 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::limits::MAX_WORLD_COORDINATE_M;
 use crate::pose::Pose;
 use crate::weigh::PairDistance;
 use crate::{Error, Result};
+
+/// Largest position σ of a [`Spread`], metres: no in-hand object is a metre off its guess,
+/// and a wider cloud only throws particles away.
+pub const MAX_SPREAD_POSITION_M: f32 = 1.0;
+
+/// Largest rotation σ of a [`Spread`], radians: beyond π every orientation is equally likely
+/// already.
+pub const MAX_SPREAD_ROTATION_RAD: f32 = std::f32::consts::PI;
 
 /// A Gaussian spread of poses in the object frame (module docs).
 // A configuration value built a handful of times per run, never stored per particle: the
 // inline 6x6 covariance keeps it `Copy` and costs nothing that boxing would save.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Spread {
     /// Independent per-axis standard deviations.
     PerAxis {
@@ -75,7 +85,9 @@ pub struct SpreadSampler {
 impl SpreadSampler {
     /// Checks the spread (`field` names it in errors) and factors it. A covariance is
     /// factored by a symmetric eigendecomposition, so semi-definite ones (a direction with zero
-    /// variance) work too; non-symmetric, negative or non-finite ones are refused.
+    /// variance) work too; non-symmetric, negative or non-finite ones are refused, and so is
+    /// a position σ above [`MAX_SPREAD_POSITION_M`] or a rotation σ above
+    /// [`MAX_SPREAD_ROTATION_RAD`] (for a covariance: a diagonal entry above their squares).
     pub fn new(spread: &Spread, field: &str) -> Result<Self> {
         let mut l = Matrix6::<f64>::zeros();
         match spread {
@@ -90,6 +102,13 @@ impl SpreadSampler {
                             format!("standard deviation {k} is {s}: must be finite and >= 0"),
                         ));
                     }
+                    let (max, unit) = Self::spread_limit(k);
+                    if *s > max {
+                        return Err(Error::invalid(
+                            field,
+                            format!("standard deviation {k} is {s} {unit}: at most {max} {unit}"),
+                        ));
+                    }
                     l[(k, k)] = f64::from(*s);
                 }
             }
@@ -97,6 +116,19 @@ impl SpreadSampler {
                 let m = Matrix6::from_fn(|r, k| c[r][k]);
                 if m.iter().any(|x| !x.is_finite()) {
                     return Err(Error::invalid(field, "covariance has a non-finite entry"));
+                }
+                for k in 0..6 {
+                    let (max, unit) = Self::spread_limit(k);
+                    if m[(k, k)] > f64::from(max).powi(2) {
+                        return Err(Error::invalid(
+                            field,
+                            format!(
+                                "covariance entry ({k}, {k}) is {:e} {unit}²: at most {max}² \
+                                 (σ {max} {unit})",
+                                m[(k, k)]
+                            ),
+                        ));
+                    }
                 }
                 let scale = m.abs().max().max(f64::MIN_POSITIVE);
                 if (m - m.transpose()).abs().max() > 1e-9 * scale {
@@ -126,7 +158,16 @@ impl SpreadSampler {
         })
     }
 
-    /// One perturbation `[δp, δθ]` (metres, radians).
+    /// The largest σ of coordinate `k` of `[δp, δθ]` and its unit.
+fn spread_limit(k: usize) -> (f32, &'static str) {
+    if k < 3 {
+        (MAX_SPREAD_POSITION_M, "m")
+    } else {
+        (MAX_SPREAD_ROTATION_RAD, "rad")
+    }
+}
+
+/// One perturbation `[δp, δθ]` (metres, radians).
     pub fn draw(&self, rng: &mut impl Rng) -> [f64; 6] {
         let z = Vector6::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
         let x = self.sqrt_covariance * z;
@@ -154,6 +195,7 @@ pub fn perturb_about(pose: &Pose, centroid_object: Vec3, delta: [f64; 6]) -> Pos
 
 /// The initial guess: weighted hypotheses and the spread around each.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct InitialGuess {
     /// Object poses in the world `T_WO` with relative weights (>= 0, positive sum).
     pub hypotheses: Vec<(Pose, f32)>,
@@ -170,7 +212,8 @@ impl InitialGuess {
         }
     }
 
-    /// Checks the hypotheses (non-empty, finite poses, weights >= 0 with a positive sum) and
+    /// Checks the hypotheses (non-empty, poses with unit rotations within 1e-3 and
+    /// translations within [`MAX_WORLD_COORDINATE_M`], weights >= 0 with a positive sum) and
     /// the spread; errors name `init.hypotheses[k]` or `init.spread`.
     pub fn validate(&self) -> Result<SpreadSampler> {
         if self.hypotheses.is_empty() {
@@ -181,12 +224,7 @@ impl InitialGuess {
         }
         let mut sum = 0.0f64;
         for (k, (pose, w)) in self.hypotheses.iter().enumerate() {
-            if !pose.is_finite() {
-                return Err(Error::invalid(
-                    format!("init.hypotheses[{k}]"),
-                    "pose is not finite",
-                ));
-            }
+            check_world_pose(pose, &format!("init.hypotheses[{k}]"))?;
             if !w.is_finite() || *w < 0.0 {
                 return Err(Error::invalid(
                     format!("init.hypotheses[{k}]"),
@@ -245,6 +283,37 @@ impl InitialGuess {
         }
         counts
     }
+}
+
+/// Refuses a world pose that is not finite, whose rotation is not a unit quaternion (within
+/// 1e-3) or whose translation lies beyond [`MAX_WORLD_COORDINATE_M`]; `field` names it.
+pub fn check_world_pose(pose: &Pose, field: &str) -> Result<()> {
+    if !pose.is_finite() {
+        return Err(Error::invalid(field, "pose is not finite"));
+    }
+    let norm = pose.rotation.length();
+    if (norm - 1.0).abs() > 1e-3 {
+        return Err(Error::invalid(
+            field,
+            format!("rotation quaternion has norm {norm}, expected 1"),
+        ));
+    }
+    if !pose
+        .translation
+        .abs()
+        .cmple(glam::Vec3::splat(MAX_WORLD_COORDINATE_M))
+        .all()
+    {
+        return Err(Error::invalid(
+            field,
+            format!(
+                "translation {} m is beyond the {MAX_WORLD_COORDINATE_M} m a world pose may \
+                 reach (inhand::limits)",
+                pose.translation
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Samples `n` particles around the hypotheses of `guess` (hypothesis-major order) into `out`.

@@ -35,8 +35,9 @@ use super::estimate::{
     best_index, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
 };
 use super::measurement::Measurement;
+use super::memory::{try_reserve, MemoryEstimate};
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
-use super::particles::{sample_initial, ParticleCloud, SpreadSampler};
+use super::particles::{check_world_pose, sample_initial, ParticleCloud, SpreadSampler};
 use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
@@ -46,9 +47,6 @@ use crate::object::ObjectModel;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::{Error, Result};
-
-/// Largest accepted deviation of the palm quaternion's norm from 1.
-const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
 
 /// The previous step, which the prediction starts from.
 #[derive(Clone, Debug)]
@@ -74,7 +72,10 @@ pub struct Tracker {
     kept: Pose,
     kept_pairs: Vec<PairDistance>,
     previous: Option<Previous>,
+    /// Consecutive implausible steps since the last recovery: k of them trigger the next.
     implausible_streak: u32,
+    /// Consecutive implausible steps up to now, recoveries or not: what `plausible` reports.
+    implausible_run: u32,
     /// Whether a step so far was plausible (see [`Estimate::acquired`]).
     acquired: bool,
     offsets: Option<JointOffsetEstimator>,
@@ -158,9 +159,41 @@ impl Tracker {
                 ),
             ));
         }
+        let sets = scene.sets.len();
+        let (gpu, max_buffer) = match &backend {
+            BackendChoice::Gpu { device, .. } => (true, Some(device.limits().max_buffer_size)),
+            BackendChoice::GpuDefault => (true, None),
+            _ => (false, None),
+        };
+        MemoryEstimate::tracker(config.particles, sets, gpu).check(
+            &format!("{} particles x {sets} sample sets", config.particles),
+            config.memory_budget_bytes,
+            max_buffer,
+        )?;
         let weigher = backend.build(scene.clone(), &object)?;
         let mut rng = StdRng::seed_from_u64(config.seed);
         let mut cloud = ParticleCloud::default();
+        // Every buffer whose size N decides, reserved now: a failed allocation is an error
+        // here, and the steps do not allocate them again.
+        let n = config.particles;
+        let (mut poses, mut pairs, mut contacts) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut output, mut weights, mut ancestors) =
+            (WeighOutput::default(), Vec::new(), Vec::new());
+        let (mut spare, mut carried, mut kept_pairs) =
+            (ParticleCloud::default(), Vec::new(), Vec::new());
+        for cloud in [&mut cloud, &mut spare] {
+            try_reserve(&mut cloud.poses, n, "particles")?;
+            try_reserve(&mut cloud.pairs, n * sets, "particles")?;
+        }
+        try_reserve(&mut poses, n + 1, "particles")?;
+        try_reserve(&mut pairs, (n + 1) * sets, "particles")?;
+        try_reserve(&mut contacts, n + 1, "particles")?;
+        try_reserve(&mut output.log_weights, n + 1, "particles")?;
+        try_reserve(&mut output.pairs, (n + 1) * sets, "particles")?;
+        try_reserve(&mut weights, n, "particles")?;
+        try_reserve(&mut ancestors, n, "particles")?;
+        try_reserve(&mut carried, n, "particles")?;
+        try_reserve(&mut kept_pairs, sets, "particles")?;
         sample_initial(
             &config.init,
             config.particles,
@@ -189,19 +222,20 @@ impl Tracker {
             rng,
             sensor_names,
             cloud,
-            carried: Vec::new(),
-            kept_pairs: Vec::new(),
+            carried,
+            kept_pairs,
             previous: None,
             implausible_streak: 0,
+            implausible_run: 0,
             acquired: false,
-            poses: Vec::new(),
-            pairs: Vec::new(),
-            contacts: Vec::new(),
+            poses,
+            pairs,
+            contacts,
             active: Vec::new(),
-            output: WeighOutput::default(),
-            weights: Vec::new(),
-            ancestors: Vec::new(),
-            spare: ParticleCloud::default(),
+            output,
+            weights,
+            ancestors,
+            spare,
             config,
         })
     }
@@ -376,16 +410,23 @@ impl Tracker {
             kept_ll
         };
         let plausible_now = top.is_finite() && top >= self.config.implausible_threshold;
-        self.implausible_streak = if plausible_now {
-            0
+        let (streak, run) = if plausible_now {
+            (0, 0)
         } else {
-            self.implausible_streak.saturating_add(1)
+            (
+                self.implausible_streak.saturating_add(1),
+                self.implausible_run.saturating_add(1),
+            )
         };
-        let plausible = self.implausible_streak < self.config.implausible_steps;
+        self.implausible_streak = streak;
+        self.implausible_run = run;
+        // A recovery restarts the count towards the next one, not what is reported: a cloud
+        // re-spread around a wrong estimate is still lost until a step is plausible again.
+        let plausible = run < self.config.implausible_steps;
         self.acquired |= plausible_now;
         let contradicting_links = self.contradicting_links();
 
-        let recovered = !plausible;
+        let recovered = streak >= self.config.implausible_steps;
         // Only while the cloud has stayed converged since the initial guess: offsets fitted
         // to a pose the biased joints themselves produced would be circular (the pose
         // and the offsets trade off), so the reference is the guess the tracker started from.
@@ -441,16 +482,7 @@ impl Tracker {
                 ));
             }
         }
-        if !m.palm_world.is_finite() {
-            return Err(Error::invalid("palm_world", "pose is not finite"));
-        }
-        let norm = m.palm_world.rotation.length();
-        if (norm - 1.0).abs() > UNIT_QUAT_TOLERANCE {
-            return Err(Error::invalid(
-                "palm_world",
-                format!("rotation quaternion has norm {norm}, expected 1"),
-            ));
-        }
+        check_world_pose(&m.palm_world, "palm_world")?;
         let q = m.joints.to_vector(&self.hand)?;
         let link_poses = match &self.offsets {
             Some(offsets) => {

@@ -68,7 +68,9 @@ pub(crate) fn build_link_geometry(
             format!("link '{}': its {kind} geometry has no triangles", link.name),
         ));
     }
-    let closed = mesh.validate().closed();
+    // Link surfaces only give samples: their topology is reported, self-intersections do
+    // not matter (links merge overlapping primitives).
+    let closed = mesh.validate_topology().closed();
     let samples =
         mesh.try_sample_surface(options.sample_spacing, link_seed(options.seed, link_index))?;
     let (lo, hi) = mesh.aabb();

@@ -8,7 +8,8 @@ use super::options::HandOptions;
 use super::tree::order;
 use super::urdf::{parse, urdf_error};
 use super::{HandModel, Joint, JointKind, Link, Mimic};
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::limits::{read_text, MAX_JOINT_VALUE, MAX_MIMIC_MULTIPLIER, MAX_URDF_FILE_BYTES};
 
 impl HandModel {
     /// Loads a hand from a URDF file.
@@ -19,13 +20,34 @@ impl HandModel {
     /// visual (or collision, see [`HandOptions::geometry`]) geometry merged, welded and
     /// sampled. The default tactile sensors are set ([`HandModel::default_sensors`]).
     ///
-    /// Errors name the file and line: malformed XML or numbers, unsupported joint types,
-    /// missing limits, zero axes, unknown links or mimic joints, a link with two parents, a
-    /// cycle, no or several roots, missing mesh files ([`Error::MissingFile`]).
+    /// Errors name the file and line: malformed XML or numbers, nesting deeper than
+    /// [`crate::limits::MAX_XML_DEPTH`], a number outside its range ([`crate::limits`]),
+    /// unsupported joint types, missing limits, zero axes, unknown links or mimic joints, mimic
+    /// chains whose composed multiplier exceeds [`crate::limits::MAX_MIMIC_MULTIPLIER`], a
+    /// link with two parents, a cycle, no or several roots, missing mesh files
+    /// ([`crate::Error::MissingFile`]). Only a regular file of at most
+    /// [`crate::limits::MAX_URDF_FILE_BYTES`] is read.
     pub fn load_urdf(path: &Path, options: &HandOptions) -> Result<HandModel> {
         options.validate()?;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let raw = parse(path, &text)?;
+        let text = read_text(path, MAX_URDF_FILE_BYTES, "URDF")?;
+        Self::from_urdf_str(path, &text, options)
+    }
+
+    /// [`HandModel::load_urdf`] from URDF text already read: `path` names the file in errors
+    /// and is the folder relative mesh files are found from. What the fuzz target runs.
+    ///
+    /// # Errors
+    /// Those of [`HandModel::load_urdf`] but the reading of the URDF itself.
+    pub fn from_urdf_str(path: &Path, text: &str, options: &HandOptions) -> Result<HandModel> {
+        options.validate()?;
+        if text.len() as u64 > MAX_URDF_FILE_BYTES {
+            return Err(urdf_error(
+                path,
+                None,
+                format!("{} bytes exceed the limit of {MAX_URDF_FILE_BYTES}", text.len()),
+            ));
+        }
+        let raw = parse(path, text)?;
         let tree = order(path, &raw)?;
 
         let mut link_final = vec![0usize; raw.links.len()];
@@ -121,7 +143,9 @@ impl HandModel {
     }
 }
 
-/// Refuses mimic cycles (a mimics b mimics a): their values would be undefined.
+/// Refuses mimic cycles (a mimics b mimics a): their values would be undefined; and chains
+/// whose composed multiplier or offset leaves its range (a chain of 1e38 multipliers would
+/// give infinite joint values).
 fn check_mimic_chains(
     path: &Path,
     raw_joints: &[super::urdf::RawJoint],
@@ -132,10 +156,29 @@ fn check_mimic_chains(
         let start = joint_final[raw_index];
         let mut current = start;
         let mut chain = vec![joints[start].name.as_str()];
+        // In f64, as `mimic_value` composes them: v = multiplier · v_actuated + offset.
+        let (mut multiplier, mut offset) = (1.0f64, 0.0f64);
         for _ in 0..=joints.len() {
             match joints[current].mimic {
                 None => break,
                 Some(m) => {
+                    offset += multiplier * f64::from(m.offset);
+                    multiplier *= f64::from(m.multiplier);
+                    if multiplier.abs() > f64::from(MAX_MIMIC_MULTIPLIER)
+                        || offset.abs() > f64::from(MAX_JOINT_VALUE)
+                    {
+                        chain.push(joints[m.joint].name.as_str());
+                        return Err(urdf_error(
+                            path,
+                            rj.mimic.as_ref().map(|m| m.line),
+                            format!(
+                                "mimic chain {} composes to multiplier {multiplier:e} and offset \
+                                 {offset:e}: beyond {MAX_MIMIC_MULTIPLIER} and \
+                                 {MAX_JOINT_VALUE} (inhand::limits)",
+                                chain.join(" -> ")
+                            ),
+                        ));
+                    }
                     current = m.joint;
                     chain.push(joints[current].name.as_str());
                     if current == start {

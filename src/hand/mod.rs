@@ -1,7 +1,7 @@
 //! Robot hands: URDF loading, forward kinematics and tactile sensors.
 //!
 //! This module holds the types only; the code lives in private submodules: `urdf` parses
-//! the XML, `tree` orders links and joints, `resolve` finds mesh files, `geometry` builds
+//! the XML (after `xml_depth` bounded its nesting), `tree` orders links and joints, `resolve` finds mesh files, `geometry` builds
 //! the link surfaces, `loader` puts them together ([`HandModel::load_urdf`]), `kinematics`
 //! computes link poses ([`HandModel::forward_kinematics`]), `sensors` builds tactile
 //! sensors and `options` holds the loader's settings ([`HandOptions`]).
@@ -21,6 +21,7 @@ mod resolve;
 mod sensors;
 mod tree;
 mod urdf;
+mod xml_depth;
 
 pub use geometry::{CYLINDER_SEGMENTS, SPHERE_SUBDIVISIONS};
 pub use kinematics::JOINT_LIMIT_TOLERANCE;

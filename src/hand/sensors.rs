@@ -32,6 +32,7 @@ use glam::Vec3;
 
 use super::{HandModel, JointKind, TactileSensor};
 use crate::error::{Error, Result};
+use crate::limits::{read_text, within, MAX_CONFIG_FILE_BYTES, MAX_COORDINATE_M};
 use crate::pose::Pose;
 
 impl TactileSensor {
@@ -241,7 +242,7 @@ impl HandModel {
 /// file and line: wrong field count, a malformed or non-finite number, an unknown link, a
 /// name used on two links, or no sensor lines at all.
 pub fn load_sensor_file(path: &Path, hand: &HandModel) -> Result<Vec<TactileSensor>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read_text(path, MAX_CONFIG_FILE_BYTES, "sensor")?;
     let at = |line: usize| format!("{}:{line}", path.display());
     let mut sensors: Vec<TactileSensor> = Vec::new();
     for (index, raw_line) in text.lines().enumerate() {
@@ -271,11 +272,14 @@ pub fn load_sensor_file(path: &Path, hand: &HandModel) -> Result<Vec<TactileSens
             *slot = text
                 .parse::<f32>()
                 .ok()
-                .filter(|v| v.is_finite())
+                .filter(|v| within(*v, MAX_COORDINATE_M))
                 .ok_or_else(|| {
                     Error::invalid(
                         at(line),
-                        format!("coordinate \"{text}\" is not a finite number (metres)"),
+                        format!(
+                            "coordinate \"{text}\" is not a finite number within \
+                             {MAX_COORDINATE_M} m (metres)"
+                        ),
                     )
                 })?;
         }

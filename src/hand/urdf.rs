@@ -8,14 +8,24 @@
 //! (default `1 0 0`, normalised), `<limit lower upper>` (required for revolute and
 //! prismatic, ignored for continuous and fixed) and `<mimic joint multiplier offset>`.
 //! Other elements (`inertial`, `material`, `transmission`, `gazebo`, ...) are ignored.
+//!
+//! Ranges ([`crate::limits`]): nesting at most [`MAX_XML_DEPTH`] elements deep (checked
+//! before parsing); `xyz` and primitive sizes within [`MAX_COORDINATE_M`]; `rpy`, limits and
+//! mimic offsets within [`MAX_JOINT_VALUE`]; mesh scales within [`SCALE_RANGE`]; mimic
+//! multipliers within [`MAX_MIMIC_MULTIPLIER`]. An axis may have any finite length (it is
+//! normalised in `f64`, so `0 -1e20 0` is the unit −y axis), but not zero.
 
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use roxmltree::{Document, Node};
 
+use super::xml_depth::too_deep;
 use super::JointKind;
 use crate::error::{Error, Result};
+use crate::limits::{
+    within, MAX_COORDINATE_M, MAX_JOINT_VALUE, MAX_MIMIC_MULTIPLIER, MAX_XML_DEPTH, SCALE_RANGE,
+};
 use crate::pose::Pose;
 
 /// A parsed robot, names unresolved.
@@ -127,11 +137,51 @@ impl Ctx<'_, '_> {
         let Some(text) = node.attribute(name) else {
             return Ok(None);
         };
-        let values: Option<Vec<f32>> = text.split_whitespace().map(parse_number).collect();
-        match values {
-            Some(v) if v.len() == 3 => Ok(Some(Vec3::new(v[0], v[1], v[2]))),
-            _ => Err(self.bad_number(node, name, what, text)),
+        let mut values = [0.0f32; 3];
+        let mut tokens = text.split_whitespace();
+        for slot in &mut values {
+            *slot = tokens
+                .next()
+                .and_then(parse_number)
+                .ok_or_else(|| self.bad_number(node, name, what, text))?;
         }
+        if tokens.next().is_some() {
+            return Err(self.bad_number(node, name, what, text));
+        }
+        Ok(Some(Vec3::from_array(values)))
+    }
+
+    /// A number of attribute `name` checked against `|v| <= max`, `unit` for the message.
+    fn bounded(&self, node: Node, name: &str, what: &str, v: f32, max: f32, unit: &str) -> Result<f32> {
+        if within(v, max) {
+            return Ok(v);
+        }
+        Err(self.err(
+            node,
+            format!(
+                "{what}: <{}> '{name}' {v} is beyond the {max}{unit} accepted \
+                 (inhand::limits)",
+                node.tag_name().name()
+            ),
+        ))
+    }
+
+    /// [`Ctx::vec3`] with every component within `max`.
+    fn bounded_vec3(
+        &self,
+        node: Node,
+        name: &str,
+        what: &str,
+        max: f32,
+        unit: &str,
+    ) -> Result<Option<Vec3>> {
+        let Some(v) = self.vec3(node, name, what)? else {
+            return Ok(None);
+        };
+        for c in v.to_array() {
+            self.bounded(node, name, what, c, max, unit)?;
+        }
+        Ok(Some(v))
     }
 
     fn bad_number(&self, node: Node, name: &str, what: &str, text: &str) -> Error {
@@ -177,12 +227,29 @@ fn child<'a, 'input>(node: Node<'a, 'input>, tag: &'a str) -> Option<Node<'a, 'i
 
 /// Parses URDF text (`path` only names the file in errors).
 pub(crate) fn parse(path: &Path, text: &str) -> Result<RawRobot> {
-    let doc = Document::parse(text).map_err(|e| {
-        urdf_error(
+    if let Some(line) = too_deep(text, MAX_XML_DEPTH) {
+        return Err(urdf_error(
             path,
-            Some(e.pos().row as usize),
-            format!("not well-formed XML: {e}"),
-        )
+            Some(line),
+            format!(
+                "elements nested more than {MAX_XML_DEPTH} deep (inhand::limits::MAX_XML_DEPTH; \
+                 a URDF needs about 5)"
+            ),
+        ));
+    }
+    let doc = Document::parse(text).map_err(|e| {
+        // The end of the text has no position of its own: name the last line.
+        let line = match e {
+            roxmltree::Error::UnexpectedEndOfStream => text.lines().count().max(1),
+            _ => e.pos().row as usize,
+        };
+        let reason = match e {
+            roxmltree::Error::UnexpectedEndOfStream => {
+                "not well-formed XML: the file ends inside an element (truncated?)".to_owned()
+            }
+            _ => format!("not well-formed XML: {e}"),
+        };
+        urdf_error(path, Some(line), reason)
     })?;
     let ctx = Ctx { path, doc: &doc };
     let robot = doc.root_element();
@@ -222,8 +289,12 @@ fn parse_origin(ctx: &Ctx, node: Node, what: &str) -> Result<Pose> {
     let Some(origin) = child(node, "origin") else {
         return Ok(Pose::IDENTITY);
     };
-    let xyz = ctx.vec3(origin, "xyz", what)?.unwrap_or(Vec3::ZERO);
-    let rpy = ctx.vec3(origin, "rpy", what)?.unwrap_or(Vec3::ZERO);
+    let xyz = ctx
+        .bounded_vec3(origin, "xyz", what, MAX_COORDINATE_M, " m")?
+        .unwrap_or(Vec3::ZERO);
+    let rpy = ctx
+        .bounded_vec3(origin, "rpy", what, MAX_JOINT_VALUE, " rad")?
+        .unwrap_or(Vec3::ZERO);
     Ok(Pose::from_xyz_rpy(xyz.to_array(), rpy.to_array()))
 }
 
@@ -255,7 +326,7 @@ fn parse_geometry(ctx: &Ctx, node: Node, what: &str) -> Result<RawGeometry> {
         .ok_or_else(|| ctx.err(geometry, format!("{what}: <geometry> is empty")))?;
     let positive = |name: &str| -> Result<f32> {
         match ctx.number(shape_node, name, what)? {
-            Some(v) if v > 0.0 => Ok(v),
+            Some(v) if v > 0.0 => ctx.bounded(shape_node, name, what, v, MAX_COORDINATE_M, " m"),
             Some(v) => Err(ctx.err(shape_node, format!("{what}: '{name}' is {v}, must be > 0"))),
             None => Err(ctx.err(
                 shape_node,
@@ -276,6 +347,17 @@ fn parse_geometry(ctx: &Ctx, node: Node, what: &str) -> Result<RawGeometry> {
                     format!("{what}: mesh scale {scale} has a zero component"),
                 ));
             }
+            let (lo, hi) = SCALE_RANGE;
+            if scale.abs().cmplt(Vec3::splat(lo)).any() || scale.abs().cmpgt(Vec3::splat(hi)).any()
+            {
+                return Err(ctx.err(
+                    shape_node,
+                    format!(
+                        "{what}: mesh scale {scale} has a component outside [{lo:e}, {hi:e}] in \
+                         magnitude (inhand::limits::SCALE_RANGE)"
+                    ),
+                ));
+            }
             Shape::Mesh { filename, scale }
         }
         "box" => {
@@ -287,6 +369,9 @@ fn parse_geometry(ctx: &Ctx, node: Node, what: &str) -> Result<RawGeometry> {
                     shape_node,
                     format!("{what}: box size {size} must be > 0 in x, y and z"),
                 ));
+            }
+            for c in size.to_array() {
+                ctx.bounded(shape_node, "size", what, c, MAX_COORDINATE_M, " m")?;
             }
             Shape::Box { size }
         }
@@ -351,10 +436,12 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
     let axis = match child(node, "axis") {
         Some(a) if kind != JointKind::Fixed => {
             let v = ctx.vec3(a, "xyz", &what)?.unwrap_or(Vec3::X);
-            if v.length() < 1e-9 {
+            // In f64: the squared length of a finite f32 vector cannot overflow there.
+            let length = v.as_dvec3().length();
+            if length < 1e-9 {
                 return Err(ctx.err(a, format!("{what}: axis {v} has zero length")));
             }
-            v.normalize()
+            (v.as_dvec3() / length).as_vec3()
         }
         _ => Vec3::X,
     };
@@ -373,12 +460,16 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
                 format!("{what}: a fixed joint cannot mimic another joint"),
             ))
         }
-        Some(m) => Some(RawMimic {
-            joint: ctx.attr(m, "joint", &what)?.to_owned(),
-            multiplier: ctx.number(m, "multiplier", &what)?.unwrap_or(1.0),
-            offset: ctx.number(m, "offset", &what)?.unwrap_or(0.0),
-            line: ctx.line(m),
-        }),
+        Some(m) => {
+            let multiplier = ctx.number(m, "multiplier", &what)?.unwrap_or(1.0);
+            let offset = ctx.number(m, "offset", &what)?.unwrap_or(0.0);
+            Some(RawMimic {
+                joint: ctx.attr(m, "joint", &what)?.to_owned(),
+                multiplier: ctx.bounded(m, "multiplier", &what, multiplier, MAX_MIMIC_MULTIPLIER, "")?,
+                offset: ctx.bounded(m, "offset", &what, offset, MAX_JOINT_VALUE, " rad or m")?,
+                line: ctx.line(m),
+            })
+        }
     };
 
     Ok(RawJoint {
@@ -414,6 +505,9 @@ fn parse_limits(ctx: &Ctx, node: Node, what: &str) -> Result<(f32, f32)> {
         })
     };
     let (lower, upper) = (get("lower")?, get("upper")?);
+    for (name, v) in [("lower", lower), ("upper", upper)] {
+        ctx.bounded(limit, name, what, v, MAX_JOINT_VALUE, " rad or m")?;
+    }
     if lower > upper {
         return Err(ctx.err(
             limit,

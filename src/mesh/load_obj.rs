@@ -1,16 +1,24 @@
-//! Wavefront OBJ through tobj, after a light pass of our own over the `v` and `f` lines: tobj
-//! reports no line numbers, so that pass finds the offending line of a truncated vertex or
-//! face, a coordinate that is not a finite number, or a face index out of range.
+//! Wavefront OBJ, with our own parser of the two statements geometry needs: `v x y z` and
+//! `f i j k ...` (each reference `v`, `v/vt`, `v//vn` or `v/vt/vn`, 1-based, negative ones
+//! counting back from the last vertex). Every other statement (`vt`, `vn`, `o`, `g`, `s`,
+//! `usemtl`, `mtllib`, `l`, `p`, ...) is ignored, so a missing `.mtl` is fine, and every error
+//! names its line.
+//!
+//! Faces of more than three vertices are triangulated by ear clipping in their plane
+//! ([`super::polygon`]); a face that is not planar, not simple, or has more than
+//! [`MAX_FACE_VERTICES`] vertices is refused. The vertices are kept in order of their first
+//! use by a face (unused ones are dropped), all objects and groups merged.
 
 use std::path::Path;
 
 use glam::Vec3;
 
 use super::load::format_error;
-use super::TriMesh;
+use super::{polygon, TriMesh};
+use crate::limits::MAX_FACE_VERTICES;
 use crate::Result;
 
-/// Parses OBJ bytes: validation pass, then tobj (triangulated, positions only, every model).
+/// Parses OBJ bytes into a raw mesh (not welded, not scaled).
 pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()]
@@ -24,109 +32,117 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
             "not UTF-8 text: is this really an OBJ file?",
         )
     })?;
-    let vertex_count = check_obj_text(path, text)?;
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    // Materials are irrelevant to geometry: never open the `.mtl` (it is often missing).
-    let (models, _materials) =
-        tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &options, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        })
-        .map_err(|e| format_error(path, None, format!("OBJ parse error (tobj): {e}")))?;
-    let mut mesh = TriMesh::default();
-    for model in &models {
-        let offset = mesh.positions.len() as u32;
-        let positions = &model.mesh.positions;
-        mesh.positions.extend(
-            positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2])),
-        );
-        let count = (positions.len() / 3) as u32;
-        for tri in model.mesh.indices.chunks_exact(3) {
-            if tri.iter().any(|&i| i >= count) {
-                return Err(format_error(
-                    path,
-                    None,
-                    format!("model '{}': face index out of range", model.name),
-                ));
-            }
-            mesh.triangles
-                .push([tri[0] + offset, tri[1] + offset, tri[2] + offset]);
-        }
-    }
-    if mesh.triangles.is_empty() {
-        // tobj drops the vertices of a file without faces: report what the file holds.
-        return Err(format_error(
-            path,
-            None,
-            format!("no triangles ({vertex_count} vertices, no faces)"),
-        ));
-    }
-    Ok(mesh)
-}
-
-/// Our own pass over the text: every `v` line has three finite coordinates, every `f` line
-/// at least three vertex references, each naming a vertex defined above it. Returns the
-/// vertex count.
-fn check_obj_text(path: &Path, text: &str) -> Result<i64> {
-    let mut vertices_so_far: i64 = 0;
+    let mut positions: Vec<Vec3> = Vec::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    let mut face: Vec<u32> = Vec::new();
     for (index, raw_line) in text.lines().enumerate() {
         let line_number = index + 1;
         let err = |reason: String| format_error(path, Some(line_number), reason);
         let mut tokens = raw_line.split_whitespace();
         match tokens.next() {
             Some("v") => {
-                let coordinates: Vec<&str> = tokens.take(3).collect();
-                if coordinates.len() < 3 {
-                    return Err(err(format!(
-                        "truncated vertex: {} of 3 coordinates",
-                        coordinates.len()
-                    )));
-                }
-                for c in coordinates {
+                let mut xyz = [0.0f32; 3];
+                for (k, slot) in xyz.iter_mut().enumerate() {
+                    let c = tokens.next().ok_or_else(|| {
+                        err(format!("truncated vertex: {k} of 3 coordinates"))
+                    })?;
                     let value: f32 = c
                         .parse()
                         .map_err(|_| err(format!("vertex coordinate '{c}' is not a number")))?;
                     if !value.is_finite() {
                         return Err(err(format!("vertex coordinate '{c}' is not finite")));
                     }
+                    *slot = value;
                 }
-                vertices_so_far += 1;
+                if positions.len() >= u32::MAX as usize {
+                    return Err(err("more vertices than u32 indices address".into()));
+                }
+                positions.push(Vec3::from_array(xyz));
             }
             Some("f") => {
-                let references: Vec<&str> = tokens.collect();
-                if references.len() < 3 {
-                    return Err(err(format!(
-                        "truncated face: {} vertex references, a face needs at least 3",
-                        references.len()
-                    )));
-                }
-                for r in references {
-                    let first = r.split('/').next().unwrap_or("");
-                    let value: i64 = first
-                        .parse()
-                        .map_err(|_| err(format!("face vertex reference '{r}' is not an index")))?;
-                    // OBJ indices are 1-based; negative ones count back from the last vertex.
-                    let resolved = if value < 0 {
-                        vertices_so_far + value + 1
-                    } else {
-                        value
-                    };
-                    if value == 0 || resolved < 1 || resolved > vertices_so_far {
+                face.clear();
+                for r in tokens {
+                    if face.len() == MAX_FACE_VERTICES {
                         return Err(err(format!(
-                            "face index {value} out of range: {vertices_so_far} vertices are \
-                             defined above this line"
+                            "face with more than {MAX_FACE_VERTICES} vertices \
+                             (inhand::limits::MAX_FACE_VERTICES)"
                         )));
                     }
+                    face.push(resolve_reference(r, positions.len()).map_err(&err)?);
                 }
+                if face.len() < 3 {
+                    return Err(err(format!(
+                        "truncated face: {} vertex references, a face needs at least 3",
+                        face.len()
+                    )));
+                }
+                if face.len() == 3 {
+                    triangles.push([face[0], face[1], face[2]]);
+                    continue;
+                }
+                // A vertex repeated next to itself adds no edge.
+                face.dedup();
+                if face.len() > 1 && face.first() == face.last() {
+                    face.pop();
+                }
+                if face.len() < 3 {
+                    // No area at all: a zero-area triangle, which the checks tolerate.
+                    let (a, b) = (face[0], *face.last().unwrap_or(&face[0]));
+                    triangles.push([a, b, b]);
+                    continue;
+                }
+                polygon::triangulate(&positions, &face, &mut triangles).map_err(err)?;
             }
             _ => {}
         }
     }
-    Ok(vertices_so_far)
+    if triangles.is_empty() {
+        return Err(format_error(
+            path,
+            None,
+            format!("no triangles ({} vertices, no faces)", positions.len()),
+        ));
+    }
+    Ok(compact(path, positions, triangles))
+}
+
+/// The 0-based vertex index of one face reference, `vertices` being defined so far.
+fn resolve_reference(reference: &str, vertices: usize) -> std::result::Result<u32, String> {
+    let first = reference.split('/').next().unwrap_or("");
+    let value: i64 = first
+        .parse()
+        .map_err(|_| format!("face vertex reference '{reference}' is not an index"))?;
+    let defined = vertices as i64;
+    // OBJ indices are 1-based; negative ones count back from the last vertex.
+    let resolved = if value < 0 { defined + value + 1 } else { value };
+    if value == 0 || resolved < 1 || resolved > defined {
+        return Err(format!(
+            "face index {value} out of range: {vertices} vertices are defined above this line"
+        ));
+    }
+    Ok((resolved - 1) as u32)
+}
+
+/// The mesh with only the vertices its triangles use, in order of first use.
+fn compact(path: &Path, positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> TriMesh {
+    let mut new_index = vec![u32::MAX; positions.len()];
+    let mut kept = Vec::new();
+    let triangles = triangles
+        .into_iter()
+        .map(|t| {
+            t.map(|old| {
+                let slot = &mut new_index[old as usize];
+                if *slot == u32::MAX {
+                    *slot = kept.len() as u32;
+                    kept.push(positions[old as usize]);
+                }
+                *slot
+            })
+        })
+        .collect();
+    TriMesh {
+        name: path.display().to_string(),
+        positions: kept,
+        triangles,
+    }
 }

@@ -2,21 +2,27 @@
 //! and primitive solids.
 //!
 //! The implementations live in small files, one job each: `load` (dispatch by extension and
-//! the checks every format shares), `load_obj`, `load_stl`, `weld`, `validate`, `normals`,
-//! `sample`, `geometry` (bounds, area, volume, transforms), `primitives` and `write`.
+//! the checks every format shares), `load_obj`, `polygon` (ear clipping of OBJ faces),
+//! `load_stl`, `weld`, `validate`, `intersect` (self-intersections through a BVH),
+//! `normals`, `sample`, `geometry` (bounds, area, volume, transforms), `primitives` and
+//! `write`.
 
 use glam::Vec3;
 
 mod geometry;
+mod intersect;
 mod load;
 mod load_obj;
 mod load_stl;
 mod normals;
+mod polygon;
 mod primitives;
 mod sample;
 mod validate;
 mod weld;
 mod write;
+
+pub use polygon::FACE_PLANARITY_RELATIVE;
 
 /// An indexed triangle mesh in its own frame, metres.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -52,16 +58,24 @@ pub struct MeshReport {
     pub zero_area_triangles: usize,
     /// Signed volume in m³ (positive: outward normals).
     pub signed_volume: f64,
+    /// The first two triangles (indices) that intersect each other other than along shared
+    /// corners and edges ([`TriMesh::find_self_intersection`]); `None` when none do, or when
+    /// [`TriMesh::validate_topology`] made the report.
+    pub self_intersection: Option<[usize; 2]>,
 }
 
 impl MeshReport {
-    /// No open and no non-manifold edges.
+    /// At least one triangle, no open and no non-manifold edges.
     pub fn closed(&self) -> bool {
-        self.open_edges == 0 && self.non_manifold_edges == 0
+        self.triangles > 0 && self.open_edges == 0 && self.non_manifold_edges == 0
     }
-    /// Closed, consistently wound and outward: usable for signed distances.
+    /// Closed, consistently wound, outward and free of self-intersections: usable for signed
+    /// distances.
     pub fn is_solid(&self) -> bool {
-        self.closed() && self.inconsistent_edges == 0 && self.signed_volume > 0.0
+        self.closed()
+            && self.inconsistent_edges == 0
+            && self.signed_volume > 0.0
+            && self.self_intersection.is_none()
     }
 }
 

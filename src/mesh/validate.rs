@@ -1,5 +1,5 @@
 //! Topology and orientation checks: open, non-manifold and inconsistently wound edges,
-//! zero-area triangles and the signed volume.
+//! zero-area triangles, the signed volume and (through `intersect`) self-intersections.
 
 use std::collections::HashMap;
 
@@ -20,13 +20,26 @@ struct EdgeUse {
 pub(super) const ZERO_AREA_RELATIVE: f32 = f32::EPSILON;
 
 impl TriMesh {
+    /// [`TriMesh::validate_topology`], and the first pair of self-intersecting triangles
+    /// ([`TriMesh::find_self_intersection`]) when the topology is closed and consistent (an
+    /// open or inconsistent mesh is refused for that already; the search needs its corners
+    /// shared, i.e. a welded mesh).
+    pub fn validate(&self) -> MeshReport {
+        let mut report = self.validate_topology();
+        if report.closed() && report.inconsistent_edges == 0 {
+            report.self_intersection = self.find_self_intersection();
+        }
+        report
+    }
+
     /// Counts open (used once), non-manifold (used three or more times) and inconsistent (two
-    /// uses in the same direction) edges, zero-area triangles, and the signed volume (f64).
+    /// uses in the same direction) edges, zero-area triangles, and the signed volume (f64);
+    /// does not look for self-intersections (`self_intersection` is `None`).
     ///
     /// Triangles with a repeated vertex index are counted as zero-area and take no part in the
     /// edge counts (they have no proper edges). Run [`TriMesh::weld`] first on meshes stored
     /// with duplicated vertices (texture seams, STL), or every edge will look open.
-    pub fn validate(&self) -> MeshReport {
+    pub fn validate_topology(&self) -> MeshReport {
         let mut open = 0;
         let mut non_manifold = 0;
         let mut inconsistent = 0;
@@ -47,6 +60,7 @@ impl TriMesh {
                 .filter(|&t| self.is_zero_area(t))
                 .count(),
             signed_volume: self.signed_volume(),
+            self_intersection: None,
         }
     }
 
