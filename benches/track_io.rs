@@ -117,8 +117,12 @@ fn main() {
     let dt = config.dt();
     let setup = SimSetup::new(Arc::new(hand), Arc::new(object), config).unwrap();
     let measurements = run_measurements(&setup, 0).unwrap();
-    let truths: Vec<Pose> = setup.truth.steps.iter().map(|s| s.object_world).collect();
-    let (tracker_config, _) = run_tracker_config(&setup, 0);
+    let truths: Vec<Pose> = setup
+        .truth
+        .steps()
+        .map(|s| s.unwrap().object_world)
+        .collect();
+    let (tracker_config, _) = run_tracker_config(&setup, 0).unwrap();
     let tactile = tactile_topics(&setup.hand, "/tactile").unwrap();
     let threads = rayon::current_num_threads();
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();

@@ -71,6 +71,7 @@ pub mod limits;
 pub mod mesh;
 pub mod model;
 pub mod object;
+pub mod output;
 pub mod plot;
 pub mod pose;
 pub mod sim;

@@ -10,5 +10,6 @@ mod cpu {
     pub mod io;
     pub mod mesh;
     pub mod model;
+    pub mod robust;
     pub mod sim;
 }

@@ -17,6 +17,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use inhand::filter::MemoryEstimate;
 use inhand::weigh::fast_cpu::FastCpuWeigher;
 use inhand::weigh::gpu::scenario::random_scenario;
 use inhand::weigh::gpu::{GpuContext, GpuWeigher, GpuWeigherOptions, PassTimer, PassTimes};
@@ -147,6 +148,20 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     let models = load_models(&args.hand, &args.object)?;
     let links = models.scene.sets.len();
+    // Every count checked before the first weighing: 32-bit pair indices, host memory.
+    for &n in &args.particles {
+        if n.checked_mul(links).is_none_or(|p| p > u32::MAX as usize) {
+            return Err(Error::invalid(
+                "--particles",
+                format!("{n} particles x {links} sets exceed 32-bit pair indices"),
+            ));
+        }
+        MemoryEstimate::tracker(n, links, true).check(
+            &format!("--particles {n}: {n} particles x {links} sets"),
+            None,
+            None,
+        )?;
+    }
     let wants_gpu = args.backends.iter().any(|b| b == "gpu");
     // Timestamp queries where the adapter offers them; the device works without.
     let ctx = if wants_gpu {

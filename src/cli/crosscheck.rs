@@ -14,6 +14,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
+use inhand::filter::MemoryEstimate;
 use inhand::hand::{HandModel, HandOptions};
 use inhand::model::ModelParams;
 use inhand::object::ObjectModel;
@@ -95,9 +96,32 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.pairs == 0 {
         return Err(Error::invalid("--pairs", "must be at least 1"));
     }
+    // Outputs first: a dump path that cannot be written fails before the weighing.
+    let dump_file = args.dump.as_deref().map(inhand::output::create).transpose()?;
     let models = load_models(&args.hand, &args.object)?;
     let sets = models.scene.sets.len();
     let particles = args.pairs.div_ceil(sets);
+    // Pair indices are 32-bit on every backend, and three backends' outputs are held at once.
+    if particles.checked_mul(sets).is_none_or(|p| p > u32::MAX as usize) {
+        return Err(Error::invalid(
+            "--pairs",
+            format!(
+                "{} pairs exceed the {} that 32-bit pair indices address",
+                args.pairs,
+                u32::MAX
+            ),
+        ));
+    }
+    let estimate = MemoryEstimate::tracker(particles, sets, true);
+    MemoryEstimate {
+        host_bytes: estimate.host_bytes.saturating_mul(3),
+        ..estimate
+    }
+    .check(
+        &format!("--pairs {}: {particles} particles x {sets} sets on three backends", args.pairs),
+        None,
+        None,
+    )?;
     let scenario = random_scenario(
         &models.hand,
         &models.object,
@@ -125,8 +149,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let tolerance = Tolerance::default();
     let gpu_vs_parry = compare_pairs(&on_gpu, &on_parry, &tolerance);
     let fast_vs_parry = compare_pairs(&on_fast, &on_parry, &tolerance);
-    if let Some(path) = &args.dump {
-        dump(path, &models, &scenario, &on_gpu, &on_parry)?;
+    if let (Some(path), Some(file)) = (&args.dump, dump_file) {
+        dump(path, file, &models, &scenario, &on_gpu, &on_parry)?;
     }
     let passed = gpu_vs_parry.passed() && fast_vs_parry.passed();
     if args.json {
@@ -206,12 +230,12 @@ struct DumpLine<'a> {
 /// GPU reports none), in the object frame, and both distances.
 fn dump(
     path: &Path,
+    file: File,
     models: &Models,
     scenario: &Scenario,
     on_gpu: &WeighOutput,
     on_cpu: &WeighOutput,
 ) -> Result<()> {
-    let file = File::create(path).map_err(|e| Error::io(path, e))?;
     let mut w = BufWriter::new(file);
     let sets = &models.scene.sets;
     for (i, particle) in scenario.particles.iter().enumerate() {
@@ -239,8 +263,8 @@ fn dump(
             };
             let line = serde_json::to_string(&line)
                 .map_err(|e| Error::invalid("--dump", e.to_string()))?;
-            writeln!(w, "{line}").map_err(|e| Error::io(path, e))?;
+            writeln!(w, "{line}").map_err(|e| Error::write(path, e))?;
         }
     }
-    w.flush().map_err(|e| Error::io(path, e))
+    w.flush().map_err(|e| Error::write(path, e))
 }

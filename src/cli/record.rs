@@ -24,9 +24,10 @@ pub fn write(
     object: &Path,
 ) -> inhand::Result<()> {
     let measurements = run_measurements(setup, 0)?;
+    let truth = setup.truth.collect()?;
     let steps: Vec<RecordedStep<'_>> = measurements
         .iter()
-        .zip(&setup.truth.steps)
+        .zip(&truth)
         .map(|(measurement, truth)| RecordedStep {
             measurement,
             truth: &truth.object_world,
@@ -38,7 +39,7 @@ pub fn write(
     } else {
         write_json_lines(path, &setup.hand, &steps)?;
     }
-    let (config, _) = run_tracker_config(setup, 0);
+    let (config, _) = run_tracker_config(setup, 0)?;
     let config_file = config_path(path);
     let text = serde_json::to_string_pretty(&config)
         .map_err(|e| Error::invalid("--record", e.to_string()))?;

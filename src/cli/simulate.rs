@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use inhand::filter::TrackerConfig;
-use inhand::sim::report::{write_trajectory, SimReport};
-use inhand::sim::run::{run_all, SimBackend, SimSetup};
+use inhand::output::Reserved;
+use inhand::sim::report::{SimReport, TrajectoryWriter};
+use inhand::sim::run::{run_with, RunOptions, SimBackend, SimSetup};
 use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};
 use inhand::Error;
 
@@ -161,17 +162,13 @@ impl Args {
     }
 }
 
-/// Reads a tracker configuration file; errors name the file, line and column.
+/// Reads a tracker configuration file; errors name the file, line and column, or the field.
 fn read_tracker_config(path: &std::path::Path) -> inhand::Result<TrackerConfig> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|e| {
-        Error::invalid(
-            "--tracker-config",
-            format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
-        )
+    TrackerConfig::from_json_file(path).map_err(|e| match e {
+        Error::InvalidInput { field, reason } => {
+            Error::invalid(format!("--tracker-config {field}"), reason)
+        }
+        other => other,
     })
 }
 
@@ -196,6 +193,36 @@ pub(crate) fn bundled(path: &str) -> PathBuf {
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let config = args.config()?;
     config.validate()?;
+    // Outputs first: a path that cannot be written fails before the run, not after it.
+    let mut trajectory = args
+        .trajectory
+        .as_deref()
+        .map(TrajectoryWriter::create)
+        .transpose()?;
+    let plot = args
+        .plot
+        .as_deref()
+        .map(|p| Reserved::new(p, "--plot", &["png"]))
+        .transpose()?;
+    let result = simulate(&args, config, trajectory.as_mut(), plot.as_ref());
+    if result.is_err() {
+        if let Some(plot) = plot {
+            plot.discard();
+        }
+    }
+    if let (Ok(_), Some(writer)) = (&result, trajectory) {
+        writer.finish()?;
+    }
+    result
+}
+
+/// The run itself, writing to outputs opened by [`run`].
+fn simulate(
+    args: &Args,
+    config: SimConfig,
+    trajectory: Option<&mut TrajectoryWriter>,
+    plot: Option<&Reserved>,
+) -> inhand::Result<ExitCode> {
     let hand = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
     let object = args
         .object
@@ -218,32 +245,39 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     };
     // A plain-text bar on stderr, only for a person watching (not in pipes or tests).
     let show_progress = std::io::stderr().is_terminal();
-    let steps_per_run = setup.truth.steps.len();
-    let results = run_all(&setup, &backend, |done, total| {
+    let runs = setup.config.runs;
+    let progress = |done: usize, total: usize| {
         if show_progress && (done % 10 == 0 || done == total) {
-            let run = (done - 1) / steps_per_run + 1;
             let percent = 100 * done / total;
             let filled = percent / 5;
             eprint!(
-                "\r[{}{}] {percent:3}%  run {run}/{}  step {done}/{total}",
+                "\r[{}{}] {percent:3}%  {runs} run(s), step {done}/{total}",
                 "#".repeat(filled),
                 " ".repeat(20 - filled),
-                setup.config.runs
             );
             if done == total {
                 eprintln!();
             }
+        }
+    };
+    // Steps are kept only for the plot; the trajectory is written as the first run goes.
+    let options = RunOptions {
+        keep_steps: plot.is_some(),
+    };
+    let mut trajectory = trajectory;
+    let results = run_with(&setup, &backend, &options, progress, |run, _, step| {
+        match trajectory.as_deref_mut() {
+            Some(writer) if run == 0 => writer.write(step),
+            _ => Ok(()),
         }
     })?;
     if let Some(path) = &args.record {
         super::record::write(path, &setup, args.tactile, &object)?;
     }
     let report = SimReport::new(&setup, backend_name, &results);
-    if let Some(path) = &args.trajectory {
-        write_trajectory(path, &setup, &results[0])?;
-    }
-    if let Some(path) = &args.plot {
-        inhand::plot::plot_trajectories(path, &setup, &results)?;
+    report.check_finite()?;
+    if let Some(plot) = plot {
+        inhand::plot::plot_trajectories(plot.path(), &setup, &results)?;
     }
     if args.json {
         let text = serde_json::to_string_pretty(&report)

@@ -235,16 +235,28 @@ impl TrackerConfig {
                 ),
             ));
         }
-        finite_nonneg(
-            "process_noise.position_m",
-            self.process_noise.position_m,
-            "metres",
-        )?;
-        finite_nonneg(
-            "process_noise.rotation_rad",
-            self.process_noise.rotation_rad,
-            "radians",
-        )?;
+        for (field, value, max, unit) in [
+            (
+                "process_noise.position_m",
+                self.process_noise.position_m,
+                MAX_SPREAD_POSITION_M,
+                "metres",
+            ),
+            (
+                "process_noise.rotation_rad",
+                self.process_noise.rotation_rad,
+                MAX_SPREAD_ROTATION_RAD,
+                "radians",
+            ),
+        ] {
+            finite_nonneg(field, value, unit)?;
+            if value > max {
+                return Err(Error::invalid(
+                    field,
+                    format!("{value} {unit} is wider than the widest spread accepted, {max}"),
+                ));
+            }
+        }
         finite_nonneg(
             "hysteresis_margin",
             self.hysteresis_margin,

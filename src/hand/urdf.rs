@@ -239,15 +239,20 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<RawRobot> {
     }
     let doc = Document::parse(text).map_err(|e| {
         // The end of the text has no position of its own: name the last line.
-        let line = match e {
-            roxmltree::Error::UnexpectedEndOfStream => text.lines().count().max(1),
-            _ => e.pos().row as usize,
+        // The end of the text has no position of its own: name the last line.
+        let at_end = matches!(
+            e,
+            roxmltree::Error::UnexpectedEndOfStream | roxmltree::Error::UnclosedRootNode
+        );
+        let line = if at_end {
+            text.lines().count().max(1)
+        } else {
+            e.pos().row as usize
         };
-        let reason = match e {
-            roxmltree::Error::UnexpectedEndOfStream => {
-                "not well-formed XML: the file ends inside an element (truncated?)".to_owned()
-            }
-            _ => format!("not well-formed XML: {e}"),
+        let reason = if at_end {
+            format!("not well-formed XML: {e} (the file ends inside an element: truncated?)")
+        } else {
+            format!("not well-formed XML: {e}")
         };
         urdf_error(path, Some(line), reason)
     })?;

@@ -133,7 +133,9 @@ fn finish(path: &Path, mut mesh: TriMesh, scale: Vec3) -> Result<TriMesh> {
                 path,
                 None,
                 format!(
-                    "vertex {index} is at {p} m after scaling by {scale}: beyond the                      {MAX_COORDINATE_M} m a mesh's own frame may span (inhand::limits; is the                      file in millimetres? give it a 0.001 scale)"
+                    "vertex {index} is at {p} m after scaling by {scale}: beyond the \
+                     {MAX_COORDINATE_M} m a mesh's own frame may span (inhand::limits; is the \
+                     file in millimetres? give it a 0.001 scale)"
                 ),
             ));
         }

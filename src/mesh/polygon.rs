@@ -42,8 +42,15 @@ pub(super) fn triangulate(
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max)
         * 2.0;
-    // Twice the area is |normal|: relative to the diameter², below f32 resolution is a line.
+    // Twice the area is |normal|: relative to the diameter², below f32 resolution is a line
+    // (or a polygon whose lobes cancel, like a bow-tie: not simple).
     if normal.length() <= 1e-12 * diameter * diameter || diameter == 0.0 {
+        if !collinear(&points, diameter) {
+            return Err(format!(
+                "face of {n} vertices is not a simple polygon: its edges cross (its signed \
+                 area is zero)"
+            ));
+        }
         fan(corners, out);
         return Ok(());
     }
@@ -75,6 +82,21 @@ pub(super) fn triangulate(
         ));
     }
     clip_ears(&flat, corners, out)
+}
+
+/// Whether every point lies within 1e-6 of `diameter` of the line through the two points
+/// farthest apart among the first and the others.
+fn collinear(points: &[DVec3], diameter: f64) -> bool {
+    let a = points[0];
+    let b = points
+        .iter()
+        .copied()
+        .max_by(|p, q| (*p - a).length_squared().total_cmp(&(*q - a).length_squared()))
+        .unwrap_or(a);
+    let direction = (b - a).normalize_or_zero();
+    points
+        .iter()
+        .all(|p| (*p - a).reject_from_normalized(direction).length() <= 1e-6 * diameter)
 }
 
 /// The fan `(0, i, i + 1)`.
@@ -180,8 +202,14 @@ fn clip_ears(p: &[DVec2], corners: &[u32], out: &mut Vec<[u32; 3]>) -> Result<()
             current = next[current];
         }
     }
-    // The last triangle, or the zero-area rest of a polygon whose ears are all clipped.
-    let start = current;
+    // The last triangle, or the zero-area rest of a polygon whose ears are all clipped, from
+    // its first remaining corner (so a convex polygon ends the fan with (0, n − 2, n − 1)).
+    let mut start = current;
+    let mut k = next[current];
+    while k != current {
+        start = start.min(k);
+        k = next[k];
+    }
     if remaining > 3 {
         let mut twice_area = 0.0;
         let mut k = start;
@@ -195,7 +223,8 @@ fn clip_ears(p: &[DVec2], corners: &[u32], out: &mut Vec<[u32; 3]>) -> Result<()
         let size = p.iter().map(|q| q.length()).fold(0.0, f64::max);
         if twice_area.abs() > 1e-12 * size * size {
             return Err(format!(
-                "face of {n} vertices: no ear left to clip among {remaining} vertices                  (rounding in a nearly degenerate polygon); triangulate it in the exporter"
+                "face of {n} vertices: no ear left to clip among {remaining} vertices \
+                 (rounding in a nearly degenerate polygon); triangulate it in the exporter"
             ));
         }
     }

@@ -36,9 +36,12 @@ pub struct CloudStep {
 pub fn record_cloud(setup: &SimSetup) -> Result<Vec<CloudStep>> {
     let config = &setup.config;
     let seed = run_seed(config.seed, 0);
-    let truth = &setup.truth.steps;
+    let mut truth = setup.truth.steps();
     let centroid = setup.object.centroid;
-    let guess = initial_guess(&truth[0].object_world, centroid, config, seed);
+    let Some(first) = truth.next().transpose()? else {
+        return Ok(Vec::new());
+    };
+    let guess = initial_guess(&first.object_world, centroid, config, seed);
     let mut tracker = Tracker::with_scene(
         setup.hand.clone(),
         setup.object.clone(),
@@ -52,8 +55,9 @@ pub fn record_cloud(setup: &SimSetup) -> Result<Vec<CloudStep>> {
         config.joint_noise_deg.to_radians(),
         seed.wrapping_add(1),
     )?;
-    let mut steps = Vec::with_capacity(truth.len());
-    for true_step in truth {
+    let mut steps = Vec::with_capacity(setup.truth.len);
+    for true_step in std::iter::once(Ok(first)).chain(truth) {
+        let true_step = true_step?;
         let measurement = SimMeasurement {
             t: true_step.t,
             joints: sensor.read(&true_step.q),

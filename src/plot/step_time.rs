@@ -86,6 +86,9 @@ pub fn measure_step_times(
 ) -> Result<Vec<StepTime>> {
     let total: usize = experiments.len() * backends.iter().map(|b| b.2.len()).sum::<usize>();
     let mut points = Vec::with_capacity(total);
+    // Every run replays one truth: compute it once (these runs are seconds long).
+    let mut truth = base.truth.clone();
+    truth.cache()?;
     for experiment in experiments {
         for (label, backend, counts) in backends {
             for &particles in counts {
@@ -104,7 +107,7 @@ pub fn measure_step_times(
                     hand: base.hand.clone(),
                     object: base.object.clone(),
                     scene: base.scene.clone(),
-                    truth: base.truth.clone(),
+                    truth: truth.clone(),
                     error_model: base.error_model.clone(),
                     config,
                 };

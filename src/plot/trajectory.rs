@@ -51,10 +51,13 @@ fn coordinates(reference: &Pose, pose: &Pose, centroid: Vec3) -> [f32; 6] {
     ]
 }
 
-/// The six panels of a simulation's results.
+/// The six panels of a simulation's results (whose steps were kept:
+/// [`crate::sim::run::RunOptions::keep_steps`]; the truth is the first run's record of it).
 pub fn trajectory_series(setup: &SimSetup, results: &[RunResult]) -> Vec<AxisSeries> {
-    let truth = &setup.truth.steps;
-    let reference = truth[0].object_world;
+    let truth = results.first().map_or(&[][..], |r| &r.steps[..]);
+    let Some(reference) = truth.first().map(|s| s.truth) else {
+        return Vec::new();
+    };
     let centroid = setup.object.centroid;
     let labels = [
         "x (mm)", "y (mm)", "z (mm)", "rx (deg)", "ry (deg)", "rz (deg)",
@@ -62,7 +65,7 @@ pub fn trajectory_series(setup: &SimSetup, results: &[RunResult]) -> Vec<AxisSer
     let t: Vec<f32> = truth.iter().map(|s| s.t).collect();
     let true_coords: Vec<[f32; 6]> = truth
         .iter()
-        .map(|s| coordinates(&reference, &s.object_world, centroid))
+        .map(|s| coordinates(&reference, &s.truth, centroid))
         .collect();
     let run_coords: Vec<Vec<[f32; 6]>> = results
         .iter()

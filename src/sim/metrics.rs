@@ -139,30 +139,79 @@ pub struct ErrorSummary {
 
 /// Summarises errors at times `t` (seconds); `threshold_mm` is the convergence threshold.
 pub fn summarize(times: &[f32], errors: &[StepError], threshold_mm: f32) -> ErrorSummary {
-    let n = errors.len().max(1) as f64;
-    let rms = |f: &dyn Fn(&StepError) -> f32| {
-        (errors.iter().map(|e| (f(e) as f64).powi(2)).sum::<f64>() / n).sqrt() as f32
-    };
-    let mean = |f: &dyn Fn(&StepError) -> f32| {
-        (errors.iter().map(|e| f(e) as f64).sum::<f64>() / n) as f32
-    };
-    let mut convergence_s = None;
-    for (t, e) in times.iter().zip(errors).rev() {
-        if e.add_s_mm <= threshold_mm {
-            convergence_s = Some(*t);
-        } else {
-            break;
+    let mut acc = ErrorAccumulator::new(threshold_mm);
+    for (t, e) in times.iter().zip(errors) {
+        acc.push(*t, e);
+    }
+    acc.summary()
+}
+
+/// [`summarize`] one step at a time: sums of squares and of values (f64, in step order, so
+/// the figures equal the batch ones bit for bit), the last ADD-S and the start of the
+/// current run of converged steps. Constant memory, however long the run.
+#[derive(Clone, Debug)]
+pub struct ErrorAccumulator {
+    threshold_mm: f32,
+    count: usize,
+    squares_position: [f64; 3],
+    squares_rotation: [f64; 3],
+    squares_observable: [f64; 2],
+    sum_add: f64,
+    sum_add_s: f64,
+    last_add_s: Option<f32>,
+    converged_since: Option<f32>,
+}
+
+impl ErrorAccumulator {
+    /// An empty accumulator; ADD-S at or below `threshold_mm` counts as converged.
+    pub fn new(threshold_mm: f32) -> Self {
+        Self {
+            threshold_mm,
+            count: 0,
+            squares_position: [0.0; 3],
+            squares_rotation: [0.0; 3],
+            squares_observable: [0.0; 2],
+            sum_add: 0.0,
+            sum_add_s: 0.0,
+            last_add_s: None,
+            converged_since: None,
         }
     }
-    ErrorSummary {
-        rms_position_axes_mm: [0, 1, 2].map(|k| rms(&|e| e.position_mm[k])),
-        rms_rotation_axes_deg: [0, 1, 2].map(|k| rms(&|e| e.rotation_deg[k])),
-        rms_position_mm: rms(&|e| e.observable_position_mm),
-        rms_rotation_deg: rms(&|e| e.observable_rotation_deg),
-        add_mm: mean(&|e| e.add_mm),
-        add_s_mm: mean(&|e| e.add_s_mm),
-        final_add_s_mm: errors.last().map_or(0.0, |e| e.add_s_mm),
-        convergence_s,
+
+    /// Adds the errors of the step at time `t`.
+    pub fn push(&mut self, t: f32, e: &StepError) {
+        let sq = |v: f32| (v as f64).powi(2);
+        self.count += 1;
+        for k in 0..3 {
+            self.squares_position[k] += sq(e.position_mm[k]);
+            self.squares_rotation[k] += sq(e.rotation_deg[k]);
+        }
+        self.squares_observable[0] += sq(e.observable_position_mm);
+        self.squares_observable[1] += sq(e.observable_rotation_deg);
+        self.sum_add += e.add_mm as f64;
+        self.sum_add_s += e.add_s_mm as f64;
+        self.last_add_s = Some(e.add_s_mm);
+        if e.add_s_mm <= self.threshold_mm {
+            self.converged_since.get_or_insert(t);
+        } else {
+            self.converged_since = None;
+        }
+    }
+
+    /// The summary of the steps pushed so far.
+    pub fn summary(&self) -> ErrorSummary {
+        let n = self.count.max(1) as f64;
+        let rms = |sum: f64| (sum / n).sqrt() as f32;
+        ErrorSummary {
+            rms_position_axes_mm: self.squares_position.map(rms),
+            rms_rotation_axes_deg: self.squares_rotation.map(rms),
+            rms_position_mm: rms(self.squares_observable[0]),
+            rms_rotation_deg: rms(self.squares_observable[1]),
+            add_mm: (self.sum_add / n) as f32,
+            add_s_mm: (self.sum_add_s / n) as f32,
+            final_add_s_mm: self.last_add_s.unwrap_or(0.0),
+            convergence_s: self.converged_since,
+        }
     }
 }
 
@@ -192,17 +241,53 @@ pub fn anomalies(
     held: &[bool],
     removal_step: Option<usize>,
 ) -> AnomalySummary {
-    let flagged: Vec<usize> = (0..plausible.len())
-        .filter(|&k| !plausible[k] && acquired[k])
-        .collect();
-    AnomalySummary {
-        anomaly_steps: flagged.len(),
-        acquiring_steps: (0..plausible.len())
-            .filter(|&k| !plausible[k] && !acquired[k])
-            .count(),
-        first_anomaly_s: flagged.first().map(|&k| times[k]),
-        false_alarm_steps: flagged.iter().filter(|&&k| held[k]).count(),
-        detection_latency_steps: removal_step
-            .and_then(|r| flagged.iter().find(|&&k| k >= r).map(|&k| k - r)),
+    let mut acc = AnomalyAccumulator::new(removal_step);
+    for k in 0..plausible.len() {
+        acc.push(times[k], plausible[k], acquired[k], held[k]);
+    }
+    acc.summary()
+}
+
+/// [`anomalies`] one step at a time, in constant memory.
+#[derive(Clone, Debug)]
+pub struct AnomalyAccumulator {
+    removal_step: Option<usize>,
+    step: usize,
+    summary: AnomalySummary,
+}
+
+impl AnomalyAccumulator {
+    /// An empty accumulator for a run whose object leaves the hand at `removal_step`.
+    pub fn new(removal_step: Option<usize>) -> Self {
+        Self {
+            removal_step,
+            step: 0,
+            summary: AnomalySummary::default(),
+        }
+    }
+
+    /// Adds the next step (time, the tracker's flags, whether the object is truly held).
+    pub fn push(&mut self, t: f32, plausible: bool, acquired: bool, held: bool) {
+        let k = self.step;
+        self.step += 1;
+        let s = &mut self.summary;
+        if plausible {
+            return;
+        }
+        if !acquired {
+            s.acquiring_steps += 1;
+            return;
+        }
+        s.anomaly_steps += 1;
+        s.first_anomaly_s.get_or_insert(t);
+        s.false_alarm_steps += usize::from(held);
+        if let Some(r) = self.removal_step.filter(|&r| k >= r) {
+            s.detection_latency_steps.get_or_insert(k - r);
+        }
+    }
+
+    /// The summary of the steps pushed so far.
+    pub fn summary(&self) -> AnomalySummary {
+        self.summary.clone()
     }
 }

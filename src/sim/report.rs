@@ -2,10 +2,11 @@
 //! `inhand simulate --json`, the readable summary and the per-step trajectory lines.
 
 use std::io::Write;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::run::{RunResult, SimSetup};
+use super::run::{RunResult, SimSetup, TrackedStep};
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -216,6 +217,7 @@ impl SimReport {
         let s = |f: &dyn Fn(&RunFigures) -> f32| spread(figures.iter().map(f));
         let converged: Vec<f32> = figures.iter().filter_map(|f| f.convergence_s).collect();
         let truth = &setup.truth;
+        let truth_facts = results.first().map(|r| r.truth).unwrap_or_default();
         let latency = if truth.removal_step.is_some() {
             figures
                 .iter()
@@ -242,25 +244,9 @@ impl SimReport {
             seed: c.seed,
             digits_touching: truth.grasp.digits_touching,
             contacts: truth.contacts.len(),
-            max_ik_residual_mm: truth
-                .steps
-                .iter()
-                .map(|s| s.ik_residual)
-                .fold(0.0, f32::max)
-                * 1e3,
-            max_touch_error_mm: truth
-                .steps
-                .iter()
-                .map(|s| s.touch_error)
-                .fold(0.0, f32::max)
-                * 1e3,
-            max_true_penetration_mm: truth
-                .steps
-                .iter()
-                .filter(|s| s.held)
-                .map(|s| -s.min_link_distance)
-                .fold(0.0, f32::max)
-                * 1e3,
+            max_ik_residual_mm: truth_facts.max_ik_residual * 1e3,
+            max_touch_error_mm: truth_facts.max_touch_error * 1e3,
+            max_true_penetration_mm: truth_facts.max_true_penetration * 1e3,
             symmetry_axis: setup.error_model.symmetry_axis.map(|a| a.to_array()),
             rms_position_mm: s(&|f| f.rms_position_mm).mean,
             rms_position_mm_std: s(&|f| f.rms_position_mm).std,
@@ -289,6 +275,47 @@ impl SimReport {
             detection_latency_steps: latency,
             steps_per_second: s(&|f| f.steps_per_second).mean,
             per_run: figures,
+        }
+    }
+
+    /// Refuses a report with a figure that is not finite (a NaN or infinite error): an
+    /// absurd input the checks let through must fail loudly, not print `inf` and succeed.
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] naming the figure (and the run).
+    pub fn check_finite(&self) -> Result<()> {
+        let mut figures: Vec<(String, f32)> = vec![
+            ("max_ik_residual_mm".into(), self.max_ik_residual_mm),
+            ("max_touch_error_mm".into(), self.max_touch_error_mm),
+            ("max_true_penetration_mm".into(), self.max_true_penetration_mm),
+            ("steps_per_second".into(), self.steps_per_second),
+        ];
+        for r in &self.per_run {
+            let named = |name: &str, v: f32| (format!("run {}: {name}", r.run), v);
+            figures.extend([
+                named("rms_position_mm", r.rms_position_mm),
+                named("rms_rotation_deg", r.rms_rotation_deg),
+                named("add_mm", r.add_mm),
+                named("add_s_mm", r.add_s_mm),
+                named("final_add_s_mm", r.final_add_s_mm),
+                named("baseline_static_add_s_mm", r.baseline_static_add_s_mm),
+                named("baseline_palm_add_s_mm", r.baseline_palm_add_s_mm),
+                named("baseline_static_rms_position_mm", r.baseline_static_rms_position_mm),
+                named("baseline_static_rms_rotation_deg", r.baseline_static_rms_rotation_deg),
+                named("baseline_palm_rms_position_mm", r.baseline_palm_rms_position_mm),
+                named("baseline_palm_rms_rotation_deg", r.baseline_palm_rms_rotation_deg),
+            ]);
+            for k in 0..3 {
+                figures.push(named("rms_position_axes_mm", r.rms_position_axes_mm[k]));
+                figures.push(named("rms_rotation_axes_deg", r.rms_rotation_axes_deg[k]));
+            }
+        }
+        match figures.into_iter().find(|(_, v)| !v.is_finite()) {
+            Some((name, v)) => Err(Error::invalid(
+                name,
+                format!("is {v}: the simulation produced a non-finite figure"),
+            )),
+            None => Ok(()),
         }
     }
 
@@ -373,21 +400,62 @@ fn pose_line(p: &Pose) -> PoseLine {
     }
 }
 
-/// Writes one JSON line per step of `run`: time, true and estimated object poses in the
-/// world (metres, quaternion `[x, y, z, w]`) and the plausibility flag.
-pub fn write_trajectory(path: &std::path::Path, setup: &SimSetup, run: &RunResult) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut out = std::io::BufWriter::new(file);
-    for (truth, step) in setup.truth.steps.iter().zip(&run.steps) {
+/// Writes the trajectory file of `inhand simulate --trajectory` as the run goes: one JSON
+/// line per step (time, true and estimated object poses in the world, metres, quaternion
+/// `[x, y, z, w]`, and the plausibility flag). The file is created by
+/// [`TrajectoryWriter::create`], before the run, so a path that cannot be written fails at
+/// once.
+pub struct TrajectoryWriter {
+    path: PathBuf,
+    out: std::io::BufWriter<std::fs::File>,
+}
+
+impl TrajectoryWriter {
+    /// Creates (or truncates) the file.
+    ///
+    /// # Errors
+    /// [`Error::Write`] naming the file.
+    pub fn create(path: &Path) -> Result<Self> {
+        let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out: std::io::BufWriter::new(file),
+        })
+    }
+
+    /// Appends the line of one step.
+    ///
+    /// # Errors
+    /// [`Error::Write`] naming the file.
+    pub fn write(&mut self, step: &TrackedStep) -> Result<()> {
         let line = TrajectoryLine {
             t: step.t,
-            truth: pose_line(&truth.object_world),
+            truth: pose_line(&step.truth),
             estimate: pose_line(&step.estimate),
             plausible: step.plausible,
         };
         let text = serde_json::to_string(&line)
             .map_err(|e| Error::invalid("--trajectory", e.to_string()))?;
-        writeln!(out, "{text}").map_err(|e| Error::io(path, e))?;
+        writeln!(self.out, "{text}").map_err(|e| Error::write(&self.path, e))
     }
-    out.flush().map_err(|e| Error::io(path, e))
+
+    /// Flushes the file.
+    ///
+    /// # Errors
+    /// [`Error::Write`] naming the file.
+    pub fn finish(mut self) -> Result<()> {
+        self.out.flush().map_err(|e| Error::write(&self.path, e))
+    }
+}
+
+/// Writes the lines of [`TrajectoryWriter`] for a run whose steps were kept.
+///
+/// # Errors
+/// [`Error::Write`] naming the file.
+pub fn write_trajectory(path: &Path, run: &RunResult) -> Result<()> {
+    let mut writer = TrajectoryWriter::create(path)?;
+    for step in &run.steps {
+        writer.write(step)?;
+    }
+    writer.finish()
 }

@@ -4,6 +4,13 @@
 //!
 //! Baselines on the same run: "no filter" holds the initial guess in the world; "attached to
 //! the palm" moves the initial guess rigidly with the palm (`T_WP(t)·T_WP(0)⁻¹·guess`).
+//!
+//! Memory: the truth is computed one step at a time and every run of a group takes that step
+//! before the next is computed (the runs of a group step in lockstep; each run's results are
+//! those it would have alone); the metrics accumulate per step. So a run of any length holds
+//! one true step, the trackers and, only when asked ([`RunOptions::keep_steps`], for plots),
+//! each run's steps. Groups hold as many runs as half the memory budget allows (all of them,
+//! usually); each further group computes the truth again.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,10 +20,13 @@ use serde::Serialize;
 
 use super::digits::HandLayout;
 use super::measure::{JointSensor, SimMeasurement};
-use super::metrics::{anomalies, summarize, AnomalySummary, ErrorModel, ErrorSummary, StepError};
+use super::metrics::{
+    AnomalyAccumulator, AnomalySummary, ErrorAccumulator, ErrorModel, ErrorSummary, StepError,
+};
 use super::scenario::{SimConfig, TactileMode};
 use super::track::{initial_guess, to_measurement, tracker_config};
-use super::truth_run::{true_trajectory, TrueStep, TrueTrajectory};
+use super::truth_run::{TrueStep, TruthPlan};
+use crate::filter::memory::{available_memory, MemoryEstimate};
 use crate::filter::{BackendChoice, Tracker, TrackerConfig};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
 use crate::object::ObjectModel;
@@ -32,8 +42,8 @@ pub struct SimSetup {
     pub object: Arc<ObjectModel>,
     /// The weighing scene (built once, shared by the truth probe and every tracker).
     pub scene: Arc<WeighScene>,
-    /// The true trajectory.
-    pub truth: TrueTrajectory,
+    /// The truth: grasp, contact points, and its steps one at a time.
+    pub truth: TruthPlan,
     /// Metrics model of the object.
     pub error_model: ErrorModel,
     /// The configuration.
@@ -72,14 +82,15 @@ impl SimSetup {
         }
     }
 
-    /// Computes the truth for a loaded hand and object; the hand's sensors are replaced as
-    /// `config.tactile` says.
+    /// Plans the truth for a loaded hand and object (grasp, contact points; the steps are
+    /// computed as the runs take them); the hand's sensors are replaced as `config.tactile`
+    /// says.
     pub fn new(hand: Arc<HandModel>, object: Arc<ObjectModel>, config: SimConfig) -> Result<Self> {
         config.validate()?;
         let hand = Arc::new(Self::with_tactile((*hand).clone(), config.tactile)?);
         let model = config.tracker.model;
         let scene = Arc::new(WeighScene::new(&hand, &object, model)?);
-        let truth = true_trajectory(&hand, &object, &scene, &config)?;
+        let truth = TruthPlan::new(&hand, &object, &scene, &config)?;
         Ok(SimSetup {
             error_model: ErrorModel::new(&object),
             hand,
@@ -130,6 +141,29 @@ pub struct TrackedStep {
     pub acquired: bool,
     /// Errors of the estimate.
     pub error: StepError,
+    /// The true object pose in the world.
+    pub truth: Pose,
+}
+
+/// Facts about the truth of a run, gathered as its steps pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct TruthSummary {
+    /// Largest IK residual (contact slip), metres.
+    pub max_ik_residual: f32,
+    /// Largest touch error of a wrapped phalanx, metres.
+    pub max_touch_error: f32,
+    /// Deepest true link penetration over the held steps, metres (0 if none).
+    pub max_true_penetration: f32,
+}
+
+impl TruthSummary {
+    fn push(&mut self, step: &TrueStep) {
+        self.max_ik_residual = self.max_ik_residual.max(step.ik_residual);
+        self.max_touch_error = self.max_touch_error.max(step.touch_error);
+        if step.held {
+            self.max_true_penetration = self.max_true_penetration.max(-step.min_link_distance);
+        }
+    }
 }
 
 /// Results of one run.
@@ -151,9 +185,20 @@ pub struct RunResult {
     pub steps_per_second: f32,
     /// Joint bias drawn for this run, degrees.
     pub joint_bias_deg: Vec<f32>,
-    /// Every step.
+    /// Facts about the truth (the same for every run of a simulation).
+    #[serde(skip)]
+    pub truth: TruthSummary,
+    /// Every step, when [`RunOptions::keep_steps`] asked for them (else empty).
     #[serde(skip)]
     pub steps: Vec<TrackedStep>,
+}
+
+/// What [`run_with`] keeps besides each run's figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Keep every step of every run in [`RunResult::steps`] (plots need them; memory grows
+    /// with the run's length).
+    pub keep_steps: bool,
 }
 
 /// The seed of run `index` from the master seed (SplitMix64 of both).
@@ -164,11 +209,17 @@ pub fn run_seed(master: u64, index: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The tracker configuration of run `index` and its initial guess.
-pub fn run_tracker_config(setup: &SimSetup, index: usize) -> (TrackerConfig, Pose) {
+/// The tracker configuration of run `index` and its initial guess (from the first true step).
+pub fn run_tracker_config(setup: &SimSetup, index: usize) -> Result<(TrackerConfig, Pose)> {
+    let first = setup.truth.steps().next().transpose()?;
+    let first = first.ok_or_else(|| crate::Error::invalid("--seconds", "no true step"))?;
+    Ok(run_tracker_config_at(setup, index, &first))
+}
+
+/// [`run_tracker_config`] from the first true step at hand.
+fn run_tracker_config_at(setup: &SimSetup, index: usize, first: &TrueStep) -> (TrackerConfig, Pose) {
     let config = &setup.config;
     let seed = run_seed(config.seed, index);
-    let first = &setup.truth.steps[0];
     let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);
     (tracker_config(config, guess, seed), guess)
 }
@@ -195,107 +246,202 @@ pub fn measure(sensor: &mut JointSensor, true_step: &TrueStep) -> SimMeasurement
 }
 
 /// Every measurement of run `index`, as [`run_once`] feeds them to its tracker (for
-/// recording a run: `crate::io::record`).
+/// recording a run: `crate::io::record`; in memory, like the recording).
 pub fn run_measurements(setup: &SimSetup, index: usize) -> Result<Vec<SimMeasurement>> {
     let mut sensor = run_joint_sensor(setup, index)?;
-    Ok(setup
+    setup
         .truth
-        .steps
-        .iter()
-        .map(|s| measure(&mut sensor, s))
-        .collect())
+        .steps()
+        .map(|s| s.map(|s| measure(&mut sensor, &s)))
+        .collect()
 }
 
-/// Runs run `index` of a simulation; `on_step` is called after every tracker step.
+/// Runs run `index` of a simulation, keeping its steps; `on_step` is called after every
+/// tracker step.
 pub fn run_once(
     setup: &SimSetup,
     index: usize,
     backend: &SimBackend,
     on_step: &mut dyn FnMut(),
 ) -> Result<RunResult> {
-    let config = &setup.config;
-    let seed = run_seed(config.seed, index);
-    let truth = &setup.truth.steps;
-    let first = &truth[0];
-    let (tracker_config, guess) = run_tracker_config(setup, index);
-    let mut tracker = Tracker::with_scene(
-        setup.hand.clone(),
-        setup.object.clone(),
-        setup.scene.clone(),
-        tracker_config,
-        backend.choice(),
-    )?;
-    let mut sensor = run_joint_sensor(setup, index)?;
-    let palm_at_start = first.palm_world;
-    let mut steps = Vec::with_capacity(truth.len());
-    let (mut times, mut tracked, mut static_errors, mut palm_errors) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut step_seconds = 0.0f64;
-    for true_step in truth {
-        let measurement = measure(&mut sensor, true_step);
-        let start = Instant::now();
-        let estimate = tracker.step(&to_measurement(&measurement))?;
-        step_seconds += start.elapsed().as_secs_f64();
+    let options = RunOptions { keep_steps: true };
+    let mut results = run_group(setup, &[index], backend, &options, &mut |_, _, _| {
         on_step();
-        let error = setup
-            .error_model
-            .error(&true_step.object_world, &estimate.pose);
-        steps.push(TrackedStep {
-            t: true_step.t,
-            estimate: estimate.pose,
-            plausible: estimate.plausible,
-            acquired: estimate.acquired,
-            error,
-        });
-        if true_step.evaluate {
-            times.push(true_step.t);
-            tracked.push(error);
-            static_errors.push(setup.error_model.error(&true_step.object_world, &guess));
-            let attached = true_step.palm_world * palm_at_start.inverse() * guess;
-            palm_errors.push(setup.error_model.error(&true_step.object_world, &attached));
-        }
-    }
-    let threshold_mm = config.convergence_threshold_m * 1e3;
-    let all_times: Vec<f32> = steps.iter().map(|s| s.t).collect();
-    let plausible: Vec<bool> = steps.iter().map(|s| s.plausible).collect();
-    let acquired: Vec<bool> = steps.iter().map(|s| s.acquired).collect();
-    let held: Vec<bool> = truth.iter().map(|s| s.held).collect();
-    Ok(RunResult {
-        run: index,
-        seed,
-        tracker: summarize(&times, &tracked, threshold_mm),
-        baseline_static: summarize(&times, &static_errors, threshold_mm),
-        baseline_palm: summarize(&times, &palm_errors, threshold_mm),
-        anomalies: anomalies(
-            &all_times,
-            &plausible,
-            &acquired,
-            &held,
-            setup.truth.removal_step,
-        ),
-        steps_per_second: (truth.len() as f64 / step_seconds.max(1e-9)) as f32,
-        joint_bias_deg: sensor.bias().iter().map(|b| b.to_degrees()).collect(),
-        steps,
-    })
+        Ok(())
+    })?;
+    Ok(results.remove(0))
 }
 
-/// Runs every run of the configuration; `progress(done_steps, total_steps)` is called after
-/// each tracker step (all runs together) and may print a progress bar.
+/// Runs every run of the configuration, keeping their steps; `progress(done_steps,
+/// total_steps)` is called after each tracker step (all runs together) and may print a
+/// progress bar.
 pub fn run_all(
     setup: &SimSetup,
     backend: &SimBackend,
+    progress: impl FnMut(usize, usize),
+) -> Result<Vec<RunResult>> {
+    let options = RunOptions { keep_steps: true };
+    run_with(setup, backend, &options, progress, |_, _, _| Ok(()))
+}
+
+/// Runs every run of the configuration in lockstep groups (module docs).
+/// `progress(done_steps, total_steps)` is called after each tracker step; `observe(run,
+/// true step, tracked step)` after each step of each run, in step order within a run (a
+/// trajectory writer), and an error it returns stops the simulation.
+pub fn run_with(
+    setup: &SimSetup,
+    backend: &SimBackend,
+    options: &RunOptions,
     mut progress: impl FnMut(usize, usize),
+    mut observe: impl FnMut(usize, &TrueStep, &TrackedStep) -> Result<()>,
 ) -> Result<Vec<RunResult>> {
     let runs = setup.config.runs;
-    let total = runs * setup.truth.steps.len();
+    let total = runs * setup.truth.len;
+    let group = group_size(setup, backend);
     let mut done = 0;
     let mut results = Vec::with_capacity(runs);
-    for index in 0..runs {
-        let mut on_step = || {
+    let indices: Vec<usize> = (0..runs).collect();
+    for chunk in indices.chunks(group) {
+        let mut on_step = |run: usize, truth: &TrueStep, step: &TrackedStep| {
             done += 1;
             progress(done, total);
+            observe(run, truth, step)
         };
-        results.push(run_once(setup, index, backend, &mut on_step)?);
+        results.extend(run_group(setup, chunk, backend, options, &mut on_step)?);
     }
     Ok(results)
+}
+
+/// How many runs step together: as many trackers as half the memory budget holds.
+fn group_size(setup: &SimSetup, backend: &SimBackend) -> usize {
+    let config = &setup.config;
+    let gpu = matches!(backend, SimBackend::Gpu { .. });
+    let per_run = MemoryEstimate::tracker(config.particles, setup.scene.sets.len(), gpu)
+        .host_bytes
+        .max(1);
+    let budget = config.tracker.memory_budget_bytes.or_else(available_memory);
+    let fit = budget.map_or(usize::MAX, |b| (b / 2 / per_run) as usize);
+    fit.clamp(1, config.runs.max(1))
+}
+
+/// One run's tracker, sensor and accumulators while its group steps.
+struct RunState {
+    index: usize,
+    seed: u64,
+    guess: Pose,
+    tracker: Tracker,
+    sensor: JointSensor,
+    tracker_errors: ErrorAccumulator,
+    static_errors: ErrorAccumulator,
+    palm_errors: ErrorAccumulator,
+    anomalies: AnomalyAccumulator,
+    step_seconds: f64,
+    steps: Vec<TrackedStep>,
+}
+
+/// Runs the runs `indices` in lockstep over one pass of the truth.
+fn run_group(
+    setup: &SimSetup,
+    indices: &[usize],
+    backend: &SimBackend,
+    options: &RunOptions,
+    on_step: &mut dyn FnMut(usize, &TrueStep, &TrackedStep) -> Result<()>,
+) -> Result<Vec<RunResult>> {
+    let config = &setup.config;
+    let threshold_mm = config.convergence_threshold_m * 1e3;
+    let mut truth_steps = setup.truth.steps();
+    let Some(first) = truth_steps.next().transpose()? else {
+        return Ok(Vec::new());
+    };
+    let palm_at_start = first.palm_world;
+    let mut states = Vec::with_capacity(indices.len());
+    for &index in indices {
+        let seed = run_seed(config.seed, index);
+        let (tracker_config, guess) = run_tracker_config_at(setup, index, &first);
+        states.push(RunState {
+            index,
+            seed,
+            guess,
+            tracker: Tracker::with_scene(
+                setup.hand.clone(),
+                setup.object.clone(),
+                setup.scene.clone(),
+                tracker_config,
+                backend.choice(),
+            )?,
+            sensor: run_joint_sensor(setup, index)?,
+            tracker_errors: ErrorAccumulator::new(threshold_mm),
+            static_errors: ErrorAccumulator::new(threshold_mm),
+            palm_errors: ErrorAccumulator::new(threshold_mm),
+            anomalies: AnomalyAccumulator::new(setup.truth.removal_step),
+            step_seconds: 0.0,
+            steps: Vec::new(),
+        });
+    }
+    let mut truth_summary = TruthSummary::default();
+    let mut true_step = Some(first);
+    while let Some(truth) = true_step.take() {
+        truth_summary.push(&truth);
+        for state in &mut states {
+            let step = track_step(setup, state, &truth, palm_at_start)?;
+            if options.keep_steps {
+                state.steps.push(step);
+            }
+            on_step(state.index, &truth, &step)?;
+        }
+        true_step = truth_steps.next().transpose()?;
+    }
+    let len = setup.truth.len;
+    Ok(states
+        .into_iter()
+        .map(|s| RunResult {
+            run: s.index,
+            seed: s.seed,
+            tracker: s.tracker_errors.summary(),
+            baseline_static: s.static_errors.summary(),
+            baseline_palm: s.palm_errors.summary(),
+            anomalies: s.anomalies.summary(),
+            steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
+            joint_bias_deg: s.sensor.bias().iter().map(|b| b.to_degrees()).collect(),
+            truth: truth_summary,
+            steps: s.steps,
+        })
+        .collect())
+}
+
+/// One tracker step of one run: measurement, estimate, errors and baselines.
+fn track_step(
+    setup: &SimSetup,
+    state: &mut RunState,
+    truth: &TrueStep,
+    palm_at_start: Pose,
+) -> Result<TrackedStep> {
+    let measurement = measure(&mut state.sensor, truth);
+    let start = Instant::now();
+    let estimate = state.tracker.step(&to_measurement(&measurement))?;
+    state.step_seconds += start.elapsed().as_secs_f64();
+    let model = &setup.error_model;
+    let error = model.error(&truth.object_world, &estimate.pose);
+    if truth.evaluate {
+        state.tracker_errors.push(truth.t, &error);
+        let guess = state.guess;
+        state
+            .static_errors
+            .push(truth.t, &model.error(&truth.object_world, &guess));
+        let attached = truth.palm_world * palm_at_start.inverse() * guess;
+        state
+            .palm_errors
+            .push(truth.t, &model.error(&truth.object_world, &attached));
+    }
+    state
+        .anomalies
+        .push(truth.t, estimate.plausible, estimate.acquired, truth.held);
+    Ok(TrackedStep {
+        t: truth.t,
+        estimate: estimate.pose,
+        plausible: estimate.plausible,
+        acquired: estimate.acquired,
+        error,
+        truth: truth.object_world,
+    })
 }

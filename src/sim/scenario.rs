@@ -175,6 +175,34 @@ fn finite_non_negative(flag: &str, value: f32) -> Result<()> {
     Ok(())
 }
 
+/// Refuses `|value| > max` (and non-finite values), naming the flag and the range.
+fn at_most(flag: &str, value: f32, max: f32, unit: &str) -> Result<()> {
+    if value.is_finite() && value.abs() <= max {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        flag,
+        format!("must be within ±{max} {unit}, got {value}"),
+    ))
+}
+
+/// The ranges [`SimConfig::validate`] accepts: what a simulated in-hand grasp can mean.
+/// Beyond them the motion leaves the hand (or f32) and the figures would be `inf`.
+pub mod ranges {
+    /// Largest `--init-error-mm`, `--slide-mm`, `--lift-mm` and placement offset, mm (1 m).
+    pub const MAX_DISTANCE_MM: f32 = 1000.0;
+    /// Largest `--tilt-deg` and `--yaw-deg`, degrees.
+    pub const MAX_ANGLE_DEG: f32 = 360.0;
+    /// Largest `--joint-bias-deg` and `--joint-noise-deg`, degrees.
+    pub const MAX_JOINT_DEG: f32 = 90.0;
+    /// Largest `--tactile-threshold-mm`, mm.
+    pub const MAX_TACTILE_MM: f32 = 100.0;
+    /// Largest `--rate`, Hz.
+    pub const MAX_RATE_HZ: f32 = 10_000.0;
+    /// Most `--runs`.
+    pub const MAX_RUNS: usize = 100_000;
+}
+
 impl SimConfig {
     /// Number of measurements (tracker steps) in one run: one at t = 0 and one every 1/rate.
     pub fn steps(&self) -> usize {
@@ -186,7 +214,7 @@ impl SimConfig {
         1.0 / self.rate_hz
     }
 
-    /// Refuses values out of range, naming the command-line flag.
+    /// Refuses values out of range ([`ranges`]), naming the command-line flag.
     pub fn validate(&self) -> Result<()> {
         if self.particles == 0 {
             return Err(Error::invalid("--particles", "must be at least 1, got 0"));
@@ -226,6 +254,49 @@ impl SimConfig {
         finite_non_negative("--init-error-mm", self.init_error_mm)?;
         finite_non_negative("--init-error-deg", self.init_error_deg)?;
         finite_non_negative("--tactile-threshold-mm", self.tactile_threshold_m)?;
+        use ranges::*;
+        if self.runs > MAX_RUNS {
+            return Err(Error::invalid(
+                "--runs",
+                format!("must be at most {MAX_RUNS}, got {}", self.runs),
+            ));
+        }
+        at_most("--rate", self.rate_hz, MAX_RATE_HZ, "Hz")?;
+        at_most("--joint-bias-deg", self.joint_bias_deg, MAX_JOINT_DEG, "°")?;
+        at_most("--joint-noise-deg", self.joint_noise_deg, MAX_JOINT_DEG, "°")?;
+        at_most("--init-error-mm", self.init_error_mm, MAX_DISTANCE_MM, "mm")?;
+        at_most(
+            "--tactile-threshold-mm",
+            self.tactile_threshold_m * 1e3,
+            MAX_TACTILE_MM,
+            "mm",
+        )?;
+        for (flag, v, max, unit) in [
+            ("--tilt-deg", self.motion.tilt_deg, MAX_ANGLE_DEG, "°"),
+            ("--slide-mm", self.motion.slide_mm, MAX_DISTANCE_MM, "mm"),
+            ("--lift-mm", self.motion.lift_mm, MAX_DISTANCE_MM, "mm"),
+            (
+                "--normal-offset-mm",
+                self.placement.normal_offset_m * 1e3,
+                MAX_DISTANCE_MM,
+                "mm",
+            ),
+            (
+                "--finger-offset-mm",
+                self.placement.finger_offset_m * 1e3,
+                MAX_DISTANCE_MM,
+                "mm",
+            ),
+            (
+                "--width-offset-mm",
+                self.placement.width_offset_m * 1e3,
+                MAX_DISTANCE_MM,
+                "mm",
+            ),
+            ("--yaw-deg", self.placement.yaw_deg, MAX_ANGLE_DEG, "°"),
+        ] {
+            at_most(flag, v, max, unit)?;
+        }
         if self.init_error_deg > 180.0 {
             return Err(Error::invalid(
                 "--init-error-deg",

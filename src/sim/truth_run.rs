@@ -1,7 +1,9 @@
 //! The true trajectory of a scenario: object, palm, joints and tactile readings at every step.
 //!
-//! It does not depend on the measurement noise, so it is computed once and shared by all runs
-//! of a simulation (runs differ in their joint bias, noise and tracker seed).
+//! It does not depend on the measurement noise, so one truth serves all runs of a simulation
+//! (runs differ in their joint bias, noise and tracker seed). A [`TruthPlan`] is computed once
+//! (grasp, contact points, script); its steps are then produced one at a time, so a long run
+//! never holds its whole trajectory ([`true_trajectory`] collects it for those who want it).
 
 use std::sync::Arc;
 
@@ -47,7 +49,7 @@ pub struct TrueStep {
     pub touch_error: f32,
 }
 
-/// The truth of a whole run.
+/// The truth of a whole run, collected ([`TruthPlan::collect`]).
 #[derive(Clone, Debug)]
 pub struct TrueTrajectory {
     /// The grasp the run starts from.
@@ -60,141 +62,251 @@ pub struct TrueTrajectory {
     pub removal_step: Option<usize>,
 }
 
-/// Computes the true trajectory of `config.scenario`.
+/// Everything the truth of a scenario is computed from, once: the grasp, the contact points,
+/// each digit's grip and the script. [`TruthPlan::steps`] then computes the steps one at a
+/// time (IK state carried from one to the next), so a run of any length holds one step at a
+/// time; the same plan always gives the same steps.
+#[derive(Clone, Debug)]
+pub struct TruthPlan {
+    /// The grasp the run starts from.
+    pub grasp: Grasp,
+    /// The contact points the IK keeps fixed on the object.
+    pub contacts: Vec<ContactPoint>,
+    /// First step without the object (grasp-failure), known from the script.
+    pub removal_step: Option<usize>,
+    /// Steps of one run.
+    pub len: usize,
+    hand: Arc<HandModel>,
+    scene: Arc<WeighScene>,
+    grips: Vec<DigitGrip>,
+    script: Script,
+    dt: f32,
+    tactile_threshold_m: f32,
+    /// The steps, when [`TruthPlan::cache`] kept them.
+    cached: Option<Arc<Vec<TrueStep>>>,
+}
+
+/// Computes the true trajectory of `config.scenario`, every step in memory
+/// ([`TruthPlan::new`] then [`TruthPlan::collect`]).
 pub fn true_trajectory(
-    hand: &HandModel,
+    hand: &Arc<HandModel>,
     object: &ObjectModel,
     scene: &Arc<WeighScene>,
     config: &SimConfig,
 ) -> Result<TrueTrajectory> {
-    let mut probe = TruthProbe::new(scene.clone());
-    let grasp = auto_grasp(hand, object, &mut probe, config.scenario, &config.placement)?;
-    let grasp_poses = hand.link_poses_world(&Pose::IDENTITY, &grasp.q)?;
-    let pairs = probe.pairs(&grasp.object_in_palm, &grasp_poses)?.to_vec();
-    let contacts = contacts_from_pairs(
-        scene,
-        &pairs,
-        &grasp_poses,
-        &grasp.object_in_palm,
-        TOUCH_DISTANCE,
-    );
-    // One IK problem per digit: a digit's joints move only its own links, so solving the
-    // digits apart is exact, and a digit stuck at a joint limit cannot make the line search
-    // reject the steps of the others.
-    let grips: Vec<DigitGrip> = grasp
-        .layout
-        .digits
-        .iter()
-        .map(|d| {
-            let own_sets = |touching: bool| -> Vec<(usize, f32)> {
-                scene
-                    .sets
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, set)| {
-                        set.kind == SetKind::Link
-                            && d.links.contains(&set.link)
-                            && (pairs[*i].distance < TOUCH_DISTANCE) == touching
-                    })
-                    .map(|(i, _)| (i, pairs[i].distance.max(0.0)))
-                    .collect()
-            };
-            DigitGrip {
-                joints: d.joints.clone(),
-                contacts: contacts
-                    .iter()
-                    .filter(|c| d.links.contains(&c.link))
-                    .copied()
-                    .collect(),
-                touching: own_sets(true),
-                clear: own_sets(false).into_iter().map(|(i, _)| i).collect(),
-            }
-        })
-        .filter(|g| !g.contacts.is_empty())
-        .collect();
+    let plan = TruthPlan::new(hand, object, scene, config)?;
+    Ok(TrueTrajectory {
+        steps: plan.collect()?,
+        grasp: plan.grasp,
+        contacts: plan.contacts,
+        removal_step: plan.removal_step,
+    })
+}
 
-    let script = Script::new(config, &grasp, object.centroid);
-    let ik = IkOptions {
-        iterations: 10,
-        damping: 1e-3,
-        ..IkOptions::default()
-    };
-    let link_sets: Vec<usize> = scene
-        .sets
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.kind == SetKind::Link)
-        .map(|(i, _)| i)
-        .collect();
-    let mut q = grasp.q.clone();
-    let mut q_held = grasp.q.clone();
-    let mut q_at_removal: Option<Vec<f32>> = None;
-    let mut steps = Vec::with_capacity(config.steps());
-    let mut removal_step = None;
-    for k in 0..config.steps() {
-        let t = k as f32 * config.dt();
-        let state = script.state(t);
+impl TruthPlan {
+    /// The auto-grasp, its contact points and grips, and the script of `config.scenario`.
+    pub fn new(
+        hand: &Arc<HandModel>,
+        object: &ObjectModel,
+        scene: &Arc<WeighScene>,
+        config: &SimConfig,
+    ) -> Result<TruthPlan> {
+        let mut probe = TruthProbe::new(scene.clone());
+        let grasp = auto_grasp(hand, object, &mut probe, config.scenario, &config.placement)?;
+        let grasp_poses = hand.link_poses_world(&Pose::IDENTITY, &grasp.q)?;
+        let pairs = probe.pairs(&grasp.object_in_palm, &grasp_poses)?.to_vec();
+        let contacts = contacts_from_pairs(
+            scene,
+            &pairs,
+            &grasp_poses,
+            &grasp.object_in_palm,
+            TOUCH_DISTANCE,
+        );
+        // One IK problem per digit: a digit's joints move only its own links, so solving the
+        // digits apart is exact, and a digit stuck at a joint limit cannot make the line search
+        // reject the steps of the others.
+        let grips: Vec<DigitGrip> = grasp
+            .layout
+            .digits
+            .iter()
+            .map(|d| {
+                let own_sets = |touching: bool| -> Vec<(usize, f32)> {
+                    scene
+                        .sets
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, set)| {
+                            set.kind == SetKind::Link
+                                && d.links.contains(&set.link)
+                                && (pairs[*i].distance < TOUCH_DISTANCE) == touching
+                        })
+                        .map(|(i, _)| (i, pairs[i].distance.max(0.0)))
+                        .collect()
+                };
+                DigitGrip {
+                    joints: d.joints.clone(),
+                    contacts: contacts
+                        .iter()
+                        .filter(|c| d.links.contains(&c.link))
+                        .copied()
+                        .collect(),
+                    touching: own_sets(true),
+                    clear: own_sets(false).into_iter().map(|(i, _)| i).collect(),
+                }
+            })
+            .filter(|g| !g.contacts.is_empty())
+            .collect();
+        let script = Script::new(config, &grasp, object.centroid);
+        let len = config.steps();
+        let dt = config.dt();
+        let removal_step = (0..len).find(|&k| {
+            matches!(
+                script.state(k as f32 * dt).fingers,
+                FingerMode::CloseOnNothing(_)
+            )
+        });
+        Ok(TruthPlan {
+            grasp,
+            contacts,
+            removal_step,
+            len,
+            hand: hand.clone(),
+            scene: scene.clone(),
+            grips,
+            script,
+            dt,
+            tactile_threshold_m: config.tactile_threshold_m,
+            cached: None,
+        })
+    }
+
+    /// The steps, computed one at a time (or read from the cache).
+    pub fn steps(&self) -> TruthSteps<'_> {
+        TruthSteps {
+            plan: self,
+            probe: TruthProbe::new(self.scene.clone()),
+            q: self.grasp.q.clone(),
+            q_held: self.grasp.q.clone(),
+            q_at_removal: None,
+            k: 0,
+        }
+    }
+
+    /// Every step in memory.
+    pub fn collect(&self) -> Result<Vec<TrueStep>> {
+        self.steps().collect()
+    }
+
+    /// Keeps every step in memory, so that later [`TruthPlan::steps`] read them instead of
+    /// computing them again (for callers that replay one truth many times).
+    pub fn cache(&mut self) -> Result<()> {
+        if self.cached.is_none() {
+            self.cached = Some(Arc::new(self.collect()?));
+        }
+        Ok(())
+    }
+}
+
+/// The steps of a [`TruthPlan`], in order.
+pub struct TruthSteps<'a> {
+    plan: &'a TruthPlan,
+    probe: TruthProbe,
+    q: Vec<f32>,
+    q_held: Vec<f32>,
+    q_at_removal: Option<Vec<f32>>,
+    k: usize,
+}
+
+impl Iterator for TruthSteps<'_> {
+    type Item = Result<TrueStep>;
+
+    fn next(&mut self) -> Option<Result<TrueStep>> {
+        if self.k >= self.plan.len {
+            return None;
+        }
+        let k = self.k;
+        self.k += 1;
+        if let Some(cached) = &self.plan.cached {
+            return cached.get(k).cloned().map(Ok);
+        }
+        Some(self.compute(k))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let left = self.plan.len - self.k;
+        (left, Some(left))
+    }
+}
+
+impl TruthSteps<'_> {
+    /// Step `k`, from the IK state the previous steps left.
+    fn compute(&mut self, k: usize) -> Result<TrueStep> {
+        let plan = self.plan;
+        let (hand, scene) = (&*plan.hand, &*plan.scene);
+        let ik = IkOptions {
+            iterations: 10,
+            damping: 1e-3,
+            ..IkOptions::default()
+        };
+        let t = k as f32 * plan.dt;
+        let state = plan.script.state(t);
         let mut ik_residual = 0.0;
         let mut touch_error = 0.0;
         match state.fingers {
             FingerMode::FollowContacts => {
-                for grip in &grips {
+                for grip in &plan.grips {
                     let followed = follow_object(
                         hand,
-                        &mut probe,
+                        &mut self.probe,
                         &state.palm_world,
                         &state.object_world,
                         grip,
-                        &mut q,
+                        &mut self.q,
                         &ik,
                     )?;
                     ik_residual = f32::max(ik_residual, followed.slip);
                     touch_error = f32::max(touch_error, followed.touch);
                 }
-                q_held.clone_from(&q);
+                self.q_held.clone_from(&self.q);
             }
             FingerMode::Blend(s) => {
-                for ((qj, open), held) in q.iter_mut().zip(&grasp.layout.q_open).zip(&q_held) {
+                let layout = &plan.grasp.layout;
+                for ((qj, open), held) in self.q.iter_mut().zip(&layout.q_open).zip(&self.q_held) {
                     *qj = open + s * (held - open);
                 }
             }
             FingerMode::CloseOnNothing(elapsed) => {
-                let start = q_at_removal.get_or_insert_with(|| q.clone()).clone();
+                let q = &self.q;
+                let start = self.q_at_removal.get_or_insert_with(|| q.clone()).clone();
                 let travel = CLOSE_ON_NOTHING_SPEED * elapsed;
-                for (j, qj) in q.iter_mut().enumerate() {
-                    let target = grasp.closing_limit[j];
+                for (j, qj) in self.q.iter_mut().enumerate() {
+                    let target = plan.grasp.closing_limit[j];
                     let delta = (target - start[j]).clamp(-travel, travel);
                     *qj = start[j] + delta;
                 }
-                if removal_step.is_none() {
-                    removal_step = Some(k);
-                }
             }
         }
-        let poses = hand.link_poses_world(&state.palm_world, &q)?;
-        let pairs = probe.pairs(&state.object_world, &poses)?;
-        let tactile = tactile_readings(scene, pairs, config.tactile_threshold_m);
-        let min_link_distance = link_sets
+        let poses = hand.link_poses_world(&state.palm_world, &self.q)?;
+        let pairs = self.probe.pairs(&state.object_world, &poses)?;
+        let tactile = tactile_readings(scene, pairs, plan.tactile_threshold_m);
+        let min_link_distance = scene
+            .sets
             .iter()
-            .map(|&i| pairs[i].distance)
+            .zip(pairs)
+            .filter(|(set, _)| set.kind == SetKind::Link)
+            .map(|(_, p)| p.distance)
             .fold(scene.params.d_max, f32::min);
-        steps.push(TrueStep {
+        Ok(TrueStep {
             t,
             palm_world: state.palm_world,
             object_world: state.object_world,
-            q: q.clone(),
+            q: self.q.clone(),
             tactile,
             held: state.held,
-            evaluate: removal_step.is_none(),
+            evaluate: plan.removal_step.is_none_or(|r| k < r),
             min_link_distance,
             ik_residual,
             touch_error,
-        });
+        })
     }
-    Ok(TrueTrajectory {
-        grasp,
-        contacts,
-        steps,
-        removal_step,
-    })
 }

@@ -166,7 +166,8 @@ fn followed_and_frozen(setup: &SimSetup) -> (f32, f32) {
     let hand = &setup.hand;
     let mut worst_followed = 0.0f32;
     let mut worst_frozen = 0.0f32;
-    for step in &truth.steps {
+    for step in truth.steps() {
+        let step = step.unwrap();
         let followed = hand.link_poses_world(&step.palm_world, &step.q).unwrap();
         let frozen = hand
             .link_poses_world(&step.palm_world, &truth.grasp.q)
@@ -205,14 +206,13 @@ fn ik_keeps_contacts_fixed_on_the_moving_object() {
     .unwrap();
     assert!(setup.truth.contacts.len() >= 3);
     let (followed, frozen) = followed_and_frozen(&setup);
+    let steps = setup.truth.collect().unwrap();
     assert!(
         frozen > 0.002,
         "the motion must move the contacts: {frozen}"
     );
     assert!(followed < 2e-4, "followed {followed} m, frozen {frozen} m");
-    let deepest = setup
-        .truth
-        .steps
+    let deepest = steps
         .iter()
         .map(|s| s.min_link_distance)
         .fold(0.0, f32::min);
@@ -241,6 +241,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
     )
     .unwrap();
     let truth = &setup.truth;
+    let steps = truth.collect().unwrap();
     let scene = setup.scene.clone();
     let mut probe = TruthProbe::new(scene.clone());
     let grasp_poses = setup
@@ -272,7 +273,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
     assert!(touching.len() >= 4, "{touching:?}");
     let worst_touch = |frozen: bool, probe: &mut TruthProbe| -> f32 {
         let mut worst = 0.0f32;
-        for step in &truth.steps {
+        for step in &steps {
             let q = if frozen { &truth.grasp.q } else { &step.q };
             let poses = setup.hand.link_poses_world(&step.palm_world, q).unwrap();
             let pairs = probe.pairs(&step.object_world, &poses).unwrap();
@@ -292,8 +293,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
         frozen > 3e-3,
         "the motion must move the bottle off frozen fingers: {frozen}"
     );
-    let reported = truth
-        .steps
+    let reported = steps
         .iter()
         .map(|s| s.touch_error)
         .fold(0.0, f32::max);
@@ -301,8 +301,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
         (reported - followed).abs() < 1e-5,
         "{reported} vs {followed}"
     );
-    let deepest = truth
-        .steps
+    let deepest = steps
         .iter()
         .map(|s| s.min_link_distance)
         .fold(0.0, f32::min);
@@ -405,7 +404,7 @@ fn short_power_grasp_runs_deterministically_and_beats_nothing_by_construction() 
         .unwrap();
         let results = run_all(&setup, &SimBackend::Cpu, |_, _| {}).unwrap();
         (
-            setup.truth.steps.len(),
+            setup.truth.len,
             SimReport::new(&setup, "cpu".into(), &results),
         )
     };
@@ -617,7 +616,7 @@ fn joint_offsets_estimated_at_the_true_pose_undo_most_of_a_known_bias() {
         short_config(0.1),
     )
     .unwrap();
-    let step = &setup.truth.steps[0];
+    let step = &setup.truth.collect().unwrap()[0];
     let active: Vec<bool> = setup
         .scene
         .sensor_sets()

@@ -61,7 +61,7 @@ fn bits(e: &Estimate) -> Vec<u32> {
 }
 
 fn tracker(setup: &SimSetup, seed_offset: u64) -> Tracker {
-    let (mut config, _) = run_tracker_config(setup, 0);
+    let (mut config, _) = run_tracker_config(setup, 0).unwrap();
     config.seed += seed_offset;
     Tracker::new(
         setup.hand.clone(),
@@ -76,7 +76,7 @@ fn replay_bag(setup: &SimSetup, dir: &std::path::Path) -> Vec<Reading> {
     let measurements = run_measurements(setup, 0).unwrap();
     let steps: Vec<RecordedStep<'_>> = measurements
         .iter()
-        .zip(&setup.truth.steps)
+        .zip(&setup.truth.collect().unwrap())
         .map(|(measurement, t)| RecordedStep {
             measurement,
             truth: &t.object_world,
@@ -125,7 +125,7 @@ fn a_recorded_run_replays_bit_for_bit_from_a_bag_and_from_json_lines() {
     let measurements = run_measurements(&setup, 0).unwrap();
     let steps: Vec<RecordedStep<'_>> = measurements
         .iter()
-        .zip(&setup.truth.steps)
+        .zip(&setup.truth.collect().unwrap())
         .map(|(measurement, t)| RecordedStep {
             measurement,
             truth: &t.object_world,

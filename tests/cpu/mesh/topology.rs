@@ -163,9 +163,10 @@ fn ycb_objects_load_as_solids_with_plausible_volume() {
         assert!(object.centroid.cmpgt(lo).all() && object.centroid.cmplt(hi).all());
         // The scan frame's origin is near the bottom: the centroid is well above it.
         assert!(object.centroid.z > 0.03, "{name}: {}", object.centroid);
-        // Millimetres scale the volume by 1e9; a mirror keeps it outward.
-        let mm = ObjectModel::load(&path, Vec3::new(-1000.0, 1000.0, 1000.0)).unwrap();
-        assert!((mm.report.signed_volume / v / 1e9 - 1.0).abs() < 1e-4);
+        // A scale of 10 scales the volume by 1e3; a mirror keeps it outward. (Millimetres,
+        // x1000, would put the scan beyond inhand::limits::MAX_COORDINATE_M.)
+        let big = ObjectModel::load(&path, Vec3::new(-10.0, 10.0, 10.0)).unwrap();
+        assert!((big.report.signed_volume / v / 1e3 - 1.0).abs() < 1e-4);
     }
 }
 

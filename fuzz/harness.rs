@@ -1,0 +1,167 @@
+//! What every fuzz target checks, shared with the regression tests that replay the corpus of
+//! crashes found (`tests/cpu/robust/fuzz_corpus.rs` includes this file): the loaders never
+//! panic, and whatever they accept holds its documented invariants.
+
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+use glam::Vec3;
+use inhand::filter::{BackendChoice, JointReading, Measurement, Tracker, TrackerConfig};
+use inhand::hand::{HandModel, HandOptions};
+use inhand::limits::MAX_COORDINATE_M;
+use inhand::mesh::{TriMesh, DEFAULT_WELD_TOLERANCE};
+use inhand::object::ObjectModel;
+use inhand::weigh::WeighScene;
+use inhand::Pose;
+
+/// Most particles a fuzzed configuration is run with (its own count is validated, not used).
+const FUZZ_PARTICLES: usize = 24;
+
+/// OBJ bytes.
+pub fn obj(data: &[u8]) {
+    mesh(data, "fuzz.obj");
+}
+
+/// STL bytes.
+pub fn stl(data: &[u8]) {
+    mesh(data, "fuzz.stl");
+}
+
+fn mesh(data: &[u8], name: &str) {
+    let Ok(mesh) = TriMesh::from_bytes(Path::new(name), data, Vec3::ONE) else {
+        return;
+    };
+    assert!(!mesh.triangles.is_empty());
+    assert!(mesh
+        .positions
+        .iter()
+        .all(|p| p.is_finite() && p.abs().max_element() <= MAX_COORDINATE_M));
+    assert!(mesh
+        .triangles
+        .iter()
+        .flatten()
+        .all(|&i| (i as usize) < mesh.positions.len()));
+    let welded = mesh.weld(DEFAULT_WELD_TOLERANCE);
+    let report = welded.validate();
+    assert!(report.signed_volume.is_finite());
+    if let Ok(object) = ObjectModel::from_mesh(mesh) {
+        assert!(object.report.is_solid() && object.report.self_intersection.is_none());
+        assert!(object.centroid.is_finite());
+    }
+}
+
+/// URDF text (meshes would be looked for next to `fuzz/hand.urdf`: missing).
+pub fn urdf(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let options = HandOptions {
+        sample_spacing: 0.01,
+        ..HandOptions::default()
+    };
+    let Ok(hand) = HandModel::from_urdf_str(Path::new("fuzz/hand.urdf"), text, &options) else {
+        return;
+    };
+    // The kinematics of anything loaded are finite at the centre and at both limits.
+    let limits = hand.joint_limits();
+    for pick in [0.0f32, -1.0, 1.0] {
+        let q: Vec<f32> = limits
+            .iter()
+            .map(|&(lo, hi)| {
+                let v = if pick < 0.0 { lo } else if pick > 0.0 { hi } else { 0.0 };
+                if v.is_finite() { v } else { 0.0 }
+            })
+            .collect();
+        let q = hand.clamp_to_limits(&q);
+        let poses = hand.forward_kinematics(&q).expect("q within limits");
+        assert!(poses.iter().all(Pose::is_finite), "{poses:?}");
+    }
+    for link in &hand.links {
+        if let Some(g) = &link.geometry {
+            assert!(g.samples.iter().all(|p| p.is_finite()) && g.radius.is_finite());
+        }
+    }
+}
+
+/// The hand and object a fuzzed tracker configuration is run on, loaded once.
+struct Rig {
+    hand: Arc<HandModel>,
+    object: Arc<ObjectModel>,
+    scene: Arc<WeighScene>,
+}
+
+fn rig(root: &Path) -> &'static Rig {
+    static RIG: OnceLock<Rig> = OnceLock::new();
+    RIG.get_or_init(|| {
+        let hand = HandModel::load_urdf(
+            &root.join("assets/hands/inhand_hand/inhand_hand.urdf"),
+            &HandOptions::default(),
+        )
+        .expect("bundled hand");
+        let object =
+            ObjectModel::load(&root.join("assets/objects/box.obj"), Vec3::ONE).expect("box");
+        let scene = WeighScene::new(&hand, &object, TrackerConfig::default().model).expect("scene");
+        Rig {
+            hand: Arc::new(hand),
+            object: Arc::new(object),
+            scene: Arc::new(scene),
+        }
+    })
+}
+
+/// JSON tracker configuration text: if it parses and validates, a tracker built from it (on
+/// at most [`FUZZ_PARTICLES`] particles, the bundled model parameters) steps twice with
+/// finite estimates. `root` is the repository (for the bundled hand and box).
+pub fn tracker_config(data: &[u8], root: &Path) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(mut config) = TrackerConfig::from_json("fuzz.json", text) else {
+        return;
+    };
+    if config.validate().is_err() {
+        return;
+    }
+    let rig = rig(root);
+    config.particles = config.particles.min(FUZZ_PARTICLES);
+    config.model = rig.scene.params;
+    if config.validate().is_err() {
+        return;
+    }
+    let mut tracker = match Tracker::with_scene(
+        rig.hand.clone(),
+        rig.object.clone(),
+        rig.scene.clone(),
+        config,
+        BackendChoice::Cpu,
+    ) {
+        Ok(t) => t,
+        // Only the memory check may refuse a validated configuration.
+        Err(e) => {
+            assert!(e.to_string().contains("memory"), "{e}");
+            return;
+        }
+    };
+    let q = rig.hand.clamp_to_limits(&vec![0.0; rig.hand.dof()]);
+    for (k, t) in [0.0, 0.05, 1e6].into_iter().enumerate() {
+        let tactile: BTreeMap<String, bool> = rig
+            .scene
+            .sensor_sets()
+            .iter()
+            .map(|s| (s.name.clone(), k == 1))
+            .collect();
+        let e = tracker
+            .step(&Measurement {
+                t,
+                joints: JointReading::Ordered(q.clone()),
+                palm_world: Pose::IDENTITY,
+                tactile,
+            })
+            .expect("a validated configuration steps");
+        assert!(e.pose.is_finite() && e.mean.is_finite(), "{e:?}");
+        assert!(tracker.particles().iter().all(Pose::is_finite));
+    }
+}

@@ -1,0 +1,1 @@
+<robot name="r"><link name="a"><visual><geometry><box size="100 100 100"/></geometry></visual></link></robot>
