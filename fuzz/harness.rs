@@ -20,6 +20,32 @@ use inhand::Pose;
 /// Most particles a fuzzed configuration is run with (its own count is validated, not used).
 const FUZZ_PARTICLES: usize = 24;
 
+/// Runs `check` on every file named on the command line (a folder: on each file in it) and
+/// says how many it ran; a failing check panics, naming nothing but its own message, so the
+/// file being checked is printed first.
+pub fn replay_args(check: impl Fn(&[u8])) {
+    let mut count = 0;
+    for arg in std::env::args().skip(1) {
+        let path = std::path::PathBuf::from(arg);
+        let files: Vec<std::path::PathBuf> = if path.is_dir() {
+            let mut v: Vec<_> = std::fs::read_dir(&path)
+                .expect("readable folder")
+                .map(|e| e.expect("entry").path())
+                .collect();
+            v.sort();
+            v
+        } else {
+            vec![path]
+        };
+        for file in files {
+            eprintln!("{}", file.display());
+            check(&std::fs::read(&file).expect("readable file"));
+            count += 1;
+        }
+    }
+    println!("{count} inputs replayed without a failure");
+}
+
 /// OBJ bytes.
 pub fn obj(data: &[u8]) {
     mesh(data, "fuzz.obj");

@@ -39,6 +39,9 @@ struct Tri {
     p: [DVec3; 3],
     /// Unit normal.
     n: DVec3,
+    /// Bounding box, grown by the margin.
+    lo: DVec3,
+    hi: DVec3,
 }
 
 /// A BVH node: a box and either two children or a range of `order`.
@@ -66,6 +69,8 @@ impl TriMesh {
                     index: t,
                     ids,
                     n: (p[1] - p[0]).cross(p[2] - p[0]).normalize(),
+                    lo: p[0].min(p[1]).min(p[2]) - eps,
+                    hi: p[0].max(p[1]).max(p[2]) + eps,
                     p,
                 }
             })
@@ -89,7 +94,8 @@ impl TriMesh {
                         let start = if a == b { x + 1 } else { nb.kids[0] };
                         for y in start..nb.kids[1] {
                             let (s, t) = (&tris[order[x]], &tris[order[y]]);
-                            if intersect(s, t, eps) {
+                            let apart = s.lo.cmpgt(t.hi).any() || t.lo.cmpgt(s.hi).any();
+                            if !apart && intersect(s, t, eps) {
                                 let pair = [s.index.min(t.index), s.index.max(t.index)];
                                 // The smallest pair, so the answer does not depend on the tree.
                                 if found.is_none_or(|f| pair < f) {
@@ -168,10 +174,17 @@ fn build(
 
 /// Whether two triangles intersect (module docs), `eps` the margin in metres.
 fn intersect(a: &Tri, b: &Tri, eps: f64) -> bool {
-    let shared: Vec<(usize, usize)> = (0..3)
-        .flat_map(|i| (0..3).map(move |j| (i, j)))
-        .filter(|&(i, j)| a.ids[i] == b.ids[j])
-        .collect();
+    let mut shared = [(0usize, 0usize); 3];
+    let mut count = 0;
+    for i in 0..3 {
+        for j in 0..3 {
+            if a.ids[i] == b.ids[j] && count < 3 {
+                shared[count] = (i, j);
+                count += 1;
+            }
+        }
+    }
+    let shared = &shared[..count];
     match shared.len() {
         0 => disjoint_pair(a, b, eps),
         1 => {
@@ -224,19 +237,21 @@ fn disjoint_pair(a: &Tri, b: &Tri, eps: f64) -> bool {
 /// The interval along `direction` of the points of triangle `p` on the plane where its corner
 /// distances `d` vanish, or `None` when it only touches it.
 fn interval(p: &[DVec3; 3], d: &[f64; 3], direction: DVec3) -> Option<(f64, f64)> {
-    let mut ts = Vec::with_capacity(3);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut add = |t: f64| {
+        lo = lo.min(t);
+        hi = hi.max(t);
+    };
     for k in 0..3 {
         let (i, j) = (k, (k + 1) % 3);
         if d[i] == 0.0 {
-            ts.push(p[i].dot(direction));
+            add(p[i].dot(direction));
         }
         if (d[i] < 0.0 && d[j] > 0.0) || (d[i] > 0.0 && d[j] < 0.0) {
             let s = d[i] / (d[i] - d[j]);
-            ts.push((p[i] + (p[j] - p[i]) * s).dot(direction));
+            add((p[i] + (p[j] - p[i]) * s).dot(direction));
         }
     }
-    let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     (lo <= hi).then_some((lo, hi))
 }
 

@@ -782,9 +782,11 @@ fn implausible_steps_are_flagged_then_recovered() {
             spread_y = (y2 / 200.0).sqrt();
         }
     }
+    // Still implausible after the recovery: the flag stays down until a step is plausible
+    // (issue 16: the re-spread cloud used to be reported plausible again).
     assert_eq!(
         flags,
-        vec![(true, false), (true, false), (false, true), (true, false)]
+        vec![(true, false), (true, false), (false, true), (false, false)]
     );
     assert!(
         spread_y > 0.0045 && spread_y < 0.0075,

@@ -515,8 +515,9 @@ fn tracker_config_file_is_read_and_bad_files_are_named() {
     let flagged = run(&["--tracker-config", strict.to_str().unwrap()]);
     assert_eq!(plain["anomaly_steps"], 0, "{plain}");
     assert_eq!(plain["acquiring_steps"], 0, "{plain}");
-    // k = 4: every 4th step is reported implausible, each followed by a re-spread.
-    assert_eq!(flagged["acquiring_steps"], 10, "{flagged}");
+    // k = 4: from the 4th step on every step is reported implausible (41 steps: 38), the
+    // cloud re-spread every 4th (issue 16: the re-spread steps used to be reported plausible).
+    assert_eq!(flagged["acquiring_steps"], 38, "{flagged}");
     assert_eq!(flagged["anomaly_steps"], 0, "{flagged}");
     std::fs::remove_dir_all(&dir).ok();
 }
