@@ -97,8 +97,18 @@ pub fn urdf(data: &[u8]) {
         let q: Vec<f32> = limits
             .iter()
             .map(|&(lo, hi)| {
-                let v = if pick < 0.0 { lo } else if pick > 0.0 { hi } else { 0.0 };
-                if v.is_finite() { v } else { 0.0 }
+                let v = if pick < 0.0 {
+                    lo
+                } else if pick > 0.0 {
+                    hi
+                } else {
+                    0.0
+                };
+                if v.is_finite() {
+                    v
+                } else {
+                    0.0
+                }
             })
             .collect();
         let q = hand.clamp_to_limits(&q);

@@ -138,10 +138,18 @@ def cases(tmp):
     star = write(j("star.obj"), star_prism())
     c.append(Case("star prism crosscheck (0 mismatches)", ["crosscheck", "--hand", HAND, "--object", star, "--pairs", "20000"], 0,
                   ["PASS"], timeout=300, inputs=[star]))
+    # A cube whose corner (0.02, 0.02, 0.02) is pushed through the opposite faces.
     folded = write(j("folded.obj"), "v 0 0 0\nv 0.02 0 0\nv 0.02 0.02 0\nv 0 0.02 0\nv 0 0 0.02\nv 0.02 0 0.02\nv -0.005 0.01 0.012\nv 0 0.02 0.02\n"
-                   "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n")
-    c.append(Case("folded cube", ["simulate", "--object", folded, "--seconds", "1"], 2, ["folded.obj"], inputs=[folded]))
-    c.append(Case("folded cube inspected", inspect(folded), "any", ["folded.obj"], inputs=[folded]))
+                   "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n")
+    c.append(Case("folded cube", ["simulate", "--object", folded, "--seconds", "1"], 2, ["folded.obj", "intersects itself"], inputs=[folded]))
+    c.append(Case("folded cube inspected", inspect(folded), 0, ["self-intersection triangles"], inputs=[folded]))
+    two = "".join(f"v {x * 0.02 + o} {y * 0.02 + o} {z * 0.02 + o}\n" for o in (0.0, 0.01) for x, y, z in
+                  [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)])
+    for o in (0, 8):
+        two += "".join(f"f {a + o} {b + o} {c_ + o}\n" for a, b, c_ in
+                       [(1, 3, 2), (1, 4, 3), (5, 6, 7), (5, 7, 8), (1, 2, 6), (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 4, 8), (3, 8, 7), (4, 1, 5), (4, 5, 8)])
+    overlap = write(j("two_cubes.obj"), two)
+    c.append(Case("two overlapping cubes", ["crosscheck", "--hand", HAND, "--object", overlap, "--pairs", "1000"], 2, ["two_cubes.obj", "intersects itself"], inputs=[overlap]))
     nonplanar = write(j("bent.obj"), "v 0 0 0\nv 0.01 0 0\nv 0.01 0.01 0.003\nv 0 0.01 0\nf 1 2 3 4\n")
     c.append(Case("non-planar quad", inspect(nonplanar), 2, ["bent.obj:5"], inputs=[nonplanar]))
     # 4. huge axis

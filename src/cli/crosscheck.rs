@@ -97,12 +97,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return Err(Error::invalid("--pairs", "must be at least 1"));
     }
     // Outputs first: a dump path that cannot be written fails before the weighing.
-    let dump_file = args.dump.as_deref().map(inhand::output::create).transpose()?;
+    let dump_file = args
+        .dump
+        .as_deref()
+        .map(inhand::output::create)
+        .transpose()?;
     let models = load_models(&args.hand, &args.object)?;
     let sets = models.scene.sets.len();
     let particles = args.pairs.div_ceil(sets);
     // Pair indices are 32-bit on every backend, and three backends' outputs are held at once.
-    if particles.checked_mul(sets).is_none_or(|p| p > u32::MAX as usize) {
+    if particles
+        .checked_mul(sets)
+        .is_none_or(|p| p > u32::MAX as usize)
+    {
         return Err(Error::invalid(
             "--pairs",
             format!(
@@ -118,7 +125,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ..estimate
     }
     .check(
-        &format!("--pairs {}: {particles} particles x {sets} sets on three backends", args.pairs),
+        &format!(
+            "--pairs {}: {particles} particles x {sets} sets on three backends",
+            args.pairs
+        ),
         None,
         None,
     )?;

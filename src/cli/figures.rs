@@ -102,10 +102,20 @@ struct CloudArgs {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<ExitCode> {
-    match args.figure {
+    // The output first: a path that cannot be written fails before minutes of runs.
+    let out = match &args.figure {
+        Figure::StepTime(a) => &a.common.out,
+        Figure::Cloud(a) => &a.common.out,
+    };
+    let reserved = inhand::output::Reserved::new(out, "--out", &["png"])?;
+    let result = match args.figure {
         Figure::StepTime(a) => step_time(a),
         Figure::Cloud(a) => cloud(a),
+    };
+    if result.is_err() {
+        reserved.discard();
     }
+    result
 }
 
 fn step_time(args: StepTimeArgs) -> Result<ExitCode> {

@@ -281,7 +281,9 @@ fn tables(r: &Report) -> String {
             o.non_manifold_edges,
             o.inconsistent_edges,
             o.self_intersection
-                .map_or("none".to_string(), |[a, b]| format!("triangles {a} and {b}")),
+                .map_or("none".to_string(), |[a, b]| format!(
+                    "triangles {a} and {b}"
+                )),
             o.volume_m3 * 1e6,
             mm(o.aabb_min),
             mm(o.aabb_max)

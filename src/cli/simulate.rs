@@ -265,12 +265,16 @@ fn simulate(
         keep_steps: plot.is_some(),
     };
     let mut trajectory = trajectory;
-    let results = run_with(&setup, &backend, &options, progress, |run, _, step| {
-        match trajectory.as_deref_mut() {
+    let results = run_with(
+        &setup,
+        &backend,
+        &options,
+        progress,
+        |run, _, step| match trajectory.as_deref_mut() {
             Some(writer) if run == 0 => writer.write(step),
             _ => Ok(()),
-        }
-    })?;
+        },
+    )?;
     if let Some(path) = &args.record {
         super::record::write(path, &setup, args.tactile, &object)?;
     }

@@ -273,7 +273,10 @@ impl TrackerConfig {
         if !self.implausible_threshold.is_finite() {
             return Err(Error::invalid(
                 "implausible_threshold",
-                format!("{} must be a finite log-likelihood", self.implausible_threshold),
+                format!(
+                    "{} must be a finite log-likelihood",
+                    self.implausible_threshold
+                ),
             ));
         }
         if self.implausible_steps == 0 {

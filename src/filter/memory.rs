@@ -49,9 +49,7 @@ impl MemoryEstimate {
         // Log-weights (N + 1), accumulated and carried weights (f32), normalised weights (f64),
         // ancestors (usize), contact counts (N + 1, u32).
         let scalars = slots * 4 + n * 8 + n * 8 + n * size_of::<usize>() as u64 + slots * 4;
-        let mut host = poses
-            .saturating_add(pair_bytes)
-            .saturating_add(scalars);
+        let mut host = poses.saturating_add(pair_bytes).saturating_add(scalars);
         let (mut device, mut largest) = (0, 0);
         if gpu {
             // Capacity rounds up to a workgroup of 64.
@@ -85,7 +83,12 @@ impl MemoryEstimate {
     /// # Errors
     /// [`Error::InvalidInput`] naming `particles` (or `memory_budget_bytes`), with the
     /// estimate, the budget and where the budget came from.
-    pub fn check(&self, what: &str, budget: Option<u64>, max_buffer_size: Option<u64>) -> Result<()> {
+    pub fn check(
+        &self,
+        what: &str,
+        budget: Option<u64>,
+        max_buffer_size: Option<u64>,
+    ) -> Result<()> {
         let (limit, source) = match budget {
             Some(b) => (Some(b), "memory_budget_bytes"),
             None => (available_memory(), "the memory available to this process"),
@@ -155,7 +158,10 @@ pub fn available_memory() -> Option<u64> {
             limit.saturating_sub(used)
         });
     let cgroup = cgroup_room();
-    [available, address_space, cgroup].into_iter().flatten().min()
+    [available, address_space, cgroup]
+        .into_iter()
+        .flatten()
+        .min()
 }
 
 /// `memory.max − memory.current` of this process's cgroup (v2), when it has a limit.

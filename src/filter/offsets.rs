@@ -115,8 +115,7 @@ impl JointOffsetConfig {
                 ));
             }
         }
-        if !(self.correlation_steps.is_finite() && (1.0..=1e6).contains(&self.correlation_steps))
-        {
+        if !(self.correlation_steps.is_finite() && (1.0..=1e6).contains(&self.correlation_steps)) {
             return Err(Error::invalid(
                 "joint_offsets.correlation_steps",
                 format!("must be in [1, 1e6], got {}", self.correlation_steps),

@@ -159,15 +159,15 @@ impl SpreadSampler {
     }
 
     /// The largest σ of coordinate `k` of `[δp, δθ]` and its unit.
-fn spread_limit(k: usize) -> (f32, &'static str) {
-    if k < 3 {
-        (MAX_SPREAD_POSITION_M, "m")
-    } else {
-        (MAX_SPREAD_ROTATION_RAD, "rad")
+    fn spread_limit(k: usize) -> (f32, &'static str) {
+        if k < 3 {
+            (MAX_SPREAD_POSITION_M, "m")
+        } else {
+            (MAX_SPREAD_ROTATION_RAD, "rad")
+        }
     }
-}
 
-/// One perturbation `[δp, δθ]` (metres, radians).
+    /// One perturbation `[δp, δθ]` (metres, radians).
     pub fn draw(&self, rng: &mut impl Rng) -> [f64; 6] {
         let z = Vector6::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
         let x = self.sqrt_covariance * z;

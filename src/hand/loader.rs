@@ -44,7 +44,10 @@ impl HandModel {
             return Err(urdf_error(
                 path,
                 None,
-                format!("{} bytes exceed the limit of {MAX_URDF_FILE_BYTES}", text.len()),
+                format!(
+                    "{} bytes exceed the limit of {MAX_URDF_FILE_BYTES}",
+                    text.len()
+                ),
             ));
         }
         let raw = parse(path, text)?;

@@ -152,7 +152,15 @@ impl Ctx<'_, '_> {
     }
 
     /// A number of attribute `name` checked against `|v| <= max`, `unit` for the message.
-    fn bounded(&self, node: Node, name: &str, what: &str, v: f32, max: f32, unit: &str) -> Result<f32> {
+    fn bounded(
+        &self,
+        node: Node,
+        name: &str,
+        what: &str,
+        v: f32,
+        max: f32,
+        unit: &str,
+    ) -> Result<f32> {
         if within(v, max) {
             return Ok(v);
         }
@@ -470,7 +478,14 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
             let offset = ctx.number(m, "offset", &what)?.unwrap_or(0.0);
             Some(RawMimic {
                 joint: ctx.attr(m, "joint", &what)?.to_owned(),
-                multiplier: ctx.bounded(m, "multiplier", &what, multiplier, MAX_MIMIC_MULTIPLIER, "")?,
+                multiplier: ctx.bounded(
+                    m,
+                    "multiplier",
+                    &what,
+                    multiplier,
+                    MAX_MIMIC_MULTIPLIER,
+                    "",
+                )?,
                 offset: ctx.bounded(m, "offset", &what, offset, MAX_JOINT_VALUE, " rad or m")?,
                 line: ctx.line(m),
             })

@@ -55,8 +55,11 @@ struct Node {
 
 impl TriMesh {
     /// The first pair of triangles (indices, the smaller first) that intersect other than
-    /// along their shared corners and edges (module docs), or `None`. About 0.1 s for the
-    /// 16,384-triangle YCB scans on one core (`inhand bench-validate`).
+    /// along their shared corners and edges, or `None`: a BVH over the triangles traversed
+    /// against itself, each close pair tested in `f64` with shared corners and edges taken
+    /// into account, within a margin of [`SELF_INTERSECTION_RELATIVE`] of the mesh's size.
+    /// Welded meshes only (neighbours must share vertex indices). About 0.1 s for the
+    /// 16,384-triangle YCB scans on one core.
     pub fn find_self_intersection(&self) -> Option<[usize; 2]> {
         let (lo, hi) = self.aabb();
         let eps = SELF_INTERSECTION_RELATIVE * (hi.as_dvec3() - lo.as_dvec3()).length();
@@ -193,8 +196,12 @@ fn intersect(a: &Tri, b: &Tri, eps: f64) -> bool {
         }
         2 => {
             // The corners not on the shared edge.
-            let third_a = (0..3).find(|&i| shared.iter().all(|s| s.0 != i)).unwrap_or(0);
-            let third_b = (0..3).find(|&j| shared.iter().all(|s| s.1 != j)).unwrap_or(0);
+            let third_a = (0..3)
+                .find(|&i| shared.iter().all(|s| s.0 != i))
+                .unwrap_or(0);
+            let third_b = (0..3)
+                .find(|&j| shared.iter().all(|s| s.1 != j))
+                .unwrap_or(0);
             let u = a.p[shared[0].0];
             let w = a.p[shared[1].0];
             folded(u, w, a.p[third_a], b.p[third_b], a.n, eps)
@@ -227,8 +234,10 @@ fn disjoint_pair(a: &Tri, b: &Tri, eps: f64) -> bool {
         return false;
     }
     let direction = direction.normalize();
-    let (Some(ia), Some(ib)) = (interval(&a.p, &da, direction), interval(&b.p, &db, direction))
-    else {
+    let (Some(ia), Some(ib)) = (
+        interval(&a.p, &da, direction),
+        interval(&b.p, &db, direction),
+    ) else {
         return false;
     };
     ia.1.min(ib.1) - ia.0.max(ib.0) > eps
@@ -301,7 +310,8 @@ fn coplanar_overlap(a: &Tri, b: &Tri, eps: f64) -> bool {
             }
         }
     }
-    pa.iter().any(|&p| strictly_inside(&pb, p, eps)) || pb.iter().any(|&p| strictly_inside(&pa, p, eps))
+    pa.iter().any(|&p| strictly_inside(&pb, p, eps))
+        || pb.iter().any(|&p| strictly_inside(&pa, p, eps))
 }
 
 /// Whether the segment pq crosses the interior of triangle `t` by more than `eps`.

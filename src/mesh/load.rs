@@ -59,7 +59,10 @@ impl TriMesh {
             return Err(format_error(
                 path,
                 None,
-                format!("{} bytes exceed the limit of {MAX_MESH_FILE_BYTES}", bytes.len()),
+                format!(
+                    "{} bytes exceed the limit of {MAX_MESH_FILE_BYTES}",
+                    bytes.len()
+                ),
             ));
         }
         finish(path, parse_non_empty(parse, path, bytes)?, scale)

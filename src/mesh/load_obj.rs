@@ -43,9 +43,9 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
             Some("v") => {
                 let mut xyz = [0.0f32; 3];
                 for (k, slot) in xyz.iter_mut().enumerate() {
-                    let c = tokens.next().ok_or_else(|| {
-                        err(format!("truncated vertex: {k} of 3 coordinates"))
-                    })?;
+                    let c = tokens
+                        .next()
+                        .ok_or_else(|| err(format!("truncated vertex: {k} of 3 coordinates")))?;
                     let value: f32 = c
                         .parse()
                         .map_err(|_| err(format!("vertex coordinate '{c}' is not a number")))?;
@@ -106,15 +106,31 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
     Ok(compact(path, positions, triangles))
 }
 
-/// The 0-based vertex index of one face reference, `vertices` being defined so far.
+/// The 0-based vertex index of one face reference, `vertices` being defined so far. The
+/// texture and normal parts (`v/vt/vn`, `v//vn`) are not used, but must be indices too.
 fn resolve_reference(reference: &str, vertices: usize) -> std::result::Result<u32, String> {
-    let first = reference.split('/').next().unwrap_or("");
+    let mut parts = reference.split('/');
+    let first = parts.next().unwrap_or("");
+    let others: Vec<&str> = parts.collect();
+    if others.len() > 2
+        || others
+            .iter()
+            .any(|p| !p.is_empty() && p.parse::<i64>().is_err())
+    {
+        return Err(format!(
+            "face vertex reference '{reference}' is not of the form v, v/vt, v//vn or v/vt/vn"
+        ));
+    }
     let value: i64 = first
         .parse()
         .map_err(|_| format!("face vertex reference '{reference}' is not an index"))?;
     let defined = vertices as i64;
     // OBJ indices are 1-based; negative ones count back from the last vertex.
-    let resolved = if value < 0 { defined + value + 1 } else { value };
+    let resolved = if value < 0 {
+        defined + value + 1
+    } else {
+        value
+    };
     if value == 0 || resolved < 1 || resolved > defined {
         return Err(format!(
             "face index {value} out of range: {vertices} vertices are defined above this line"

@@ -69,11 +69,19 @@ fn parse_binary(path: &Path, bytes: &[u8], count: usize) -> Result<TriMesh> {
             format!("binary STL with {count} triangles: more vertices than u32 indices address"),
         ));
     }
-    let mut mesh = TriMesh {
-        positions: Vec::with_capacity(3 * count),
-        triangles: Vec::with_capacity(count),
-        ..Default::default()
-    };
+    // The count comes from the file (checked against its size): reserve fallibly.
+    let mut mesh = TriMesh::default();
+    let reserved = mesh
+        .positions
+        .try_reserve_exact(3 * count)
+        .and_then(|()| mesh.triangles.try_reserve_exact(count));
+    if reserved.is_err() {
+        return Err(format_error(
+            path,
+            None,
+            format!("cannot allocate memory for {count} triangles"),
+        ));
+    }
     let read_f32 =
         |at: usize| f32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
     for triangle in 0..count {

@@ -22,6 +22,7 @@ mod validate;
 mod weld;
 mod write;
 
+pub use intersect::SELF_INTERSECTION_RELATIVE;
 pub use polygon::FACE_PLANARITY_RELATIVE;
 
 /// An indexed triangle mesh in its own frame, metres.

@@ -91,7 +91,11 @@ fn collinear(points: &[DVec3], diameter: f64) -> bool {
     let b = points
         .iter()
         .copied()
-        .max_by(|p, q| (*p - a).length_squared().total_cmp(&(*q - a).length_squared()))
+        .max_by(|p, q| {
+            (*p - a)
+                .length_squared()
+                .total_cmp(&(*q - a).length_squared())
+        })
         .unwrap_or(a);
     let direction = (b - a).normalize_or_zero();
     points

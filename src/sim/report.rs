@@ -287,7 +287,10 @@ impl SimReport {
         let mut figures: Vec<(String, f32)> = vec![
             ("max_ik_residual_mm".into(), self.max_ik_residual_mm),
             ("max_touch_error_mm".into(), self.max_touch_error_mm),
-            ("max_true_penetration_mm".into(), self.max_true_penetration_mm),
+            (
+                "max_true_penetration_mm".into(),
+                self.max_true_penetration_mm,
+            ),
             ("steps_per_second".into(), self.steps_per_second),
         ];
         for r in &self.per_run {
@@ -300,10 +303,22 @@ impl SimReport {
                 named("final_add_s_mm", r.final_add_s_mm),
                 named("baseline_static_add_s_mm", r.baseline_static_add_s_mm),
                 named("baseline_palm_add_s_mm", r.baseline_palm_add_s_mm),
-                named("baseline_static_rms_position_mm", r.baseline_static_rms_position_mm),
-                named("baseline_static_rms_rotation_deg", r.baseline_static_rms_rotation_deg),
-                named("baseline_palm_rms_position_mm", r.baseline_palm_rms_position_mm),
-                named("baseline_palm_rms_rotation_deg", r.baseline_palm_rms_rotation_deg),
+                named(
+                    "baseline_static_rms_position_mm",
+                    r.baseline_static_rms_position_mm,
+                ),
+                named(
+                    "baseline_static_rms_rotation_deg",
+                    r.baseline_static_rms_rotation_deg,
+                ),
+                named(
+                    "baseline_palm_rms_position_mm",
+                    r.baseline_palm_rms_position_mm,
+                ),
+                named(
+                    "baseline_palm_rms_rotation_deg",
+                    r.baseline_palm_rms_rotation_deg,
+                ),
             ]);
             for k in 0..3 {
                 figures.push(named("rms_position_axes_mm", r.rms_position_axes_mm[k]));

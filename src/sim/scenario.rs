@@ -206,7 +206,8 @@ pub mod ranges {
 impl SimConfig {
     /// Number of measurements (tracker steps) in one run: one at t = 0 and one every 1/rate.
     pub fn steps(&self) -> usize {
-        (self.seconds * self.rate_hz).floor() as usize + 1
+        // Saturating: `validate` refuses what this cannot count.
+        ((self.seconds * self.rate_hz).floor() as usize).saturating_add(1)
     }
 
     /// Seconds between two measurements.
@@ -231,6 +232,7 @@ impl SimConfig {
                 format!("must be a finite rate > 0 Hz, got {}", self.rate_hz),
             ));
         }
+        at_most("--rate", self.rate_hz, ranges::MAX_RATE_HZ, "Hz")?;
         if self.steps() < 2 {
             return Err(Error::invalid(
                 "--seconds",
@@ -261,9 +263,13 @@ impl SimConfig {
                 format!("must be at most {MAX_RUNS}, got {}", self.runs),
             ));
         }
-        at_most("--rate", self.rate_hz, MAX_RATE_HZ, "Hz")?;
         at_most("--joint-bias-deg", self.joint_bias_deg, MAX_JOINT_DEG, "°")?;
-        at_most("--joint-noise-deg", self.joint_noise_deg, MAX_JOINT_DEG, "°")?;
+        at_most(
+            "--joint-noise-deg",
+            self.joint_noise_deg,
+            MAX_JOINT_DEG,
+            "°",
+        )?;
         at_most("--init-error-mm", self.init_error_mm, MAX_DISTANCE_MM, "mm")?;
         at_most(
             "--tactile-threshold-mm",

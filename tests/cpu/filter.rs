@@ -436,7 +436,7 @@ fn resampling_skips_impossible_particles_and_flags_all_impossible() {
 // ---------------------------------------------------------------- tracking
 
 #[path = "filter_rig.rs"]
-mod filter_rig;
+pub mod filter_rig;
 use filter_rig::*;
 
 /// Held still while the fingers close: from 10 mm / 10° the estimate converges to within

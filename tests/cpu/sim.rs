@@ -293,10 +293,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
         frozen > 3e-3,
         "the motion must move the bottle off frozen fingers: {frozen}"
     );
-    let reported = steps
-        .iter()
-        .map(|s| s.touch_error)
-        .fold(0.0, f32::max);
+    let reported = steps.iter().map(|s| s.touch_error).fold(0.0, f32::max);
     assert!(
         (reported - followed).abs() < 1e-5,
         "{reported} vs {followed}"

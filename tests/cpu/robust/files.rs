@@ -93,7 +93,10 @@ fn files_beyond_the_size_limits_are_refused_before_reading() {
         .map(|_| ())
         .unwrap_err()
         .to_string();
-    assert!(!msg.contains("exceeds"), "10 bytes are within the limit: {msg}");
+    assert!(
+        !msg.contains("exceeds"),
+        "10 bytes are within the limit: {msg}"
+    );
 }
 
 #[test]
@@ -110,5 +113,8 @@ fn the_cli_refuses_special_files_with_one_line_naming_them() {
     ]);
     assert_eq!(code, Some(2), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(err.contains("zero.obj") && err.contains("not a regular file"), "{err}");
+    assert!(
+        err.contains("zero.obj") && err.contains("not a regular file"),
+        "{err}"
+    );
 }

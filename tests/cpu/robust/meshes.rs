@@ -104,16 +104,25 @@ fn concave_obj_faces_are_ear_clipped_not_fanned_into_overlaps() {
     });
     fanned.triangles.extend(fan);
     let report = fanned.validate();
-    assert!(report.closed() && report.inconsistent_edges == 0, "{report:?}");
+    assert!(
+        report.closed() && report.inconsistent_edges == 0,
+        "{report:?}"
+    );
     assert!(cap_area(&fanned, 0.02) > 1.01 * area);
-    assert!(report.self_intersection.is_some(), "the fan must be refused");
+    assert!(
+        report.self_intersection.is_some(),
+        "the fan must be refused"
+    );
     // And the distances of the accepted mesh have the right sign: inside at the centre and
     // in a tip, outside in a notch (the defect reported +23 mm outside as -23 mm).
     let field = DistanceField::build(&object, 0.012).unwrap();
     let at = |radius: f32, angle: f32| Vec3::new(radius * angle.cos(), radius * angle.sin(), 0.01);
     assert!(field.signed_distance(at(0.0, 0.0)) < -0.005);
     assert!(field.signed_distance(at(0.03, 0.0)) < 0.0, "in a tip");
-    assert!(field.signed_distance(at(0.03, TAU / 10.0)) > 0.001, "in a notch");
+    assert!(
+        field.signed_distance(at(0.03, TAU / 10.0)) > 0.001,
+        "in a notch"
+    );
 }
 
 #[test]
@@ -122,12 +131,18 @@ fn non_planar_and_self_crossing_obj_faces_are_refused_with_their_line() {
     let msg = TriMesh::load(&write("bent.obj", bent), Vec3::splat(0.01))
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("bent.obj:5:") && msg.contains("not planar"), "{msg}");
+    assert!(
+        msg.contains("bent.obj:5:") && msg.contains("not planar"),
+        "{msg}"
+    );
     let bowtie = "v 0 0 0\nv 1 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 4\n";
     let msg = TriMesh::load(&write("bowtie.obj", bowtie), Vec3::splat(0.01))
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("bowtie.obj:5:") && msg.contains("not a simple polygon"), "{msg}");
+    assert!(
+        msg.contains("bowtie.obj:5:") && msg.contains("not a simple polygon"),
+        "{msg}"
+    );
     // A planar convex quad becomes the fan (0, 1, 2), (0, 2, 3) as before.
     let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
     let mesh = TriMesh::load(&write("quad.obj", quad), Vec3::splat(0.01)).unwrap();
@@ -162,7 +177,8 @@ fn huge_obj_faces_are_refused_and_the_largest_allowed_is_fast() {
 
 /// A closed, outward cube mesh of edge `e` with its minimum corner at `at`.
 fn cube(at: Vec3, e: f32) -> TriMesh {
-    TriMesh::cuboid(Vec3::splat(e / 2.0)).transformed(&Pose::from_translation(at + e / 2.0), Vec3::ONE)
+    TriMesh::cuboid(Vec3::splat(e / 2.0))
+        .transformed(&Pose::from_translation(at + e / 2.0), Vec3::ONE)
 }
 
 #[test]
@@ -173,11 +189,15 @@ fn self_intersecting_meshes_are_refused_naming_two_triangles() {
     two.name = "two cubes".into();
     let report = two.weld(DEFAULT_WELD_TOLERANCE).validate();
     assert!(report.closed() && report.inconsistent_edges == 0 && report.signed_volume > 0.0);
-    let [a, b] = report.self_intersection.expect("overlapping cubes intersect");
+    let [a, b] = report
+        .self_intersection
+        .expect("overlapping cubes intersect");
     assert!(a < 12 && b >= 12, "one triangle of each cube: {a}, {b}");
     let msg = ObjectModel::from_mesh(two).unwrap_err().to_string();
     assert!(
-        msg.contains("two cubes") && msg.contains(&format!("triangles {a} ")) && msg.contains("intersects itself"),
+        msg.contains("two cubes")
+            && msg.contains(&format!("triangles {a} "))
+            && msg.contains("intersects itself"),
         "{msg}"
     );
     // Side by side, touching along a face but not crossing: accepted as two solids.
@@ -247,9 +267,14 @@ fn every_mesh_in_assets_is_free_of_self_intersections() {
 #[test]
 fn an_empty_welded_mesh_is_not_closed_and_a_far_mesh_is_out_of_range() {
     let path = write("collapsed.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
-    let mesh = TriMesh::load(&path, Vec3::ONE).unwrap().weld(DEFAULT_WELD_TOLERANCE);
+    let mesh = TriMesh::load(&path, Vec3::ONE)
+        .unwrap()
+        .weld(DEFAULT_WELD_TOLERANCE);
     assert_eq!(mesh.triangles.len(), 0);
-    assert!(!mesh.validate().closed(), "0 triangles are not a closed surface");
+    assert!(
+        !mesh.validate().closed(),
+        "0 triangles are not a closed surface"
+    );
     let (code, out, err) = super::inhand(&[
         "inspect",
         "--hand",
@@ -264,6 +289,11 @@ fn an_empty_welded_mesh_is_not_closed_and_a_far_mesh_is_out_of_range() {
     let far = bottle.transformed(&Pose::from_translation(Vec3::new(1e4, 0.0, 0.0)), Vec3::ONE);
     let far_path = temp_dir("far").join("far.obj");
     far.write_obj(&far_path).unwrap();
-    let msg = ObjectModel::load(&far_path, Vec3::ONE).unwrap_err().to_string();
-    assert!(msg.contains("beyond the 100 m") && msg.contains("far.obj"), "{msg}");
+    let msg = ObjectModel::load(&far_path, Vec3::ONE)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("beyond the 100 m") && msg.contains("far.obj"),
+        "{msg}"
+    );
 }

@@ -25,7 +25,10 @@ fn output_paths_are_checked_before_the_run() {
         &["simulate", "--trajectory", "/nonexistent/dir/t.jsonl"],
         &["/nonexistent/dir/t.jsonl", "cannot write"],
     );
-    refused(&["simulate", "--plot", "x.svg"], &["--plot", "x.svg", ".png"]);
+    refused(
+        &["simulate", "--plot", "x.svg"],
+        &["--plot", "x.svg", ".png"],
+    );
     refused(
         &["simulate", "--plot", "/nonexistent/dir/p.png"],
         &["/nonexistent/dir/p.png", "cannot write"],
@@ -77,7 +80,11 @@ fn misspelt_config_fields_are_refused_naming_the_field_and_the_file() {
     std::fs::write(&top, "{\n  \"particles\": 10,\n  \"procss_noise\": {}\n}\n").unwrap();
     refused(
         &["simulate", "--tracker-config", top.to_str().unwrap()],
-        &["top.json:3:", "unknown field `procss_noise`", "process_noise"],
+        &[
+            "top.json:3:",
+            "unknown field `procss_noise`",
+            "process_noise",
+        ],
     );
     let nested = dir.join("nested.json");
     std::fs::write(

@@ -68,7 +68,10 @@ fn streamed_runs_equal_kept_runs_and_groups_equal_lone_runs() {
     let per_run = inhand::filter::MemoryEstimate::tracker(16, all.scene.sets.len(), false);
     let mut tight = config;
     tight.tracker.memory_budget_bytes = Some(per_run.host_bytes * 3 / 2);
-    let alone = SimSetup { config: tight, ..all };
+    let alone = SimSetup {
+        config: tight,
+        ..all
+    };
     let one_by_one = run_all(&alone, &SimBackend::Cpu, |_, _| {}).unwrap();
     assert_eq!(figures(&alone, &kept), figures(&alone, &one_by_one));
 }

@@ -10,9 +10,7 @@ use inhand::filter::{
 };
 use inhand::{Error, Pose};
 
-#[path = "../filter_rig.rs"]
-mod filter_rig;
-use filter_rig::*;
+use crate::cpu::filter::filter_rig::*;
 
 /// The rig's grasp with every sensor active.
 fn grasp_measurement(t: f64) -> Measurement {
@@ -37,7 +35,10 @@ fn plausible_stays_false_while_the_tracker_is_lost_through_its_recoveries() {
     // The object believed 10 m away while every sensor touches it: no pose explains that.
     let rig = rig();
     let (_, truth, _, _) = grasp_setup(rig);
-    let far = Pose::new(truth.rotation, truth.translation + Vec3::new(10.0, 0.0, 0.0));
+    let far = Pose::new(
+        truth.rotation,
+        truth.translation + Vec3::new(10.0, 0.0, 0.0),
+    );
     let config = config_around(far, Spread::isotropic(0.005, 0.05), 32, 3);
     let k = config.implausible_steps as usize;
     let mut tracker = cpu_tracker(config);
@@ -206,8 +207,15 @@ fn a_palm_pose_beyond_the_world_range_is_refused_and_the_tracker_goes_on() {
     let mut far = grasp_measurement(0.0);
     far.palm_world = Pose::new(Quat::IDENTITY, Vec3::new(1e30, 0.0, 0.0));
     let msg = tracker.step(&far).unwrap_err().to_string();
-    assert!(msg.starts_with("palm_world") && msg.contains("beyond"), "{msg}");
-    assert!(tracker.step(&grasp_measurement(0.0)).unwrap().pose.is_finite());
+    assert!(
+        msg.starts_with("palm_world") && msg.contains("beyond"),
+        "{msg}"
+    );
+    assert!(tracker
+        .step(&grasp_measurement(0.0))
+        .unwrap()
+        .pose
+        .is_finite());
 }
 
 #[test]
@@ -240,8 +248,16 @@ fn memory_is_estimated_from_n_and_checked_before_allocating() {
     let msg = build(with_budget(1000, small.host_bytes - 1))
         .unwrap_err()
         .to_string();
-    assert!(msg.starts_with("particles:") && msg.contains("memory_budget_bytes"), "{msg}");
+    assert!(
+        msg.starts_with("particles:") && msg.contains("memory_budget_bytes"),
+        "{msg}"
+    );
     // Ten million particles under a 1 GiB budget: an error at once, not an abort.
-    let msg = build(with_budget(10_000_000, 1 << 30)).unwrap_err().to_string();
-    assert!(msg.contains("10000000 particles") && msg.contains("GiB"), "{msg}");
+    let msg = build(with_budget(10_000_000, 1 << 30))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("10000000 particles") && msg.contains("GiB"),
+        "{msg}"
+    );
 }

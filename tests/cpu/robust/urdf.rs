@@ -26,7 +26,10 @@ fn deeply_nested_xml_is_refused_before_parsing_not_a_stack_overflow() {
     let start = Instant::now();
     let msg = load(&nested(20_000)).unwrap_err().to_string();
     assert!(msg.starts_with("hand.urdf:2:"), "{msg}");
-    assert!(msg.contains(&format!("more than {MAX_XML_DEPTH} deep")), "{msg}");
+    assert!(
+        msg.contains(&format!("more than {MAX_XML_DEPTH} deep")),
+        "{msg}"
+    );
     assert!(start.elapsed() < Duration::from_secs(2));
     // At the limit (the robot element is one level) the document parses and loads.
     assert!(load(&nested(MAX_XML_DEPTH - 1)).is_ok());
@@ -80,10 +83,7 @@ fn out_of_range_urdf_numbers_are_refused_naming_the_line() {
             "type=\"fixed\"><origin xyz=\"1e6 0 0\"/>",
             "'xyz' 1000000 is beyond the 100 m",
         ),
-        (
-            "type=\"fixed\"><origin rpy=\"0 1e30 0\"/>",
-            "rad accepted",
-        ),
+        ("type=\"fixed\"><origin rpy=\"0 1e30 0\"/>", "rad accepted"),
         (
             "type=\"revolute\"><limit lower=\"-1e9\" upper=\"1\"/>",
             "'lower' -1000000000 is beyond",
@@ -106,7 +106,10 @@ fn out_of_range_urdf_numbers_are_refused_naming_the_line() {
     for (geometry, needle) in [
         ("<box size=\"1e9 1 1\"/>", "beyond the 100 m"),
         ("<sphere radius=\"1e30\"/>", "beyond the 100 m"),
-        ("<mesh filename=\"m.obj\" scale=\"1e-9 1 1\"/>", "SCALE_RANGE"),
+        (
+            "<mesh filename=\"m.obj\" scale=\"1e-9 1 1\"/>",
+            "SCALE_RANGE",
+        ),
     ] {
         let msg = load(&shape(geometry)).unwrap_err().to_string();
         assert!(msg.starts_with("hand.urdf:2:"), "{geometry}: {msg}");
@@ -133,7 +136,10 @@ fn chained_mimic_multipliers_that_overflow_are_refused() {
     }
     body += "</robot>";
     let msg = load(&body).unwrap_err().to_string();
-    assert!(msg.contains("mimic chain") && msg.contains("j3 -> j2 -> j1"), "{msg}");
+    assert!(
+        msg.contains("mimic chain") && msg.contains("j3 -> j2 -> j1"),
+        "{msg}"
+    );
     // With multipliers of 1 the chain loads and its kinematics are finite.
     let one = body.replace("multiplier=\"90\"", "multiplier=\"1\"");
     let hand = load(&one).unwrap();
@@ -145,5 +151,8 @@ fn chained_mimic_multipliers_that_overflow_are_refused() {
     // A single multiplier of 1e38 is refused at its line.
     let single = body.replacen("multiplier=\"90\"", "multiplier=\"1e38\"", 1);
     let msg = load(&single).unwrap_err().to_string();
-    assert!(msg.contains("'multiplier'") && msg.contains("beyond"), "{msg}");
+    assert!(
+        msg.contains("'multiplier'") && msg.contains("beyond"),
+        "{msg}"
+    );
 }
