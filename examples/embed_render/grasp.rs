@@ -7,6 +7,7 @@ use inhand::filter::{BackendChoice, Estimate, Measurement, Tracker};
 use inhand::sim::measure::{JointSensor, SimMeasurement};
 use inhand::sim::run::{run_seed, SimSetup};
 use inhand::sim::track::{initial_guess, to_measurement, tracker_config};
+use inhand::sim::truth_run::TrueStep;
 use inhand::sim::SimConfig;
 use inhand::{Pose, Result};
 
@@ -22,8 +23,10 @@ pub struct Measured {
 
 /// A simulated run and its tracker.
 pub struct SimulatedGrasp {
-    /// Hand, object, scene and truth.
+    /// Hand, object, scene and the plan of the truth.
     pub setup: SimSetup,
+    /// The truth's steps (a short run: kept in memory for random access).
+    pub truth: Vec<TrueStep>,
     /// The tracker (its scene is `setup.scene`).
     pub tracker: Tracker,
     sensor: JointSensor,
@@ -43,7 +46,8 @@ impl SimulatedGrasp {
         let setup = SimSetup::load(hand, object, config)?;
         let config = &setup.config;
         let seed = run_seed(config.seed, 0);
-        let first = &setup.truth.steps[0];
+        let truth = setup.truth.collect()?;
+        let first = &truth[0];
         let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);
         let tracker = Tracker::with_scene(
             setup.hand.clone(),
@@ -60,6 +64,7 @@ impl SimulatedGrasp {
         )?;
         Ok(Self {
             setup,
+            truth,
             tracker,
             sensor,
             next: 0,
@@ -70,7 +75,7 @@ impl SimulatedGrasp {
     /// Index of the truth step the next measurement comes from (the last one once the run
     /// is over).
     pub fn next_step(&self) -> usize {
-        self.next.min(self.setup.truth.steps.len() - 1)
+        self.next.min(self.truth.len() - 1)
     }
 
     /// The next measurement (read once, kept for [`step`](Self::step)).
@@ -78,7 +83,7 @@ impl SimulatedGrasp {
         if let Some(m) = &self.pending {
             return Ok(m.clone());
         }
-        let truth = &self.setup.truth.steps[self.next_step()];
+        let truth = &self.truth[self.next_step()];
         let joints = self.sensor.read(&truth.q);
         let link_poses_world = self
             .setup
@@ -110,7 +115,7 @@ impl SimulatedGrasp {
 
     /// Steps the tracker on the next measurement; `None` once the run is over.
     pub fn step(&mut self) -> Result<Option<Estimate>> {
-        if self.next >= self.setup.truth.steps.len() {
+        if self.next >= self.truth.len() {
             return Ok(None);
         }
         let measured = self.measure()?;

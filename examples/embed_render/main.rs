@@ -141,7 +141,7 @@ fn main() -> Result<()> {
     let mut grasp = SimulatedGrasp::new(&args.hand, &args.object, config, backend)?;
     // The host's weigher, on the host's device, for the tracker's own scene.
     let mut weigher = GpuWeigher::new(&device, &queue, grasp.tracker.scene().clone())?;
-    let first = &grasp.setup.truth.steps[0];
+    let first = &grasp.truth[0];
     let camera = render::camera::grasp_view(
         &grasp.setup.hand,
         &grasp
@@ -174,7 +174,7 @@ fn main() -> Result<()> {
         // The frame shows the cloud the tracker carries into this measurement, weighed
         // against it on the GPU (the weighing the tracker's own step is about to do, less its
         // prediction), and the estimate kept so far; then the tracker steps `every` times.
-        let truth = &grasp.setup.truth.steps[grasp.next_step()];
+        let truth = &grasp.truth[grasp.next_step()];
         let (t, true_pose) = (truth.t, truth.object_world);
         let measured = grasp.measure()?;
         let start = Instant::now();

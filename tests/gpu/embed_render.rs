@@ -58,7 +58,7 @@ fn scene() -> Scene {
         },
     )
     .expect("bundled grasp");
-    let first = setup.truth.steps[0].clone();
+    let first = setup.truth.steps().next().unwrap().unwrap();
     let links = setup
         .hand
         .link_poses_world(&first.palm_world, &first.q)
