@@ -33,8 +33,10 @@ const MIN_SEPARATION: f32 = 1.0 - FILL_COVER;
 /// Mean spacing of the random candidates, as a fraction of the spacing: dense enough that
 /// they, not the fill grid, pick most samples (one random point per (spacing/4)²).
 const RANDOM_SPACING: f32 = 0.25;
-/// Refuse spacings that would need more candidates than this (memory, seconds).
-const MAX_CANDIDATES: usize = 20_000_000;
+/// Refuse spacings that would need more candidates than this (memory, seconds): about 3 m²
+/// of surface at the default 5 mm, 1.5 s of sampling; a real link needs under 100,000. (The
+/// URDF fuzzer found a 1 m cylinder link that took 13 s under the former 20,000,000.)
+const MAX_CANDIDATES: usize = 2_000_000;
 
 impl TriMesh {
     /// Surface samples at target `spacing` metres, deterministic for a given `seed`: pairwise

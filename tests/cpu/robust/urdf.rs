@@ -156,3 +156,23 @@ fn chained_mimic_multipliers_that_overflow_are_refused() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_huge_link_surface_is_refused_before_seconds_of_sampling() {
+    // Found by the URDF fuzzer: a 1 m cylinder link sampled at 1 cm took 13 s (instrumented).
+    let text =
+        std::fs::read_to_string("tests/fuzz_corpus/urdf/found_timeout_big_cylinder.urdf").unwrap();
+    let options = HandOptions {
+        sample_spacing: 0.01,
+        ..HandOptions::default()
+    };
+    let start = Instant::now();
+    let msg = HandModel::from_urdf_str(Path::new("hand.urdf"), &text, &options)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("too fine") && msg.contains("hand.urdf#b"),
+        "{msg}"
+    );
+    assert!(start.elapsed() < Duration::from_secs(2));
+}
