@@ -217,7 +217,11 @@ pub fn run_tracker_config(setup: &SimSetup, index: usize) -> Result<(TrackerConf
 }
 
 /// [`run_tracker_config`] from the first true step at hand.
-fn run_tracker_config_at(setup: &SimSetup, index: usize, first: &TrueStep) -> (TrackerConfig, Pose) {
+fn run_tracker_config_at(
+    setup: &SimSetup,
+    index: usize,
+    first: &TrueStep,
+) -> (TrackerConfig, Pose) {
     let config = &setup.config;
     let seed = run_seed(config.seed, index);
     let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);

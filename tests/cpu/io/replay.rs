@@ -74,9 +74,10 @@ fn tracker(setup: &SimSetup, seed_offset: u64) -> Tracker {
 
 fn replay_bag(setup: &SimSetup, dir: &std::path::Path) -> Vec<Reading> {
     let measurements = run_measurements(setup, 0).unwrap();
+    let truth = setup.truth.collect().unwrap();
     let steps: Vec<RecordedStep<'_>> = measurements
         .iter()
-        .zip(&setup.truth.collect().unwrap())
+        .zip(&truth)
         .map(|(measurement, t)| RecordedStep {
             measurement,
             truth: &t.object_world,
@@ -123,9 +124,10 @@ fn a_recorded_run_replays_bit_for_bit_from_a_bag_and_from_json_lines() {
 
     // JSON lines: the same estimates, covariance and ESS included.
     let measurements = run_measurements(&setup, 0).unwrap();
+    let truth = setup.truth.collect().unwrap();
     let steps: Vec<RecordedStep<'_>> = measurements
         .iter()
-        .zip(&setup.truth.collect().unwrap())
+        .zip(&truth)
         .map(|(measurement, t)| RecordedStep {
             measurement,
             truth: &t.object_world,
