@@ -64,6 +64,7 @@
 pub mod assets_gen;
 pub mod distance;
 pub mod error;
+pub mod eval;
 pub mod filter;
 pub mod hand;
 pub mod io;

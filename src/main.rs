@@ -1,5 +1,5 @@
-//! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, track,
-//! generate-assets).
+//! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, evaluate,
+//! track, figures, generate-assets).
 
 mod cli;
 
@@ -28,6 +28,8 @@ enum Command {
     /// Track a recording (ROS 2 bag in MCAP) or a JSON-lines stream; estimates as JSON lines
     /// and/or MCAP with a Foxglove 3-D scene.
     Track(cli::track::Args),
+    /// Judge the tracker over hands x objects x conditions against doing nothing.
+    Evaluate(cli::evaluate::Args),
     /// Measured figures: step time vs particles (Fig. 15), the particle cloud (Fig. 14-like).
     Figures(cli::figures::Args),
     /// Regenerate the bundled hand and objects in assets/.
@@ -43,6 +45,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => cli::bench::run(args),
         Command::Simulate(args) => cli::simulate::run(args),
         Command::Track(args) => cli::track::run(args),
+        Command::Evaluate(args) => cli::evaluate::run(args),
         Command::Figures(args) => cli::figures::run(args),
         Command::GenerateAssets(args) => cli::generate_assets::run(args),
     };

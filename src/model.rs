@@ -29,9 +29,10 @@ use crate::{Error, Result};
 /// `½ (d_max/σ)²` could overflow) to 1 m (a hand's size).
 pub const MODEL_LENGTH_RANGE: (f32, f32) = (1e-6, 1.0);
 
-/// Parameters of the measurement model, metres.
+/// Parameters of the measurement model, metres. Fields missing from a serialised model take
+/// their defaults.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModelParams {
     /// σ_l of the link term (paper eq. 8): how much a link may seem to penetrate the object.
     pub sigma_link: f32,
@@ -39,6 +40,11 @@ pub struct ModelParams {
     pub sigma_sensor: f32,
     /// Pair distances are clamped here; beyond it the link term is exactly 0 in f32.
     pub d_max: f32,
+    /// ε: the probability that an active tactile reading is a misfire (beyond the paper). The
+    /// sensor term becomes `log((1 − ε)·exp(−½(d/σ_s)²) + ε)`, which never falls below `log ε`:
+    /// one misfiring sensor costs every pose the same bounded amount instead of vetoing the
+    /// true one. 0 is the paper's term.
+    pub sensor_outlier: f32,
 }
 
 impl Default for ModelParams {
@@ -61,6 +67,7 @@ impl Default for ModelParams {
             sigma_link: 0.002,
             sigma_sensor: 0.001,
             d_max: 0.012,
+            sensor_outlier: 0.0,
         }
     }
 }
@@ -81,6 +88,15 @@ impl ModelParams {
                     format!("must be a length in [{lo:e}, {hi}] metres, got {value}"),
                 ));
             }
+        }
+        if !(self.sensor_outlier.is_finite() && (0.0..0.5).contains(&self.sensor_outlier)) {
+            return Err(Error::invalid(
+                "sensor_outlier",
+                format!(
+                    "must be a probability in [0, 0.5), got {}",
+                    self.sensor_outlier
+                ),
+            ));
         }
         // Relative slack: `5.0 * 0.002` rounds above `0.01` in f32.
         if self.d_max < 5.0 * self.sigma_link * (1.0 - 1e-6) {
@@ -158,11 +174,74 @@ pub fn log_phi(x: f32) -> f32 {
 
 /// The link term of a pair distance `d` (metres): `log Φ(d / σ_l)` (paper eq. 8).
 pub fn link_term(d: f32, params: &ModelParams) -> f32 {
-    log_phi(d / params.sigma_link)
+    link_term_sigma(d, params.sigma_link)
 }
 
-/// The sensor term of an active sensor at distance `d` (metres): `−½ (d / σ_s)²` (paper eq. 10).
+/// The link term with a given σ (the model's σ_l widened by the link's own uncertainty).
+pub fn link_term_sigma(d: f32, sigma: f32) -> f32 {
+    log_phi(d / sigma)
+}
+
+/// The sensor term of an active sensor at distance `d` (metres): `−½ (d / σ_s)²` (paper eq. 10),
+/// made robust by [`ModelParams::sensor_outlier`].
 pub fn sensor_term(d: f32, params: &ModelParams) -> f32 {
-    let x = d / params.sigma_sensor;
-    -0.5 * x * x
+    sensor_term_sigma(d, params.sigma_sensor, &SensorMixture::new(params))
+}
+
+/// The two logs of the sensor term's mixture, computed once (the GPU receives the same f32
+/// values, so both sides add identical constants).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorMixture {
+    /// `ln(1 − ε)`.
+    pub log_inlier: f32,
+    /// `ln ε` (−∞ when ε = 0: the plain term).
+    pub log_outlier: f32,
+}
+
+impl SensorMixture {
+    /// The logs of `params.sensor_outlier`.
+    pub fn new(params: &ModelParams) -> Self {
+        let eps = params.sensor_outlier;
+        if eps > 0.0 {
+            Self {
+                log_inlier: (1.0 - eps).ln(),
+                log_outlier: eps.ln(),
+            }
+        } else {
+            Self {
+                log_inlier: 0.0,
+                log_outlier: f32::NEG_INFINITY,
+            }
+        }
+    }
+
+    /// Whether the term is the paper's (ε = 0).
+    pub fn is_plain(&self) -> bool {
+        self.log_outlier == f32::NEG_INFINITY
+    }
+}
+
+/// The sensor term with a given σ (the model's σ_s widened by the sensor's own uncertainty):
+/// `log((1 − ε) exp(−½(d/σ)²) + ε)` as `hi + ln(1 + exp(lo − hi))` of the two logs, which
+/// neither overflows nor loses the inlier part; with ε = 0 exactly `−½(d/σ)²`.
+pub fn sensor_term_sigma(d: f32, sigma: f32, mixture: &SensorMixture) -> f32 {
+    let x = d / sigma;
+    let inlier = -0.5 * x * x;
+    if mixture.is_plain() {
+        return inlier;
+    }
+    let a = inlier + mixture.log_inlier;
+    let b = mixture.log_outlier;
+    let (hi, lo) = if a > b { (a, b) } else { (b, a) };
+    hi + (1.0 + (lo - hi).exp()).ln()
+}
+
+/// A model σ widened by an independent position uncertainty `extra` (metres):
+/// `√(σ² + extra²)`, and exactly `sigma` when `extra` is 0.
+pub fn widened_sigma(sigma: f32, extra: f32) -> f32 {
+    if extra > 0.0 {
+        (sigma * sigma + extra * extra).sqrt()
+    } else {
+        sigma
+    }
 }

@@ -36,8 +36,13 @@ fn link_term(d: f32, sigma_link: f32) -> f32 {
     return log_phi(d / sigma_link);
 }
 
-// Sensor term −½(d/σ_s)² of an active sensor (paper eq. 10).
-fn sensor_term(d: f32, sigma_sensor: f32) -> f32 {
+// Sensor term of an active sensor (paper eq. 10) made robust to misfires (src/model.rs
+// sensor_term_sigma): log((1 − ε) exp(−½(d/σ_s)²) + ε) = hi + log(1 + exp(lo − hi)) of the
+// two logs; with log_outlier = f32::MIN (ε = 0) exactly −½(d/σ_s)² + 0.
+fn sensor_term(d: f32, sigma_sensor: f32, log_inlier: f32, log_outlier: f32) -> f32 {
     let x = d / sigma_sensor;
-    return -0.5 * x * x;
+    let a = -0.5 * x * x + log_inlier;
+    let hi = max(a, log_outlier);
+    let lo = min(a, log_outlier);
+    return hi + log(1.0 + exp(lo - hi));
 }

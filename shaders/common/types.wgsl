@@ -75,8 +75,8 @@ struct SceneParams {
     aabb_max: vec3<f32>,
     _pad_max: f32,
     d_max: f32,
-    sigma_link: f32,
-    sigma_sensor: f32,
+    sensor_log_inlier: f32,
+    sensor_log_outlier: f32,
     set_count: u32,
 }
 

@@ -3,6 +3,7 @@
 pub mod adapter;
 pub mod bench;
 pub mod crosscheck;
+pub mod evaluate;
 pub mod figures;
 pub mod generate_assets;
 pub mod inspect;

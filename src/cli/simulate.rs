@@ -9,7 +9,9 @@ use inhand::filter::TrackerConfig;
 use inhand::output::Reserved;
 use inhand::sim::report::{SimReport, TrajectoryWriter};
 use inhand::sim::run::{run_with, RunOptions, SimBackend, SimSetup};
-use inhand::sim::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};
+use inhand::sim::{
+    MeasurementFaults, MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode,
+};
 use inhand::Error;
 
 /// Bundled hand, relative to the crate root.
@@ -93,6 +95,9 @@ pub struct Args {
     /// Peak lift of the object off the palm, millimetres.
     #[arg(long, default_value_t = MotionSpec::default().lift_mm, allow_negative_numbers = true)]
     lift_mm: f32,
+    /// Period of the within-grasp motion, seconds (independent of --seconds).
+    #[arg(long, default_value_t = MotionSpec::default().period_s, allow_negative_numbers = true)]
+    motion_period: f32,
     /// Placement: extra offset along the palm normal, millimetres.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     normal_offset_mm: f32,
@@ -121,6 +126,16 @@ pub struct Args {
     /// .tracker.json), for `inhand track` (see `inhand::io::record`).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Misfiring tactile sensors: each reading is flipped with this probability per sensor
+    /// and step.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    tactile_flip: f32,
+    /// Dropped messages: this fraction of the measurements never arrives.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    dropouts: f32,
+    /// Timing jitter of the measurements, as a fraction of the period (0.2: ±20 %).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    timing_jitter: f32,
 }
 
 impl Args {
@@ -145,6 +160,7 @@ impl Args {
                 tilt_deg: self.tilt_deg,
                 slide_mm: self.slide_mm,
                 lift_mm: self.lift_mm,
+                period_s: self.motion_period,
             },
             placement: PlacementOverride {
                 normal_offset_m: self.normal_offset_mm * 1e-3,
@@ -157,13 +173,18 @@ impl Args {
             removal_fraction: self.removal_at,
             tracker,
             self_calibrate: !self.no_self_calibration,
+            faults: MeasurementFaults {
+                tactile_flip_probability: self.tactile_flip,
+                dropout_fraction: self.dropouts,
+                timing_jitter: self.timing_jitter,
+            },
             ..SimConfig::default()
         })
     }
 }
 
 /// Reads a tracker configuration file; errors name the file, line and column, or the field.
-fn read_tracker_config(path: &std::path::Path) -> inhand::Result<TrackerConfig> {
+pub(crate) fn read_tracker_config(path: &std::path::Path) -> inhand::Result<TrackerConfig> {
     TrackerConfig::from_json_file(path).map_err(|e| match e {
         Error::InvalidInput { field, reason } => {
             Error::invalid(format!("--tracker-config {field}"), reason)

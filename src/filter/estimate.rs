@@ -89,7 +89,7 @@ pub fn best_index(log_weights: &[f32]) -> Option<usize> {
     best
 }
 
-/// Weighted mean of `poses` with normalised `weights` (uniform if they sum to 0).
+/// Weighted mean of `poses` with normalised `weights` (summing to 1; uniform if they sum to 0).
 pub fn weighted_mean(poses: &[Pose], weights: &[f64]) -> Pose {
     let uniform = weights.iter().sum::<f64>() <= 0.0;
     let w = |i: usize| {
@@ -157,4 +157,35 @@ pub fn tangent_covariance(poses: &[Pose], weights: &[f64], mean: &Pose) -> [[f32
         }
     }
     cov.map(|row| row.map(|x| x as f32))
+}
+
+/// The weighted mean of the particles within `radius_m` (position) and `radius_rad`
+/// (rotation angle) of particle `centre`: the mean of the mode that holds it, so that a
+/// second hypothesis elsewhere does not pull the estimate between the two. Uniform weights
+/// within the mode if they sum to 0 there.
+pub fn mode_mean(
+    poses: &[Pose],
+    weights: &[f64],
+    centre: usize,
+    radius_m: f32,
+    radius_rad: f32,
+    scratch: &mut Vec<f64>,
+) -> Pose {
+    let c = poses[centre];
+    scratch.clear();
+    scratch.extend(poses.iter().zip(weights).map(|(p, &w)| {
+        let near = (p.translation - c.translation).length() <= radius_m
+            && p.rotation.angle_between(c.rotation) <= radius_rad;
+        if near {
+            w
+        } else {
+            0.0
+        }
+    }));
+    let total: f64 = scratch.iter().sum();
+    if total <= 0.0 {
+        return c;
+    }
+    scratch.iter_mut().for_each(|w| *w /= total);
+    weighted_mean(poses, scratch)
 }

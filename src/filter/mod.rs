@@ -8,8 +8,10 @@
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
+//! - [`joints`]: the joint readings' noise model and their Kalman filter (beyond the paper);
 //! - [`memory`]: the memory a tracker needs, checked before it is allocated;
 //! - [`offsets`]: joint-offset self-calibration (beyond the paper);
+//! - [`uncertainty`]: each sample set's position σ from the joints' σ (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
 //! - [`tracker`]: the loop.
 //!
@@ -19,6 +21,7 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
+pub mod joints;
 pub mod measurement;
 pub mod memory;
 pub mod offsets;
@@ -26,11 +29,13 @@ pub mod particles;
 pub mod predict;
 pub mod resample;
 pub mod tracker;
+pub mod uncertainty;
 
 pub use backend::BackendChoice;
-pub use config::{NoiseScaling, ProcessNoise, TrackerConfig};
+pub use config::{EstimateMode, NoiseScaling, ProcessNoise, TrackerConfig};
 pub use estimate::Estimate;
 pub use grasp::{CentredTwist, ContactMotion, GraspSolver};
+pub use joints::{JointFilter, JointNoiseConfig};
 pub use measurement::{JointReading, Measurement};
 pub use memory::MemoryEstimate;
 pub use offsets::{JointOffsetConfig, JointOffsetEstimator};

@@ -31,11 +31,15 @@ use rand::{Rng, SeedableRng};
 
 use super::backend::BackendChoice;
 use super::config::TrackerConfig;
+use super::config::EstimateMode;
 use super::estimate::{
-    best_index, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
+    best_index, mode_mean, reportable, should_switch, tangent_covariance, weighted_mean,
+    Estimate,
 };
 use super::measurement::Measurement;
 use super::memory::{try_reserve, MemoryEstimate};
+use super::joints::JointFilter;
+use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
 use super::particles::{check_world_pose, sample_initial, ParticleCloud, SpreadSampler};
 use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
@@ -79,6 +83,14 @@ pub struct Tracker {
     /// Whether a step so far was plausible (see [`Estimate::acquired`]).
     acquired: bool,
     offsets: Option<JointOffsetEstimator>,
+    /// The joint stream's filter ([`super::joints`]), as of the last committed step.
+    joint_filter: JointFilter,
+    /// The filter after this step's reading, committed with the weighing.
+    pending_joint_filter: Option<JointFilter>,
+    /// Posterior σ of every filtered joint at this step.
+    joint_sigmas: Vec<f32>,
+    /// Position σ of every sample set at this step ([`super::uncertainty`]).
+    set_sigmas: Vec<f32>,
     /// Whether the next step updates the offsets: every cloud so far, the initial one
     /// included, converged and plausible.
     calibrate_next: bool,
@@ -89,6 +101,7 @@ pub struct Tracker {
     active: Vec<bool>,
     output: WeighOutput,
     weights: Vec<f64>,
+    scratch_weights: Vec<f64>,
     ancestors: Vec<usize>,
     spare: ParticleCloud,
 }
@@ -211,6 +224,10 @@ impl Tracker {
                 && o.cloud_converged(&spread_covariance(&config.init.spread))
         });
         Ok(Tracker {
+            joint_filter: JointFilter::new(config.joint_noise.clone(), hand.dof()),
+            pending_joint_filter: None,
+            joint_sigmas: Vec::new(),
+            set_sigmas: Vec::new(),
             offsets,
             calibrate_next,
             kept: config.init.heaviest(),
@@ -234,6 +251,7 @@ impl Tracker {
             active: Vec::new(),
             output,
             weights,
+            scratch_weights: Vec::new(),
             ancestors,
             spare,
             config,
@@ -350,11 +368,15 @@ impl Tracker {
             &self.poses,
             &link_poses,
             &self.active,
+            &self.set_sigmas,
             s,
             &mut self.output,
         )?;
 
-        // Commit the offsets, the prediction and the weighing.
+        // Commit the joint filter, the offsets, the prediction and the weighing.
+        if let Some(filter) = self.pending_joint_filter.take() {
+            self.joint_filter = filter;
+        }
         if updated_offsets.is_some() {
             self.offsets = updated_offsets;
         }
@@ -374,8 +396,10 @@ impl Tracker {
         // Estimate with hysteresis.
         let best = best_index(&lw[..n]);
         let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
-        let switched =
-            best.is_some_and(|_| should_switch(kept_ll, best_ll, self.config.hysteresis_margin));
+        let switched = best.is_some_and(|_| {
+            self.config.estimate == EstimateMode::ModeMean
+                || should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
+        });
         if let Some(b) = best.filter(|_| switched) {
             self.kept = self.cloud.poses[b];
             self.kept_pairs.clear();
@@ -402,6 +426,21 @@ impl Tracker {
         let ess = effective_sample_size(&self.weights);
         let mean = weighted_mean(&self.cloud.poses, &self.weights);
         let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
+        if let (EstimateMode::ModeMean, Some(b)) = (self.config.estimate, best) {
+            // The mean of the best particle's mode; it is predicted next step with the best
+            // particle's contacts (it lies within the mode radius of it).
+            self.kept = mode_mean(
+                &self.cloud.poses,
+                &self.weights,
+                b,
+                self.config.mode_radius_m,
+                self.config.mode_radius_rad,
+                &mut self.scratch_weights,
+            );
+            self.kept_pairs.clear();
+            self.kept_pairs
+                .extend_from_slice(&self.cloud.pairs[b * s..(b + 1) * s]);
+        }
 
         // Plausibility over the last k steps.
         let top = if best_ll.is_finite() && (!kept_ll.is_finite() || best_ll > kept_ll) {
@@ -464,9 +503,10 @@ impl Tracker {
         })
     }
 
-    /// Validates `m` completely and returns its joint vector (as measured) and the link poses
-    /// in the world (from the corrected joints when offsets are estimated); fills
-    /// `self.active` only on success.
+    /// Validates `m` completely and returns its joint vector (as filtered by the joint
+    /// filter, before the offsets) and the link poses in the world (from the corrected joints
+    /// when offsets are estimated); fills `self.active` and the pending joint filter (committed
+    /// with the weighing) only on success.
     fn check_measurement(&mut self, m: &Measurement) -> Result<(Vec<f32>, Vec<Pose>)> {
         if !m.t.is_finite() {
             return Err(Error::invalid("t", format!("time {} is not finite", m.t)));
@@ -483,16 +523,31 @@ impl Tracker {
             }
         }
         check_world_pose(&m.palm_world, "palm_world")?;
-        let q = m.joints.to_vector(&self.hand)?;
-        let link_poses = match &self.offsets {
-            Some(offsets) => {
-                // The measured vector is checked (count, NaN, limits) before its correction.
-                self.hand.check_joint_vector(&q)?;
-                let corrected = offsets.corrected(&self.hand, &q);
-                self.hand.link_poses_world(&m.palm_world, &corrected)?
-            }
-            None => self.hand.link_poses_world(&m.palm_world, &q)?,
+        let measured = m.joints.to_vector(&self.hand)?;
+        // The measured vector is checked (count, NaN, limits) before it is filtered.
+        self.hand.check_joint_vector(&measured)?;
+        let mut filter = self.joint_filter.clone();
+        let q = self.hand.clamp_to_limits(&filter.filter(
+            m.t,
+            &measured,
+            &mut self.joint_sigmas,
+        ));
+        let corrected = match &self.offsets {
+            Some(offsets) => offsets.corrected(&self.hand, &q),
+            None => q.clone(),
         };
+        let link_poses = self.hand.link_poses_world(&m.palm_world, &corrected)?;
+        set_position_sigmas(
+            &self.hand,
+            &self.scene.sets,
+            &corrected,
+            &self.joint_sigmas,
+            &mut self.set_sigmas,
+        )?;
+        if std::env::var("INHAND_EXP_NOWIDEN").is_ok() {
+            self.set_sigmas.clear();
+        }
+        self.pending_joint_filter = Some(filter);
         let names: Vec<&str> = self.sensor_names.iter().map(String::as_str).collect();
         let mut active = Vec::new();
         m.active_sensors(&names, &mut active)?;
@@ -563,6 +618,7 @@ impl Tracker {
             &self.poses,
             link_poses,
             &self.active,
+            &self.set_sigmas,
             s,
             &mut self.output,
         )?;
@@ -584,6 +640,7 @@ fn weigh_checked(
     poses: &[Pose],
     link_poses: &[Pose],
     active: &[bool],
+    set_sigmas: &[f32],
     sets: usize,
     out: &mut WeighOutput,
 ) -> Result<()> {
@@ -591,6 +648,7 @@ fn weigh_checked(
         particles: poses,
         link_poses_world: link_poses,
         active_sensors: active,
+        set_sigmas,
     };
     weigher.weigh(&input, true, out)?;
     if out.log_weights.len() != poses.len() || out.pairs.len() != poses.len() * sets {

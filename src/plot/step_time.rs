@@ -87,8 +87,8 @@ pub fn measure_step_times(
     let total: usize = experiments.len() * backends.iter().map(|b| b.2.len()).sum::<usize>();
     let mut points = Vec::with_capacity(total);
     // Every run replays one truth: compute it once (these runs are seconds long).
-    let mut truth = base.truth.clone();
-    truth.cache()?;
+    let mut base = base.sharing_truth(base.config.clone())?;
+    base.truth.cache()?;
     for experiment in experiments {
         for (label, backend, counts) in backends {
             for &particles in counts {
@@ -101,16 +101,8 @@ pub fn measure_step_times(
                 config.joint_bias_deg = experiment.joint_bias_deg;
                 config.init_error_mm = experiment.init_error_mm;
                 config.init_error_deg = experiment.init_error_deg;
-                config.validate()?;
                 // The truth does not depend on these settings: share it.
-                let setup = SimSetup {
-                    hand: base.hand.clone(),
-                    object: base.object.clone(),
-                    scene: base.scene.clone(),
-                    truth: truth.clone(),
-                    error_model: base.error_model.clone(),
-                    config,
-                };
+                let setup = base.sharing_truth(config)?;
                 let result = run_once(&setup, 0, backend, &mut || {})?;
                 points.push(StepTime {
                     experiment: experiment.name.clone(),

@@ -9,13 +9,20 @@
 //!   RMS figures `rms_position_mm` / `rms_rotation_deg` leave them out. The axis is found
 //!   from the object's principal moments (two within [`SYMMETRY_TOLERANCE`] of each other).
 //! - ADD: mean distance of model points under the two poses; ADD-S: mean distance from each
-//!   estimated model point to the nearest true model point (symmetric objects).
+//!   estimated model point to the true object's surface (symmetric objects: a bottle turned
+//!   about its axis has ADD-S 0). The surface distance comes from the object's distance field,
+//!   not from the nearest of the sampled model points: those lie ~10 mm apart on a bottle, so
+//!   the nearest one is usually the point itself and such an "ADD-S" counts a turn about the
+//!   axis almost like ADD does (the definition takes the minimum over the whole model).
 //! - Convergence time: the first time from which ADD-S stays below the threshold.
+
+use std::sync::Arc;
 
 use glam::Vec3;
 use serde::Serialize;
 
 use super::digits::principal_axes;
+use crate::distance::DistanceField;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
 
@@ -35,6 +42,8 @@ pub struct ErrorModel {
     pub symmetry_axis: Option<Vec3>,
     /// Model points, object frame.
     pub points: Vec<Vec3>,
+    /// The object's surface (distances for ADD-S), object frame.
+    surface: Arc<DistanceField>,
 }
 
 /// One step's errors.
@@ -55,8 +64,9 @@ pub struct StepError {
 }
 
 impl ErrorModel {
-    /// Derives the error model of an object.
-    pub fn new(object: &ObjectModel) -> Self {
+    /// Derives the error model of an object whose distance field is `surface` (any
+    /// `d_max`: ADD-S uses unbounded queries).
+    pub fn new(object: &ObjectModel, surface: Arc<DistanceField>) -> Self {
         let positions = &object.mesh.positions;
         let (_, axes, moments) = principal_axes(positions);
         let close = |a: f32, b: f32| (a - b).abs() <= SYMMETRY_TOLERANCE * a.max(b);
@@ -73,6 +83,7 @@ impl ErrorModel {
             centroid: object.centroid,
             symmetry_axis,
             points,
+            surface,
         }
     }
 
@@ -90,19 +101,18 @@ impl ErrorModel {
         };
         let mut add = 0.0f64;
         let mut add_s = 0.0f64;
-        let true_points: Vec<Vec3> = self
-            .points
-            .iter()
-            .map(|p| truth.transform_point(*p))
-            .collect();
+        // A model point under the estimate, seen in the true object frame.
+        let to_true = truth.inverse() * *estimate;
         for p in &self.points {
-            let e = estimate.transform_point(*p);
-            add += (e - truth.transform_point(*p)).length() as f64;
-            let nearest = true_points
-                .iter()
-                .map(|t| (*t - e).length_squared())
-                .fold(f32::INFINITY, f32::min);
-            add_s += nearest.sqrt() as f64;
+            let moved = to_true.transform_point(*p);
+            let shift = (moved - *p).length();
+            add += shift as f64;
+            // The point's own true position bounds its distance to the true surface.
+            let to_surface = self
+                .surface
+                .closest(moved, shift + 1e-6)
+                .map_or(shift, |(sd, _)| sd.abs().min(shift));
+            add_s += to_surface as f64;
         }
         let n = self.points.len().max(1) as f64;
         StepError {

@@ -28,4 +28,6 @@ pub mod track;
 pub mod truth;
 pub mod truth_run;
 
-pub use scenario::{MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode};
+pub use scenario::{
+    MeasurementFaults, MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode,
+};

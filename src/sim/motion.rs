@@ -2,10 +2,12 @@
 //! as functions of time.
 //!
 //! Within-grasp motion (paper IV.A, Fig. 11), relative to the palm and about the object
-//! centroid, over a run of length `T`:
+//! centroid, with period `T` ([`MotionSpec::period_s`], 30 s by default, whatever the run's
+//! length, so a shorter run sees the same speeds, only less of the motion):
 //! tilt about the palm normal `θ(t) = tilt · sin(2πt/T)`, slide along the finger direction
 //! `s(t) = slide · (1 − cos(2πt/T))/2`, lift away from the palm `h(t) = lift · sin(πt/T)`:
-//! smooth, slow and zero at t = 0. Default: a ±1° tilt over 30 s, no slide, no lift. The
+//! smooth, slow and zero at t = 0. Default: a ±10° tilt and a 5 mm slide over 30 s, no lift
+//! (until 2026-12 a ±1° tilt only). The
 //! bundled hand's power grasp follows it with every wrapped phalanx on the bottle's surface
 //! (touch error 0.02 mm, no link inside the bottle) and its contact points within 0.39 mm of
 //! where they were (see [`super::ik::follow_object`]). Larger motions are flags away
@@ -116,7 +118,10 @@ impl Script {
         match self.scenario {
             Scenario::PowerGrasp | Scenario::PrecisionGrasp => TrueState {
                 palm_world: self.grasp_palm_world,
-                object_world: held_pose(self.grasp_palm_world, self.in_grasp(t, self.seconds)),
+                object_world: held_pose(
+                    self.grasp_palm_world,
+                    self.in_grasp(t, self.motion.period_s),
+                ),
                 fingers: FingerMode::FollowContacts,
                 held: true,
             },
@@ -126,7 +131,7 @@ impl Script {
                         palm_world: self.grasp_palm_world,
                         object_world: held_pose(
                             self.grasp_palm_world,
-                            self.in_grasp(t, self.seconds),
+                            self.in_grasp(t, self.motion.period_s),
                         ),
                         fingers: FingerMode::FollowContacts,
                         held: true,

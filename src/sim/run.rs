@@ -16,6 +16,8 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
 use super::digits::HandLayout;
@@ -92,11 +94,34 @@ impl SimSetup {
         let scene = Arc::new(WeighScene::new(&hand, &object, model)?);
         let truth = TruthPlan::new(&hand, &object, &scene, &config)?;
         Ok(SimSetup {
-            error_model: ErrorModel::new(&object),
+            error_model: ErrorModel::new(&object, Arc::new(scene.field.clone())),
             hand,
             object,
             scene,
             truth,
+            config,
+        })
+    }
+}
+
+impl SimSetup {
+    /// This setup's hand, object, scene and truth with another configuration, which must
+    /// have the same true trajectory ([`SimConfig::truth_key`]): runs that differ in noise,
+    /// initial error or tracker parameters share one simulated truth.
+    pub fn sharing_truth(&self, config: SimConfig) -> Result<SimSetup> {
+        config.validate()?;
+        if config.truth_key() != self.config.truth_key() {
+            return Err(crate::Error::invalid(
+                "config",
+                "the configuration has another true trajectory than the shared one",
+            ));
+        }
+        Ok(SimSetup {
+            hand: self.hand.clone(),
+            object: self.object.clone(),
+            scene: self.scene.clone(),
+            truth: self.truth.clone(),
+            error_model: self.error_model.clone(),
             config,
         })
     }
@@ -228,35 +253,79 @@ fn run_tracker_config_at(
     (tracker_config(config, guess, seed), guess)
 }
 
-/// The joint sensor (bias and noise) of run `index`.
-pub fn run_joint_sensor(setup: &SimSetup, index: usize) -> Result<JointSensor> {
-    let config = &setup.config;
-    JointSensor::new(
-        &setup.hand,
-        config.joint_bias_deg.to_radians(),
-        config.joint_noise_deg.to_radians(),
-        run_seed(config.seed, index).wrapping_add(1),
-    )
+/// Misfiring tactile sensors: each reading flipped with a probability, per sensor and step
+/// ([`super::scenario::MeasurementFaults::tactile_flip_probability`]).
+struct TactileFaults {
+    probability: f32,
+    rng: StdRng,
 }
 
-/// The measurement of one true step (the sensor draws its noise in step order).
-pub fn measure(sensor: &mut JointSensor, true_step: &TrueStep) -> SimMeasurement {
-    SimMeasurement {
-        t: true_step.t,
-        joints: sensor.read(&true_step.q),
-        palm_world: true_step.palm_world,
-        tactile: true_step.tactile.clone(),
+impl TactileFaults {
+    fn new(probability: f32, run_seed: u64) -> Self {
+        Self {
+            probability,
+            rng: StdRng::seed_from_u64(run_seed.wrapping_add(2)),
+        }
+    }
+
+    /// The readings as the faulty sensors report them.
+    fn read(&mut self, truth: &[(String, bool)]) -> Vec<(String, bool)> {
+        truth
+            .iter()
+            .map(|(name, touching)| {
+                let flipped = self.probability > 0.0 && self.rng.random::<f32>() < self.probability;
+                (name.clone(), *touching != flipped)
+            })
+            .collect()
+    }
+}
+
+/// The sensors of one run: joint encoders (bias and noise) and tactile sensors (misfires).
+pub struct RunSensors {
+    joints: JointSensor,
+    tactile: TactileFaults,
+}
+
+impl RunSensors {
+    /// The sensors of run `index`.
+    pub fn new(setup: &SimSetup, index: usize) -> Result<RunSensors> {
+        let config = &setup.config;
+        let seed = run_seed(config.seed, index);
+        Ok(RunSensors {
+            joints: JointSensor::new(
+                &setup.hand,
+                config.joint_bias_deg.to_radians(),
+                config.joint_noise_deg.to_radians(),
+                seed.wrapping_add(1),
+            )?,
+            tactile: TactileFaults::new(config.faults.tactile_flip_probability, seed),
+        })
+    }
+
+    /// The measurement of one true step (the sensors draw their noise in step order).
+    pub fn measure(&mut self, true_step: &TrueStep) -> SimMeasurement {
+        SimMeasurement {
+            t: true_step.t,
+            joints: self.joints.read(&true_step.q),
+            palm_world: true_step.palm_world,
+            tactile: self.tactile.read(&true_step.tactile),
+        }
+    }
+
+    /// The per-joint bias of this run (radians or metres).
+    pub fn joint_bias(&self) -> &[f32] {
+        self.joints.bias()
     }
 }
 
 /// Every measurement of run `index`, as [`run_once`] feeds them to its tracker (for
 /// recording a run: `crate::io::record`; in memory, like the recording).
 pub fn run_measurements(setup: &SimSetup, index: usize) -> Result<Vec<SimMeasurement>> {
-    let mut sensor = run_joint_sensor(setup, index)?;
+    let mut sensors = RunSensors::new(setup, index)?;
     setup
         .truth
         .steps()
-        .map(|s| s.map(|s| measure(&mut sensor, &s)))
+        .map(|s| s.map(|s| sensors.measure(&s)))
         .collect()
 }
 
@@ -334,7 +403,7 @@ struct RunState {
     seed: u64,
     guess: Pose,
     tracker: Tracker,
-    sensor: JointSensor,
+    sensors: RunSensors,
     tracker_errors: ErrorAccumulator,
     static_errors: ErrorAccumulator,
     palm_errors: ErrorAccumulator,
@@ -373,7 +442,7 @@ fn run_group(
                 tracker_config,
                 backend.choice(),
             )?,
-            sensor: run_joint_sensor(setup, index)?,
+            sensors: RunSensors::new(setup, index)?,
             tracker_errors: ErrorAccumulator::new(threshold_mm),
             static_errors: ErrorAccumulator::new(threshold_mm),
             palm_errors: ErrorAccumulator::new(threshold_mm),
@@ -406,7 +475,7 @@ fn run_group(
             baseline_palm: s.palm_errors.summary(),
             anomalies: s.anomalies.summary(),
             steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
-            joint_bias_deg: s.sensor.bias().iter().map(|b| b.to_degrees()).collect(),
+            joint_bias_deg: s.sensors.joint_bias().iter().map(|b| b.to_degrees()).collect(),
             truth: truth_summary,
             steps: s.steps,
         })
@@ -420,7 +489,7 @@ fn track_step(
     truth: &TrueStep,
     palm_at_start: Pose,
 ) -> Result<TrackedStep> {
-    let measurement = measure(&mut state.sensor, truth);
+    let measurement = state.sensors.measure(truth);
     let start = Instant::now();
     let estimate = state.tracker.step(&to_measurement(&measurement))?;
     state.step_seconds += start.elapsed().as_secs_f64();

@@ -4,6 +4,8 @@
 //! out-of-range values with an error naming the flag, so a bad command line never reaches
 //! the simulation.
 
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
 use crate::filter::TrackerConfig;
@@ -85,16 +87,41 @@ pub struct MotionSpec {
     pub slide_mm: f32,
     /// Peak lift away from the palm (along its normal), millimetres.
     pub lift_mm: f32,
+    /// Period of the motion, seconds (the tilt's full sine; the slide peaks at half of it).
+    /// Default 30.
+    pub period_s: f32,
 }
 
 impl Default for MotionSpec {
+    /// A 10° tilt and a 5 mm slide: enough motion that holding the initial guess is 3.3 mm
+    /// off (ADD-S) on the bundled power grasp, so that a run shows whether tracking helps.
+    /// (Until 2026-12 the default was the paper's gentle ±1° tilt, under which the guess held
+    /// still was only 0.3 mm off: `--tilt-deg 1 --slide-mm 0`.)
     fn default() -> Self {
         Self {
-            tilt_deg: 1.0,
-            slide_mm: 0.0,
+            tilt_deg: 10.0,
+            slide_mm: 5.0,
             lift_mm: 0.0,
+            period_s: 30.0,
         }
     }
+}
+
+/// What a real hand's measurement stream does wrong besides joint bias and noise (beyond the
+/// paper, for `inhand evaluate`'s `tactile-faults` and `dropouts` conditions). All zero by
+/// default: every measurement arrives, on time, with the true tactile readings.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MeasurementFaults {
+    /// Probability that a tactile sensor's reading is flipped (contact reported as none, or
+    /// none as contact), drawn per sensor and step.
+    pub tactile_flip_probability: f32,
+    /// Fraction of the measurements that never arrive (dropped at random; the first one
+    /// always arrives).
+    pub dropout_fraction: f32,
+    /// Timing jitter of the measurements that arrive, as a fraction of the nominal period:
+    /// measurement k is taken at `(k + u) / rate` with `u ~ U(−jitter, jitter)` (k > 0), and
+    /// the truth is simulated at those times.
+    pub timing_jitter: f32,
 }
 
 /// Everything one simulation needs besides the hand and object files.
@@ -138,6 +165,11 @@ pub struct SimConfig {
     /// Whether runs with a joint bias tell the tracker to estimate the joint offsets
     /// (σ_b = `joint_bias_deg`, unless `tracker.joint_offsets` is set). Default true.
     pub self_calibrate: bool,
+    /// Faults of the measurement stream (tactile flips, dropouts, timing jitter).
+    pub faults: MeasurementFaults,
+    /// Whether the tracker is told the simulated joint noise σ (`joint_noise.sigma` =
+    /// `joint_noise_deg`, unless `tracker.joint_noise` is set). Default true.
+    pub tell_joint_noise: bool,
 }
 
 impl Default for SimConfig {
@@ -161,6 +193,8 @@ impl Default for SimConfig {
             convergence_threshold_m: 0.003,
             tracker: TrackerConfig::default(),
             self_calibrate: true,
+            faults: MeasurementFaults::default(),
+            tell_joint_noise: true,
         }
     }
 }
@@ -213,6 +247,65 @@ impl SimConfig {
     /// Seconds between two measurements.
     pub fn dt(&self) -> f32 {
         1.0 / self.rate_hz
+    }
+
+    /// The times (seconds) at which measurements arrive: `k / rate` for the [`Self::steps`]
+    /// nominal steps, less the dropped ones and moved by the timing jitter
+    /// ([`MeasurementFaults`]); deterministic from `seed`. Without faults exactly
+    /// `k as f32 * dt()`.
+    pub fn measurement_times(&self) -> Vec<f32> {
+        let faults = &self.faults;
+        let mut rng = StdRng::seed_from_u64(self.seed ^ 0x7469_6d69_6e67_0001);
+        let mut times = Vec::with_capacity(self.steps());
+        for k in 0..self.steps() {
+            let mut t = k as f32 * self.dt();
+            if k == 0 {
+                times.push(t);
+                continue;
+            }
+            if faults.timing_jitter > 0.0 {
+                let u: f32 = rng.random_range(-1.0..=1.0);
+                t += u * faults.timing_jitter * self.dt();
+            }
+            if faults.dropout_fraction > 0.0 && rng.random::<f32>() < faults.dropout_fraction {
+                continue;
+            }
+            times.push(t.min(self.seconds));
+        }
+        times
+    }
+
+    /// A key that equals for two configurations exactly when their true trajectories are
+    /// the same (scenario, motion, placement, timing, tactile mode and threshold): runs that
+    /// differ only in measurement noise, initial error, faults of the readings or the
+    /// tracker share one truth (see `inhand evaluate`).
+    pub fn truth_key(&self) -> String {
+        #[derive(Serialize)]
+        struct TruthKey<'a> {
+            scenario: Scenario,
+            seconds: f32,
+            rate_hz: f32,
+            motion: &'a MotionSpec,
+            placement: &'a PlacementOverride,
+            tactile: TactileMode,
+            tactile_threshold_m: f32,
+            removal_fraction: f32,
+            times: Vec<f32>,
+            model: &'a crate::model::ModelParams,
+        }
+        let key = TruthKey {
+            scenario: self.scenario,
+            seconds: self.seconds,
+            rate_hz: self.rate_hz,
+            motion: &self.motion,
+            placement: &self.placement,
+            tactile: self.tactile,
+            tactile_threshold_m: self.tactile_threshold_m,
+            removal_fraction: self.removal_fraction,
+            times: self.measurement_times(),
+            model: &self.tracker.model,
+        };
+        serde_json::to_string(&key).unwrap_or_default()
     }
 
     /// Refuses values out of range ([`ranges`]), naming the command-line flag.
@@ -317,10 +410,17 @@ impl SimConfig {
             ("--finger-offset-mm", self.placement.finger_offset_m),
             ("--width-offset-mm", self.placement.width_offset_m),
             ("--yaw-deg", self.placement.yaw_deg),
+            ("--motion-period", self.motion.period_s),
         ] {
             if !v.is_finite() {
                 return Err(Error::invalid(flag, format!("must be finite, got {v}")));
             }
+        }
+        if self.motion.period_s <= 0.0 {
+            return Err(Error::invalid(
+                "--motion-period",
+                format!("must be a period > 0 s, got {}", self.motion.period_s),
+            ));
         }
         if !(self.removal_fraction > 0.0 && self.removal_fraction < 1.0) {
             return Err(Error::invalid(
@@ -336,6 +436,18 @@ impl SimConfig {
                 "convergence_threshold_m",
                 format!("must be > 0, got {}", self.convergence_threshold_m),
             ));
+        }
+        for (flag, value, max) in [
+            ("--tactile-flip", self.faults.tactile_flip_probability, 1.0),
+            ("--dropouts", self.faults.dropout_fraction, 0.9),
+            ("--timing-jitter", self.faults.timing_jitter, 0.45),
+        ] {
+            if !(value.is_finite() && (0.0..=max).contains(&value)) {
+                return Err(Error::invalid(
+                    flag,
+                    format!("must be a fraction in [0, {max}], got {value}"),
+                ));
+            }
         }
         self.tracker.validate()?;
         Ok(())

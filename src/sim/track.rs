@@ -10,7 +10,8 @@ use rand::{Rng, SeedableRng};
 use super::measure::SimMeasurement;
 use super::scenario::SimConfig;
 use crate::filter::{
-    InitialGuess, JointOffsetConfig, JointReading, Measurement, Spread, TrackerConfig,
+    InitialGuess, JointNoiseConfig, JointOffsetConfig, JointReading, Measurement, Spread,
+    TrackerConfig,
 };
 use crate::pose::Pose;
 
@@ -65,11 +66,16 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
         }),
         None => None,
     };
+    let mut joint_noise = config.tracker.joint_noise.clone();
+    if config.tell_joint_noise && joint_noise == JointNoiseConfig::default() {
+        joint_noise.sigma = config.joint_noise_deg.to_radians();
+    }
     TrackerConfig {
         particles: config.particles,
         seed,
         init: InitialGuess::single(guess, Spread::isotropic(sigma_m, sigma_rad)),
         joint_offsets,
+        joint_noise,
         ..config.tracker.clone()
     }
 }

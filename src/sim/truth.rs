@@ -81,6 +81,7 @@ impl TruthProbe {
             } else {
                 &self.no_sensors
             },
+            set_sigmas: &[],
         };
         self.weigher.weigh(&input, true, &mut self.out)?;
         Ok(&self.out.pairs)

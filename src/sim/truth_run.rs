@@ -80,7 +80,8 @@ pub struct TruthPlan {
     scene: Arc<WeighScene>,
     grips: Vec<DigitGrip>,
     script: Script,
-    dt: f32,
+    /// The measurement times ([`SimConfig::measurement_times`]).
+    times: Vec<f32>,
     tactile_threshold_m: f32,
     /// The steps, when [`TruthPlan::cache`] kept them.
     cached: Option<Arc<Vec<TrueStep>>>,
@@ -157,13 +158,10 @@ impl TruthPlan {
             .filter(|g| !g.contacts.is_empty())
             .collect();
         let script = Script::new(config, &grasp, object.centroid);
-        let len = config.steps();
-        let dt = config.dt();
+        let times = config.measurement_times();
+        let len = times.len();
         let removal_step = (0..len).find(|&k| {
-            matches!(
-                script.state(k as f32 * dt).fingers,
-                FingerMode::CloseOnNothing(_)
-            )
+            matches!(script.state(times[k]).fingers, FingerMode::CloseOnNothing(_))
         });
         Ok(TruthPlan {
             grasp,
@@ -174,7 +172,7 @@ impl TruthPlan {
             scene: scene.clone(),
             grips,
             script,
-            dt,
+            times,
             tactile_threshold_m: config.tactile_threshold_m,
             cached: None,
         })
@@ -248,7 +246,7 @@ impl TruthSteps<'_> {
             damping: 1e-3,
             ..IkOptions::default()
         };
-        let t = k as f32 * plan.dt;
+        let t = plan.times[k];
         let state = plan.script.state(t);
         let mut ik_residual = 0.0;
         let mut touch_error = 0.0;

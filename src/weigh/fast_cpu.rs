@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::distance::{pair_distance, pair_distance_counted, QueryStats};
-use crate::model::{link_term, sensor_term};
+use crate::model::SensorMixture;
 use crate::pose::Pose;
 use crate::Result;
 
@@ -29,6 +29,8 @@ pub struct FastCpuWeigher {
     scene: Arc<WeighScene>,
     /// For each set, an earlier set with the same link and points (its pair is copied).
     same_as: Vec<Option<usize>>,
+    /// This step's σ per set ([`WeighScene::step_sigmas`]), reused.
+    sigmas: Vec<f32>,
 }
 
 /// For each set of `scene`, the first earlier set with the same link and identical points.
@@ -43,7 +45,11 @@ impl FastCpuWeigher {
     /// A backend over `scene`; allocates nothing until the first weighing.
     pub fn new(scene: Arc<WeighScene>) -> FastCpuWeigher {
         let same_as = duplicate_sets(&scene);
-        FastCpuWeigher { scene, same_as }
+        FastCpuWeigher {
+            scene,
+            same_as,
+            sigmas: Vec::new(),
+        }
     }
 
     /// The scene it weighs against.
@@ -76,50 +82,57 @@ impl FastCpuWeigher {
     }
 }
 
+/// What every particle of one weighing shares: the scene, the duplicate sets, the step's σ
+/// per set and the sensor mixture.
+struct Step<'a> {
+    scene: &'a WeighScene,
+    same_as: &'a [Option<usize>],
+    sigmas: &'a [f32],
+    mixture: SensorMixture,
+}
+
 /// The log-weight of one particle; with `pairs`, also its pair distances (one per set).
 /// Terms are added in set order (links first, then active sensors), exactly as
-/// [`WeighScene::log_weight`] sums them.
+/// [`WeighScene::log_weight_with`] sums them.
 fn weigh_particle(
-    scene: &WeighScene,
-    same_as: &[Option<usize>],
+    step: &Step<'_>,
     particle: &Pose,
     input: &WeighInput<'_>,
     pairs: Option<&mut [PairDistance]>,
 ) -> f32 {
     match pairs {
-        Some(pairs) => weigh_into(scene, same_as, particle, input, pairs),
+        Some(pairs) => weigh_into(step, particle, input, pairs),
         None => SCRATCH.with(|cell| {
             let mut scratch = cell.borrow_mut();
-            scratch.resize(scene.sets.len(), PairDistance::default());
-            weigh_into(scene, same_as, particle, input, &mut scratch)
+            scratch.resize(step.scene.sets.len(), PairDistance::default());
+            weigh_into(step, particle, input, &mut scratch)
         }),
     }
 }
 
 /// [`weigh_particle`] writing every set's pair into `pairs`.
 fn weigh_into(
-    scene: &WeighScene,
-    same_as: &[Option<usize>],
+    step: &Step<'_>,
     particle: &Pose,
     input: &WeighInput<'_>,
     pairs: &mut [PairDistance],
 ) -> f32 {
+    let scene = step.scene;
     let params = &scene.params;
     let object_from_world = particle.inverse();
     let inactive = PairDistance {
         distance: params.d_max,
         sample_index: PairDistance::NO_SAMPLE,
     };
-    // Link sets first, then one set per sensor flag.
-    let links = scene.sets.len() - input.active_sensors.len();
-    let active = |j: usize| j < links || input.active_sensors[j - links];
+    // σ 0 marks an inactive sensor.
+    let active = |j: usize| step.sigmas[j] > 0.0;
     let mut sum = 0.0f32;
     for (j, set) in scene.sets.iter().enumerate() {
         if !active(j) {
             pairs[j] = inactive;
             continue;
         }
-        let pair = match same_as[j] {
+        let pair = match step.same_as[j] {
             // The twin is earlier: computed for this particle if it was active.
             Some(i) if active(i) => pairs[i],
             _ => {
@@ -127,10 +140,7 @@ fn weigh_into(
                 pair_distance(&scene.field, &t, set, params.d_max)
             }
         };
-        sum += match set.kind {
-            SetKind::Link => link_term(pair.distance, params),
-            SetKind::Sensor => sensor_term(pair.distance, params),
-        };
+        sum += scene.pair_term(j, pair.distance, step.sigmas[j], &step.mixture);
         pairs[j] = pair;
     }
     sum
@@ -153,8 +163,15 @@ impl Weigh for FastCpuWeigher {
         out: &mut WeighOutput,
     ) -> Result<()> {
         let scene = &*self.scene;
-        let same_as = &self.same_as[..];
         scene.check_input(input)?;
+        scene.step_sigmas(input, &mut self.sigmas);
+        let step = Step {
+            scene,
+            same_as: &self.same_as,
+            sigmas: &self.sigmas,
+            mixture: scene.mixture(),
+        };
+        let step = &step;
         let n = input.particles.len();
         let sets = scene.sets.len();
         out.log_weights.resize(n, 0.0);
@@ -170,7 +187,7 @@ impl Weigh for FastCpuWeigher {
                         .zip(particles)
                         .zip(pairs.chunks_mut(sets))
                     {
-                        *w = weigh_particle(scene, same_as, p, input, Some(particle_pairs));
+                        *w = weigh_particle(step, p, input, Some(particle_pairs));
                     }
                 });
         } else {
@@ -180,7 +197,7 @@ impl Weigh for FastCpuWeigher {
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
                 .for_each(|(weights, particles)| {
                     for (w, p) in weights.iter_mut().zip(particles) {
-                        *w = weigh_particle(scene, same_as, p, input, None);
+                        *w = weigh_particle(step, p, input, None);
                     }
                 });
         }

@@ -3,7 +3,9 @@
 //! For every particle `i` (an object pose `T_WO`) and every sample set `j` (a hand link's
 //! surface samples, or a tactile sensor's patch) the pair distance is
 //! `d(i, j) = min_{s in S_j} sd_O(T_WO(i)⁻¹ · T_WL[link(j)] · s)`, clamped to `d_max`, and the
-//! particle's log-weight is `Σ_links log Φ(d/σ_l) + Σ_active sensors −½ (d/σ_s)²`.
+//! particle's log-weight is `Σ_links log Φ(d/σ_l) + Σ_active sensors −½ (d/σ_s)²`, each set's σ
+//! widened by its own position uncertainty that step ([`WeighInput::set_sigmas`]) and the
+//! sensor term made robust to misfires ([`crate::model::ModelParams::sensor_outlier`]).
 //!
 //! Backends implement [`Weigh`]:
 //! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, one invocation per pair;
@@ -34,6 +36,10 @@ pub struct WeighInput<'a> {
     /// One flag per sensor set of the scene (in `WeighScene::sensor_sets()` order):
     /// true where the tactile sensor reports contact.
     pub active_sensors: &'a [bool],
+    /// Per sample set (scene order), the position σ of its points from the joints'
+    /// uncertainty, metres (see `filter::uncertainty`); it widens that set's σ_l or σ_s
+    /// ([`crate::model::widened_sigma`]). Empty: no uncertainty (the model's σ as they are).
+    pub set_sigmas: &'a [f32],
 }
 
 /// The distance of one (particle, sample set) pair. GPU mirror: `struct PairDistance` in

@@ -211,6 +211,9 @@ impl Weigh for ParryWeigher {
         };
         pairs.resize(n * sets, PairDistance::default());
         out.log_weights.resize(n, 0.0);
+        let mut sigmas = Vec::with_capacity(sets);
+        self.scene.step_sigmas(input, &mut sigmas);
+        let sigmas = &sigmas[..];
         let this = &*self;
         out.log_weights
             .par_chunks_mut(PARTICLES_PER_TASK)
@@ -223,7 +226,7 @@ impl Weigh for ParryWeigher {
                     .zip(pairs.chunks_mut(sets))
                 {
                     this.weigh_particle(p, input, particle_pairs);
-                    *w = this.scene.log_weight(particle_pairs, input.active_sensors);
+                    *w = this.scene.log_weight_with(particle_pairs, sigmas);
                 }
             });
         if want_pairs {

@@ -64,6 +64,7 @@ pub fn true_pairs(
                 particles: std::slice::from_ref(object_world),
                 link_poses_world: &links,
                 active_sensors: &active,
+                set_sigmas: &[],
             },
             true,
             &mut out,

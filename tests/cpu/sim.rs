@@ -5,6 +5,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 use glam::{Quat, Vec3};
+use inhand::distance::DistanceField;
 use inhand::filter::offsets::OffsetEvidence;
 use inhand::filter::{JointOffsetConfig, JointOffsetEstimator, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
@@ -189,7 +190,7 @@ fn followed_and_frozen(setup: &SimSetup) -> (f32, f32) {
 #[test]
 fn ik_keeps_contacts_fixed_on_the_moving_object() {
     // Precision grasp of the box (one fingertip contact per digit, inside the joint ranges):
-    // a 4° tilt and 3 mm slide (larger than the default motion) are followed exactly.
+    // a 4° tilt and 3 mm slide are followed exactly.
     let setup = SimSetup::new(
         Arc::new(bundled_hand()),
         Arc::new(bundled_object("box.obj")),
@@ -199,6 +200,7 @@ fn ik_keeps_contacts_fixed_on_the_moving_object() {
                 tilt_deg: 4.0,
                 slide_mm: 3.0,
                 lift_mm: 0.0,
+                ..inhand::sim::MotionSpec::default()
             },
             ..short_config(30.0)
         },
@@ -221,8 +223,8 @@ fn ik_keeps_contacts_fixed_on_the_moving_object() {
 
 #[test]
 fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
-    // Power grasp of the bottle under a 3° tilt and a 5 mm slide (larger than the default
-    // motion; touch error measured 0.16 mm, penetration 0.13 mm): every phalanx that touched the
+    // Power grasp of the bottle under a 3° tilt and a 5 mm slide (touch error measured
+    // 0.16 mm, penetration 0.13 mm): every phalanx that touched the
     // bottle at the grasp stays on its surface (checked here from the truth's own joints,
     // independently of the IK's bookkeeping), none enters it, and the reported touch error is
     // the one recomputed here. With the joints frozen at the grasp the same motion would
@@ -235,6 +237,7 @@ fn ik_power_grasp_keeps_every_wrapped_phalanx_on_the_moving_bottle() {
                 tilt_deg: 3.0,
                 slide_mm: 5.0,
                 lift_mm: 0.0,
+                ..inhand::sim::MotionSpec::default()
             },
             ..short_config(30.0)
         },
@@ -315,7 +318,8 @@ fn cylinder_object() -> ObjectModel {
 #[test]
 fn metrics_on_a_synthetic_trajectory_with_known_errors() {
     let object = cylinder_object();
-    let model = ErrorModel::new(&object);
+    let field = DistanceField::build(&object, 0.012).unwrap();
+    let model = ErrorModel::new(&object, Arc::new(field));
     let axis = model.symmetry_axis.expect("a cylinder is symmetric");
     assert!(axis.z.abs() > 0.99, "{axis}");
 

@@ -81,6 +81,7 @@ fn check_solid(mesh: TriMesh, exact: impl Fn(Vec3) -> f32, gap: f32, seed: u64) 
         particles: &particles,
         link_poses_world: &links,
         active_sensors: &[],
+        set_sigmas: &[],
     };
     let mut out = WeighOutput::default();
     let mut weigher = GpuWeigher::new(&ctx.device, &ctx.queue, scene.clone()).unwrap();

@@ -400,6 +400,7 @@ fn traversal_stack_overflow_is_an_error() {
         particles: &particles,
         link_poses_world: &links,
         active_sensors: &[],
+        set_sigmas: &[],
     };
     let mut out = WeighOutput::default();
     // 20 levels fit the 32-entry stack: nothing within reach, the cutoff comes back.

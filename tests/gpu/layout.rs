@@ -112,7 +112,7 @@ fn structs_match_rust_layouts() {
             all,
             "SceneParams",
             size_of::<SceneParams>(),
-            members!(SceneParams: grid, aabb_min, _pad_min, aabb_max, _pad_max, d_max, sigma_link, sigma_sensor, set_count),
+            members!(SceneParams: grid, aabb_min, _pad_min, aabb_max, _pad_max, d_max, sensor_log_inlier, sensor_log_outlier, set_count),
         );
         check(
             all,

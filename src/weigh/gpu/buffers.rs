@@ -29,6 +29,9 @@ pub(super) struct SceneBuffers {
     pub sets: wgpu::Buffer,
     pub link_poses: wgpu::Buffer,
     pub set_active: wgpu::Buffer,
+    /// `array<vec4<f32>, MAX_SETS / 4>`: this step's σ of every set's term (0: an inactive
+    /// sensor), from `WeighScene::step_sigmas`.
+    pub set_sigma: wgpu::Buffer,
     pub nodes: wgpu::Buffer,
     pub triangles: wgpu::Buffer,
     pub grid_values: wgpu::Buffer,
@@ -96,6 +99,7 @@ impl SceneBuffers {
             };
             points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
         }
+        let mixture = scene.mixture();
         let params = SceneParams {
             grid: field.grid,
             aabb_min: field.aabb_min.to_array(),
@@ -103,8 +107,8 @@ impl SceneBuffers {
             aabb_max: field.aabb_max.to_array(),
             _pad_max: 0.0,
             d_max: scene.params.d_max,
-            sigma_link: scene.params.sigma_link,
-            sigma_sensor: scene.params.sigma_sensor,
+            sensor_log_inlier: mixture.log_inlier,
+            sensor_log_outlier: mixture.log_outlier.max(f32::MIN),
             set_count: scene.sets.len() as u32,
         };
         let nodes = bytemuck::cast_slice(&field.nodes);
@@ -119,6 +123,7 @@ impl SceneBuffers {
         let storage = wgpu::BufferUsages::STORAGE;
         let zero_links = vec![GpuPose::zeroed(); MAX_LINKS];
         let zero_active = vec![[0u32; 4]; MAX_SETS / 4];
+        let zero_sigmas = vec![[0f32; 4]; MAX_SETS / 4];
         Ok(Self {
             scene: init_buffer(device, "inhand scene", bytemuck::bytes_of(&params), uniform)?,
             sets: init_buffer(
@@ -137,6 +142,12 @@ impl SceneBuffers {
                 device,
                 "inhand set flags",
                 bytemuck::cast_slice(&zero_active),
+                uniform,
+            )?,
+            set_sigma: init_buffer(
+                device,
+                "inhand set sigmas",
+                bytemuck::cast_slice(&zero_sigmas),
                 uniform,
             )?,
             nodes: init_buffer(device, "inhand bvh nodes", nodes, storage)?,

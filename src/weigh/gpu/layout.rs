@@ -56,10 +56,10 @@ pub struct SceneParams {
     pub _pad_max: f32,
     /// Distance cutoff, metres.
     pub d_max: f32,
-    /// σ_l of the link term, metres.
-    pub sigma_link: f32,
-    /// σ_s of the sensor term, metres.
-    pub sigma_sensor: f32,
+    /// `ln(1 − ε)` of the sensor term's mixture ([`crate::model::SensorMixture`]).
+    pub sensor_log_inlier: f32,
+    /// `ln ε` of the mixture (`f32::MIN` for the paper's term, ε = 0: WGSL has no −∞).
+    pub sensor_log_outlier: f32,
     /// Number of sample sets (pairs per particle).
     pub set_count: u32,
 }

@@ -116,6 +116,8 @@ pub struct GpuWeigher {
     host_poses: Vec<GpuPose>,
     host_links: Vec<GpuPose>,
     host_active: Vec<[u32; 4]>,
+    host_sigmas: Vec<f32>,
+    host_sigma_table: Vec<[f32; 4]>,
     host_dispatch: Vec<u8>,
 }
 
@@ -204,6 +206,8 @@ impl GpuWeigher {
             host_poses: Vec::new(),
             host_links: Vec::new(),
             host_active: vec![[0; 4]; MAX_SETS / 4],
+            host_sigmas: Vec::with_capacity(MAX_SETS),
+            host_sigma_table: vec![[0.0; 4]; MAX_SETS / 4],
             host_dispatch: Vec::new(),
         })
     }
@@ -283,6 +287,11 @@ impl GpuWeigher {
             };
             self.host_active[j / 4][j % 4] = active as u32;
         }
+        self.scene.step_sigmas(input, &mut self.host_sigmas);
+        self.host_sigma_table.fill([0.0; 4]);
+        for (j, &sigma) in self.host_sigmas.iter().enumerate() {
+            self.host_sigma_table[j / 4][j % 4] = sigma;
+        }
         write_dispatch_params(
             &mut self.host_dispatch,
             n,
@@ -302,6 +311,11 @@ impl GpuWeigher {
             &scene.set_active,
             0,
             bytemuck::cast_slice(&self.host_active),
+        );
+        self.queue.write_buffer(
+            &scene.set_sigma,
+            0,
+            bytemuck::cast_slice(&self.host_sigma_table),
         );
         self.queue
             .write_buffer(&bufs.dispatch, 0, &self.host_dispatch);
@@ -382,7 +396,7 @@ impl GpuWeigher {
                 scene: &s.scene,
                 dispatch,
                 sets: &s.sets,
-                set_active: &s.set_active,
+                set_sigma: &s.set_sigma,
                 pairs,
                 log_weights: (
                     &bufs.log_weights,

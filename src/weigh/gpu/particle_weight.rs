@@ -13,8 +13,8 @@ pub(super) struct ParticleWeightBindings<'a> {
     pub dispatch: (&'a wgpu::Buffer, u64),
     /// `array<SetRecord, MAX_SETS>` uniform.
     pub sets: &'a wgpu::Buffer,
-    /// `array<vec4<u32>, MAX_SETS / 4>` uniform.
-    pub set_active: &'a wgpu::Buffer,
+    /// `array<vec4<f32>, MAX_SETS / 4>` uniform: each set's σ this step.
+    pub set_sigma: &'a wgpu::Buffer,
     /// Pair distances: buffer, byte offset and byte size of the chunk.
     pub pairs: (&'a wgpu::Buffer, u64, u64),
     /// Log-weights: buffer, byte offset and byte size of the chunk.
@@ -69,7 +69,7 @@ impl ParticleWeightPass {
             whole(b.scene),
             range(b.dispatch.0, b.dispatch.1, DISPATCH_BINDING_SIZE),
             whole(b.sets),
-            whole(b.set_active),
+            whole(b.set_sigma),
             range(b.pairs.0, b.pairs.1, b.pairs.2),
             range(b.log_weights.0, b.log_weights.1, b.log_weights.2),
         ];

@@ -26,6 +26,9 @@ pub struct Scenario {
     pub particles: Vec<Pose>,
     /// One contact flag per sensor set, drawn with probability ½.
     pub active_sensors: Vec<bool>,
+    /// Per set, a position uncertainty: half of the sets 0, the others uniform in
+    /// `[0, 1.5 mm]` (from a generator of its own, so the other draws are as before).
+    pub set_sigmas: Vec<f32>,
 }
 
 impl Scenario {
@@ -35,6 +38,7 @@ impl Scenario {
             particles: &self.particles,
             link_poses_world: &self.link_poses_world,
             active_sensors: &self.active_sensors,
+            set_sigmas: &self.set_sigmas,
         }
     }
 }
@@ -135,10 +139,21 @@ pub fn random_scenario(
         let rotation = random_rotation(&mut rng);
         poses.push(Pose::new(rotation, sample_world - rotation * target_object));
     }
+    let mut sigma_rng = StdRng::seed_from_u64(seed ^ 0x5e75_1a3a_0000_0001);
+    let set_sigmas = (0..scene.sets.len())
+        .map(|_| {
+            if sigma_rng.random_bool(0.5) {
+                sigma_rng.random_range(0.0..0.0015)
+            } else {
+                0.0
+            }
+        })
+        .collect();
     Ok(Scenario {
         joint_positions,
         link_poses_world,
         particles: poses,
         active_sensors,
+        set_sigmas,
     })
 }

@@ -78,6 +78,7 @@ impl Setup {
             particles: &self.particles,
             link_poses_world: &self.link_poses,
             active_sensors: &self.active,
+            set_sigmas: &[],
         }
     }
 }

@@ -84,6 +84,7 @@ fn check_input_names_the_field() {
     expect(
         WeighInput {
             active_sensors: &s.active[1..],
+            set_sigmas: &[],
             ..good
         },
         &mut w,

@@ -194,6 +194,7 @@ fn skin_sensors_copied_from_their_link_match_parry() {
         particles: &s.particles,
         link_poses_world: &s.link_poses,
         active_sensors: &active,
+        set_sigmas: &[],
     };
     let (mut fast_out, mut parry_out) = (WeighOutput::default(), WeighOutput::default());
     FastCpuWeigher::new(scene.clone())

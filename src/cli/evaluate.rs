@@ -1,0 +1,135 @@
+//! `inhand evaluate`: the tracker over a matrix of hands x objects x conditions x runs,
+//! against the no-filter and palm-attached baselines (see `inhand::eval`).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use inhand::eval::{parse_conditions, run_matrix, Condition, MatrixSpec};
+use inhand::filter::TrackerConfig;
+use inhand::sim::SimConfig;
+use inhand::Error;
+
+use super::simulate::{bundled, read_tracker_config};
+
+/// The default hands: the bundled hand and the Allegro.
+const DEFAULT_HANDS: &[&str] = &[
+    "assets/hands/inhand_hand/inhand_hand.urdf",
+    "assets/third_party/allegro_hand/allegro_hand_right.urdf",
+];
+
+/// The default objects: the bundled bottle, box and cup, the YCB mustard bottle and cracker box.
+const DEFAULT_OBJECTS: &[&str] = &[
+    "assets/objects/bottle.obj",
+    "assets/objects/box.obj",
+    "assets/objects/cup.obj",
+    "assets/third_party/ycb/mustard_bottle.obj",
+    "assets/third_party/ycb/cracker_box.obj",
+];
+
+/// Arguments of `inhand evaluate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// URDF hands, comma separated (default: the bundled hand and the Allegro).
+    #[arg(long, value_delimiter = ',')]
+    hands: Vec<PathBuf>,
+    /// Object meshes, comma separated (default: bottle, box, cup, YCB mustard bottle, YCB
+    /// cracker box).
+    #[arg(long, value_delimiter = ',')]
+    objects: Vec<PathBuf>,
+    /// Conditions, comma separated; `a+b` combines two (default: every named condition:
+    /// perfect, joint-noise, joint-noise-1, joint-bias, noise-and-bias, large-motion,
+    /// init-error, wide-init, tactile-faults, dropouts, fingertip-tactile).
+    #[arg(long)]
+    conditions: Option<String>,
+    /// Runs per cell (each with its own noise, bias, guess direction and tracker seed).
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Simulated seconds per run.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    seconds: f32,
+    /// Particles of the tracker.
+    #[arg(long, default_value_t = SimConfig::default().particles)]
+    particles: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Tracker parameters as JSON (as `inhand simulate --tracker-config`).
+    #[arg(long)]
+    tracker_config: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Also write the cells as CSV to this file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Also draw the heat map of the ratio filter / no-filter ADD-S (PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+fn paths(given: &[PathBuf], defaults: &[&str]) -> Vec<PathBuf> {
+    if given.is_empty() {
+        defaults.iter().map(|p| bundled(p)).collect()
+    } else {
+        given.to_vec()
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    let tracker = match &args.tracker_config {
+        Some(path) => read_tracker_config(path)?,
+        None => TrackerConfig::default(),
+    };
+    let conditions = match &args.conditions {
+        Some(list) => parse_conditions(list)?,
+        None => Condition::all(),
+    };
+    let spec = MatrixSpec {
+        hands: paths(&args.hands, DEFAULT_HANDS),
+        objects: paths(&args.objects, DEFAULT_OBJECTS),
+        conditions,
+        base: SimConfig {
+            runs: args.runs,
+            seconds: args.seconds,
+            particles: args.particles,
+            seed: args.seed,
+            tracker,
+            ..SimConfig::default()
+        },
+    };
+    // Refuse unwritable outputs before the matrix runs, not after.
+    for path in [&args.csv, &args.plot].into_iter().flatten() {
+        std::fs::File::create(path).map_err(|source| Error::Io {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    let show_progress = std::io::stderr().is_terminal();
+    let report = run_matrix(&spec, &|done, total| {
+        if show_progress && (done % 5 == 0 || done == total) {
+            eprint!("\r{done}/{total} runs");
+            if done == total {
+                eprintln!();
+            }
+        }
+    })?;
+    if let Some(path) = &args.csv {
+        std::fs::write(path, report.csv()).map_err(|source| Error::Io {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    if let Some(path) = &args.plot {
+        inhand::plot::plot_heatmap(path, &report)?;
+    }
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::invalid("--json", e.to_string()))?;
+        println!("{text}");
+    } else {
+        print!("{}", report.table());
+    }
+    Ok(ExitCode::SUCCESS)
+}

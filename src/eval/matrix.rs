@@ -1,0 +1,179 @@
+//! Runs an evaluation matrix: every hand x object x condition, R runs each, in parallel over
+//! the cores.
+//!
+//! The true trajectory depends on the hand, the object and the condition's motion, timing
+//! and tactile mode, not on its measurement noise or initial error
+//! ([`SimConfig::truth_key`]): it is simulated once per distinct key and shared by every run
+//! of every cell that has it. Then every (cell, run) is one job of a parallel loop; a run is
+//! deterministic whatever the thread it lands on, so the figures do not depend on the
+//! number of cores, only the steps/s do (they are measured under the matrix's own load).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::conditions::Condition;
+use super::table::{CellResult, MatrixReport};
+use crate::hand::{HandModel, HandOptions};
+use crate::object::ObjectModel;
+use crate::sim::run::{run_once, RunResult, SimBackend, SimSetup};
+use crate::sim::SimConfig;
+use crate::Result;
+
+/// What to evaluate.
+#[derive(Clone, Debug)]
+pub struct MatrixSpec {
+    /// URDF hands.
+    pub hands: Vec<PathBuf>,
+    /// Object meshes (OBJ or STL, metres).
+    pub objects: Vec<PathBuf>,
+    /// Conditions (columns).
+    pub conditions: Vec<Condition>,
+    /// The configuration every condition starts from (runs, seconds, particles, seed, the
+    /// tracker's parameters).
+    pub base: SimConfig,
+}
+
+/// An object's name in the table: its file stem (`bottle`, `mustard_bottle`).
+fn display_name(path: &std::path::Path) -> String {
+    path.file_stem()
+        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// One cell of the matrix.
+#[derive(Clone, Debug)]
+struct Cell {
+    hand: usize,
+    object: usize,
+    condition: usize,
+    config: SimConfig,
+}
+
+/// A truth shared by the cells with the same hand, object and truth key; `Err` when the
+/// simulation cannot be set up (e.g. no grasp of this object by this hand).
+type SharedTruth = std::result::Result<Arc<SimSetup>, String>;
+
+/// Runs the matrix; `progress(done, total)` is called after every finished run (from any
+/// thread). Cells whose truth cannot be simulated are reported with their error, not
+/// dropped.
+pub fn run_matrix(
+    spec: &MatrixSpec,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<MatrixReport> {
+    let start = Instant::now();
+    spec.base.validate()?;
+    let hands: Vec<Arc<HandModel>> = spec
+        .hands
+        .iter()
+        .map(|p| HandModel::load_urdf(p, &HandOptions::default()).map(Arc::new))
+        .collect::<Result<_>>()?;
+    let objects: Vec<Arc<ObjectModel>> = spec
+        .objects
+        .iter()
+        .map(|p| ObjectModel::load(p, glam::Vec3::ONE).map(Arc::new))
+        .collect::<Result<_>>()?;
+    let mut cells = Vec::new();
+    for hand in 0..hands.len() {
+        for object in 0..objects.len() {
+            for (condition, c) in spec.conditions.iter().enumerate() {
+                let config = c.apply(&spec.base);
+                config.validate()?;
+                cells.push(Cell {
+                    hand,
+                    object,
+                    condition,
+                    config,
+                });
+            }
+        }
+    }
+
+    // One truth per distinct (hand, object, truth key), simulated in parallel.
+    let mut keys: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
+    let mut truth_of_cell = Vec::with_capacity(cells.len());
+    for cell in &cells {
+        let next = keys.len();
+        let key = (cell.hand, cell.object, cell.config.truth_key());
+        truth_of_cell.push(*keys.entry(key).or_insert(next));
+    }
+    let mut first_cell = vec![0usize; keys.len()];
+    for (c, &t) in truth_of_cell.iter().enumerate().rev() {
+        first_cell[t] = c;
+    }
+    let truths: Vec<SharedTruth> = first_cell
+        .par_iter()
+        .map(|&c| {
+            let cell = &cells[c];
+            // Every run of every cell with this truth replays it: compute it once.
+            SimSetup::new(
+                hands[cell.hand].clone(),
+                objects[cell.object].clone(),
+                cell.config.clone(),
+            )
+            .and_then(|mut setup| {
+                setup.truth.cache()?;
+                Ok(Arc::new(setup))
+            })
+            .map_err(|e| e.to_string())
+        })
+        .collect();
+    let truth_seconds = start.elapsed().as_secs_f64();
+
+    // Every (cell, run) a job.
+    let jobs: Vec<(usize, usize)> = cells
+        .iter()
+        .enumerate()
+        .flat_map(|(c, cell)| (0..cell.config.runs).map(move |r| (c, r)))
+        .collect();
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<std::result::Result<RunResult, String>>>> =
+        Mutex::new(vec![None; total]);
+    jobs.par_iter().enumerate().for_each(|(k, &(c, run))| {
+        let outcome = match &truths[truth_of_cell[c]] {
+            Err(e) => Err(e.clone()),
+            Ok(shared) => shared
+                .sharing_truth(cells[c].config.clone())
+                .and_then(|setup| run_once(&setup, run, &SimBackend::Cpu, &mut || {}))
+                .map_err(|e| e.to_string()),
+        };
+        results.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+    });
+    let results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+
+    // Gather per cell, in cell order.
+    let mut per_cell: Vec<Vec<std::result::Result<RunResult, String>>> =
+        vec![Vec::new(); cells.len()];
+    for ((c, _), outcome) in jobs.iter().zip(results) {
+        if let Some(outcome) = outcome {
+            per_cell[*c].push(outcome);
+        }
+    }
+    let cell_results = cells
+        .iter()
+        .zip(per_cell)
+        .enumerate()
+        .map(|(c, (cell, runs))| {
+            let setup = truths[truth_of_cell[c]].as_ref().ok();
+            CellResult::new(
+                &hands[cell.hand].name,
+                &display_name(&spec.objects[cell.object]),
+                &spec.conditions[cell.condition],
+                setup.map(|s| s.truth.len),
+                &runs,
+            )
+        })
+        .collect();
+    Ok(MatrixReport::new(
+        spec,
+        cell_results,
+        truths.len(),
+        truth_seconds,
+        start.elapsed().as_secs_f64(),
+    ))
+}

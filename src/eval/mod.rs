@@ -1,0 +1,16 @@
+//! `inhand evaluate`: the tracker judged over a matrix of hands x objects x conditions x runs
+//! against doing nothing (the initial guess held) and against the palm-attached guess.
+//!
+//! - [`conditions`]: the named conditions, each a preset of `inhand simulate`'s flags;
+//! - [`matrix`]: runs the matrix in parallel, one truth per distinct trajectory;
+//! - [`table`]: per-cell figures, the summary, the table and CSV forms.
+//!
+//! The heat map of the ratios is [`crate::plot::plot_heatmap`].
+
+pub mod conditions;
+pub mod matrix;
+pub mod table;
+
+pub use conditions::{parse_conditions, Condition, PRESETS};
+pub use matrix::{run_matrix, MatrixSpec};
+pub use table::{CellResult, MatrixReport, CELL_TARGET_RATIO, MEDIAN_TARGET_RATIO};
