@@ -5,11 +5,13 @@ mod cpu {
     pub mod cli_commands;
     pub mod common;
     pub mod distance;
+    pub mod eval;
     pub mod filter;
     pub mod hand;
     pub mod io;
     pub mod mesh;
     pub mod model;
+    pub mod noise;
     pub mod robust;
     pub mod sim;
 }

@@ -31,7 +31,7 @@ pub enum NoiseScaling {
 /// prediction cannot see (paper III.E: the prediction "reduces" the needed spread, it does
 /// not remove it).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ProcessNoise {
     /// Position σ, metres (per step or per √s).
     pub position_m: f32,
@@ -39,6 +39,24 @@ pub struct ProcessNoise {
     pub rotation_rad: f32,
     /// Per step or per √second.
     pub scaling: NoiseScaling,
+    /// Fraction of its offset from the tracked estimate that every particle loses per step
+    /// before its noise (beyond the paper: 0 is its random walk). A random walk lets the
+    /// cloud spread without bound along the directions no contact constrains, and where one
+    /// side is blocked (a finger on one end) it drifts away from the block; pulled back by
+    /// this fraction the cloud's spread there settles at `σ / √(2·reversion)`.
+    pub reversion: f32,
+}
+
+impl Default for ProcessNoise {
+    /// 0.5 mm and 0.005 rad per step, reversion 0.05.
+    fn default() -> Self {
+        Self {
+            position_m: 0.0005,
+            rotation_rad: 0.005,
+            scaling: NoiseScaling::PerStep,
+            reversion: 0.05,
+        }
+    }
 }
 
 impl ProcessNoise {
@@ -73,6 +91,12 @@ pub enum EstimateMode {
     /// it (which the plain mean would). Measured on the bundled power grasp (10 s, 1 run):
     /// ADD-S 0.60 -> 0.34 mm with perfect joints, 1.16 -> 0.80 mm with 1° joint noise.
     ModeMean,
+    /// The kept estimate, moved by its own prediction and corrected towards the cloud's
+    /// posterior only along the directions the measurement informs (beyond the paper; see
+    /// [`super::informed`]): where no contact constrains the object (a bottle's axis) it
+    /// keeps what it had, like the initial guess, instead of taking the random position of
+    /// the best particle or of the cloud's mean.
+    Tracked,
 }
 
 /// Everything the tracker needs besides the hand, the object and the backend. Fields missing
@@ -152,11 +176,7 @@ impl Default for TrackerConfig {
             model: ModelParams::default(),
             contact_distance: 0.002,
             unilateral_contacts: true,
-            process_noise: ProcessNoise {
-                position_m: 0.0005,
-                rotation_rad: 0.005,
-                scaling: NoiseScaling::PerStep,
-            },
+            process_noise: ProcessNoise::default(),
             estimate: EstimateMode::ModeMean,
             hysteresis_margin: 1.0,
             mode_radius_m: 0.005,
@@ -288,6 +308,17 @@ impl TrackerConfig {
                     format!("{value} {unit} is wider than the widest spread accepted, {max}"),
                 ));
             }
+        }
+        if !(self.process_noise.reversion.is_finite()
+            && (0.0..1.0).contains(&self.process_noise.reversion))
+        {
+            return Err(Error::invalid(
+                "process_noise.reversion",
+                format!(
+                    "{} must be a fraction in [0, 1)",
+                    self.process_noise.reversion
+                ),
+            ));
         }
         finite_nonneg(
             "hysteresis_margin",

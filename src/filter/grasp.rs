@@ -67,6 +67,22 @@ pub struct ContactMotion {
     /// The object's outward unit surface normal at the contact at the previous step (world
     /// frame), or zero when unknown (then every direction weighs 1: a sticking contact).
     pub normal_world: Vec3,
+    /// How much this contact counts against the others, in (0, 1]: 1 for a contact whose
+    /// position is as certain as the model's ([`contact_information`] of its position σ).
+    pub information: f64,
+}
+
+/// The position σ (metres) at which a contact counts half: the scale of the tactile threshold
+/// and of a contact's slip within a step, below which the joints' uncertainty does not matter.
+pub const CONTACT_SIGMA_REFERENCE_M: f64 = 0.0005;
+
+/// A contact's weight from its position σ (metres, from the joints' σ through the finger's
+/// kinematics, see `filter::uncertainty`): `1 / (1 + (σ / σ_ref)²)` with σ_ref =
+/// [`CONTACT_SIGMA_REFERENCE_M`], so a fingertip at the end of an uncertain finger says less
+/// about the object's motion than a contact near the palm. 1 for σ = 0.
+pub fn contact_information(sigma_m: f32) -> f64 {
+    let r = f64::from(sigma_m) / CONTACT_SIGMA_REFERENCE_M;
+    1.0 / (1.0 + r * r)
 }
 
 impl ContactMotion {
@@ -76,6 +92,7 @@ impl ContactMotion {
             point_before_world,
             point_after_world,
             normal_world: Vec3::ZERO,
+            information: 1.0,
         }
     }
 }
@@ -235,6 +252,7 @@ impl GraspSolver {
                     displacement: c.point_after_world.as_dvec3() - predicted,
                     normal: rotation * c.normal_world.as_dvec3(),
                     tangential_weight: w,
+                    information: c.information,
                 }
             });
             let worst = moved
@@ -282,6 +300,7 @@ impl GraspSolver {
                 displacement: c.point_after_world.as_dvec3() - before,
                 normal: c.normal_world.as_dvec3(),
                 tangential_weight: w,
+                information: c.information,
             }
         });
         self.solve_increment(rows, o)
@@ -338,18 +357,26 @@ struct Row {
     displacement: DVec3,
     normal: DVec3,
     tangential_weight: f64,
+    information: f64,
 }
 
 impl Row {
-    /// The row weight `W = n nᵀ + w²(I − n nᵀ)` (I without a normal or with w >= 1).
+    /// The row weight `c·(n nᵀ + w²(I − n nᵀ))` (`c·I` without a normal or with w >= 1),
+    /// `c` the contact's information.
     fn weight(&self) -> Matrix3<f64> {
         let length = self.normal.length();
-        if length.is_nan() || length <= 0.0 || self.tangential_weight >= 1.0 {
-            return Matrix3::identity();
+        let shape = if length.is_nan() || length <= 0.0 || self.tangential_weight >= 1.0 {
+            Matrix3::identity()
+        } else {
+            let n = Vector3::new(self.normal.x, self.normal.y, self.normal.z) / length;
+            let w2 = self.tangential_weight.max(0.0).powi(2);
+            Matrix3::identity() * w2 + n * n.transpose() * (1.0 - w2)
+        };
+        if self.information == 1.0 {
+            shape
+        } else {
+            shape * self.information
         }
-        let n = Vector3::new(self.normal.x, self.normal.y, self.normal.z) / length;
-        let w2 = self.tangential_weight.max(0.0).powi(2);
-        Matrix3::identity() * w2 + n * n.transpose() * (1.0 - w2)
     }
 }
 

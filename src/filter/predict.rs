@@ -29,7 +29,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::grasp::{ContactMotion, GraspSolver};
+use super::grasp::{contact_information, ContactMotion, GraspSolver};
 use crate::distance::DistanceField;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SampleSet, SetKind};
@@ -65,6 +65,9 @@ pub struct PredictContext<'a> {
     pub contact_distance: f32,
     /// The point twists are applied about, object frame (the volume centroid).
     pub centroid_object: Vec3,
+    /// Per set, the position σ of its points this step (metres; empty: none), which sets how
+    /// much its contacts count ([`super::grasp::contact_information`]).
+    pub set_sigmas: &'a [f32],
     /// Previous measurement time, seconds.
     pub t_before: f64,
     /// This measurement time, seconds.
@@ -160,6 +163,9 @@ impl PredictContext<'_> {
                 let before = self.link_poses_before[set.link].transform_point(p);
                 let after = self.link_poses_now[set.link].transform_point(p);
                 let mut contact = ContactMotion::sticking(before, after);
+                if let Some(&sigma) = self.set_sigmas.get(j) {
+                    contact.information = contact_information(sigma);
+                }
                 if self.unilateral || self.sliding {
                     let normal = self.surface_normal(pose, before, pair.distance);
                     let separating = set.kind == SetKind::Link

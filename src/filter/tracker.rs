@@ -37,6 +37,7 @@ use super::estimate::{
     Estimate,
 };
 use super::measurement::Measurement;
+use super::informed::{informed_update, pull_towards};
 use super::memory::{try_reserve, MemoryEstimate};
 use super::joints::JointFilter;
 use super::uncertainty::set_position_sigmas;
@@ -328,6 +329,7 @@ impl Tracker {
                 active_sensors: &self.active,
                 contact_distance: self.config.contact_distance,
                 centroid_object: self.object.centroid,
+                set_sigmas: &self.set_sigmas,
                 t_before: prev.t,
                 t_now: m.t,
             };
@@ -337,7 +339,12 @@ impl Tracker {
                 &self.config.process_noise.spread(m.t - prev.t),
                 "process_noise",
             )?;
-            for pose in &mut self.poses[..n] {
+            let reversion = self.config.process_noise.reversion;
+            let (particles, kept) = self.poses.split_at_mut(n);
+            for pose in particles {
+                if reversion > 0.0 {
+                    *pose = pull_towards(pose, &kept[0], self.object.centroid, reversion);
+                }
                 *pose = noise.perturb(pose, self.object.centroid, &mut self.rng);
             }
         }
@@ -396,9 +403,13 @@ impl Tracker {
         // Estimate with hysteresis.
         let best = best_index(&lw[..n]);
         let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
-        let switched = best.is_some_and(|_| {
-            self.config.estimate == EstimateMode::ModeMean
-                || should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
+        let switched = best.is_some_and(|_| match self.config.estimate {
+            EstimateMode::Best => {
+                should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
+            }
+            EstimateMode::ModeMean => true,
+            // The kept estimate, updated below; a replacement only if it became impossible.
+            EstimateMode::Tracked => !kept_ll.is_finite(),
         });
         if let Some(b) = best.filter(|_| switched) {
             self.kept = self.cloud.poses[b];
@@ -426,6 +437,20 @@ impl Tracker {
         let ess = effective_sample_size(&self.weights);
         let mean = weighted_mean(&self.cloud.poses, &self.weights);
         let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
+        if self.config.estimate == EstimateMode::Tracked && best.is_some() {
+            // The carried weights are the prior of a step without resampling.
+            self.scratch_weights.clear();
+            if self.carried.len() == n {
+                normalize_log_weights(&self.carried, &mut self.scratch_weights);
+            }
+            self.kept = informed_update(
+                &self.kept,
+                self.object.centroid,
+                &self.cloud.poses,
+                &self.scratch_weights,
+                &self.weights,
+            );
+        }
         if let (EstimateMode::ModeMean, Some(b)) = (self.config.estimate, best) {
             // The mean of the best particle's mode; it is predicted next step with the best
             // particle's contacts (it lies within the mode radius of it).

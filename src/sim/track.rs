@@ -10,8 +10,7 @@ use rand::{Rng, SeedableRng};
 use super::measure::SimMeasurement;
 use super::scenario::SimConfig;
 use crate::filter::{
-    InitialGuess, JointNoiseConfig, JointOffsetConfig, JointReading, Measurement, Spread,
-    TrackerConfig,
+    InitialGuess, JointOffsetConfig, JointReading, Measurement, Spread, TrackerConfig,
 };
 use crate::pose::Pose;
 
@@ -53,8 +52,9 @@ pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64
 /// with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
 /// with a joint bias and `config.self_calibrate`, joint-offset estimation with the bias σ as
 /// its prior (the hand's known calibration accuracy, as the initial spread is vision's
-/// known accuracy) unless `config.tracker` sets its own; everything else from
-/// `config.tracker`.
+/// known accuracy) unless `config.tracker` sets its own; with `config.tell_joint_noise`, the
+/// simulated joint noise σ as the tracker's `joint_noise.sigma` unless `config.tracker`
+/// names a σ of its own; everything else from `config.tracker`.
 pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
     let sigma_m = (0.6e-3 * config.init_error_mm).max(MIN_INIT_SIGMA_M);
     let sigma_rad = (0.6 * config.init_error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
@@ -66,8 +66,9 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
         }),
         None => None,
     };
+    // Told the simulated σ unless the tracker's config names its own.
     let mut joint_noise = config.tracker.joint_noise.clone();
-    if config.tell_joint_noise && joint_noise == JointNoiseConfig::default() {
+    if config.tell_joint_noise && joint_noise.sigma == 0.0 && joint_noise.per_joint.is_empty() {
         joint_noise.sigma = config.joint_noise_deg.to_radians();
     }
     TrackerConfig {
