@@ -251,6 +251,7 @@ pub fn tight_model() -> ModelParams {
         sigma_link: 0.001,
         sigma_sensor: 0.001,
         d_max: 0.006,
+        ..ModelParams::default()
     }
 }
 

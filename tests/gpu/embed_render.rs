@@ -252,6 +252,7 @@ fn host_frame_draws_the_weighed_cloud_from_the_weighers_buffers() {
             particles: &scene.particles,
             link_poses_world: &scene.links,
             active_sensors: &scene.active,
+            set_sigmas: &[],
         },
         false,
         &mut out,

@@ -230,6 +230,7 @@ impl Renderer {
             particles: input.particles,
             link_poses_world: input.link_poses_world,
             active_sensors: input.active_sensors,
+            set_sigmas: &[],
         })?;
         self.submit(weigher, input.estimate, input.style, true)
     }

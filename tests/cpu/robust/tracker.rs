@@ -172,6 +172,7 @@ fn every_config_that_validates_steps_finitely_at_its_extremes() {
                     position_m: big.min(1.0),
                     rotation_rad: big,
                     scaling: NoiseScaling::PerSqrtSecond,
+                    ..Default::default()
                 },
                 ..base.clone()
             },
