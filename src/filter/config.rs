@@ -84,19 +84,16 @@ pub enum EstimateMode {
     /// prediction) unless a new best beats it by [`TrackerConfig::hysteresis_margin`].
     Best,
     /// The weighted mean of the particles within [`TrackerConfig::mode_radius_m`] /
-    /// [`TrackerConfig::mode_radius_rad`] of the best one (beyond the paper): the mean of the
-    /// mode that holds the best particle. With noisy joints the best particle is the one
+    /// [`TrackerConfig::mode_radius_rad`] of a centre chosen by the paper's rule (the kept
+    /// estimate unless the best particle beats it by the hysteresis margin; beyond the
+    /// paper): the mean of the mode that holds the estimate. Where no measurement tells the
+    /// particles apart (fingers opened) the centre stays the kept pose, so the estimate does
+    /// not follow a random best particle. With noisy joints the best particle is the one
     /// that fits this step's noise best, and the kept one lags a motion whose contacts slip;
     /// the mode's mean averages both out, and a second hypothesis farther away does not pull
     /// it (which the plain mean would). Measured on the bundled power grasp (10 s, 1 run):
     /// ADD-S 0.60 -> 0.34 mm with perfect joints, 1.16 -> 0.80 mm with 1° joint noise.
     ModeMean,
-    /// The kept estimate, moved by its own prediction and corrected towards the cloud's
-    /// posterior only along the directions the measurement informs (beyond the paper; see
-    /// [`super::informed`]): where no contact constrains the object (a bottle's axis) it
-    /// keeps what it had, like the initial guess, instead of taking the random position of
-    /// the best particle or of the cloud's mean.
-    Tracked,
 }
 
 /// Everything the tracker needs besides the hand, the object and the backend. Fields missing

@@ -160,18 +160,18 @@ pub fn tangent_covariance(poses: &[Pose], weights: &[f64], mean: &Pose) -> [[f32
 }
 
 /// The weighted mean of the particles within `radius_m` (position) and `radius_rad`
-/// (rotation angle) of particle `centre`: the mean of the mode that holds it, so that a
+/// (rotation angle) of the pose `centre`: the mean of the mode that holds it, so that a
 /// second hypothesis elsewhere does not pull the estimate between the two. Uniform weights
 /// within the mode if they sum to 0 there.
 pub fn mode_mean(
     poses: &[Pose],
     weights: &[f64],
-    centre: usize,
+    centre: &Pose,
     radius_m: f32,
     radius_rad: f32,
     scratch: &mut Vec<f64>,
 ) -> Pose {
-    let c = poses[centre];
+    let c = *centre;
     scratch.clear();
     scratch.extend(poses.iter().zip(weights).map(|(p, &w)| {
         let near = (p.translation - c.translation).length() <= radius_m

@@ -364,3 +364,18 @@ impl ParticleCloud {
         std::mem::swap(self, scratch);
     }
 }
+
+/// `pose` moved towards `reference` by `fraction` of its offset (centroid displacement and
+/// rotation about the centroid, `centroid_object` in the object frame): the process noise's
+/// reversion ([`super::ProcessNoise::reversion`]).
+pub fn pull_towards(pose: &Pose, reference: &Pose, centroid_object: Vec3, fraction: f32) -> Pose {
+    let keep = 1.0 - fraction;
+    let centre_ref = reference.transform_point(centroid_object);
+    let centre = pose.transform_point(centroid_object);
+    let turn = (reference.rotation.conjugate() * pose.rotation).normalize();
+    let turn = if turn.w < 0.0 { -turn } else { turn };
+    let rotation = (reference.rotation * Quat::from_scaled_axis(turn.to_scaled_axis() * keep))
+        .normalize();
+    let centre_new = centre_ref + (centre - centre_ref) * keep;
+    Pose::new(rotation, centre_new - rotation * centroid_object)
+}

@@ -37,12 +37,13 @@ use super::estimate::{
     Estimate,
 };
 use super::measurement::Measurement;
-use super::informed::{informed_update, pull_towards};
 use super::memory::{try_reserve, MemoryEstimate};
 use super::joints::JointFilter;
 use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
-use super::particles::{check_world_pose, sample_initial, ParticleCloud, SpreadSampler};
+use super::particles::{
+    check_world_pose, pull_towards, sample_initial, ParticleCloud, SpreadSampler,
+};
 use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
@@ -403,14 +404,9 @@ impl Tracker {
         // Estimate with hysteresis.
         let best = best_index(&lw[..n]);
         let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
-        let switched = best.is_some_and(|_| match self.config.estimate {
-            EstimateMode::Best => {
-                should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
-            }
-            EstimateMode::ModeMean => true,
-            // The kept estimate, updated below; a replacement only if it became impossible.
-            EstimateMode::Tracked => !kept_ll.is_finite(),
-        });
+        // Both modes choose by the paper's rule; the mode mean then averages about it.
+        let switched =
+            best.is_some_and(|_| should_switch(kept_ll, best_ll, self.config.hysteresis_margin));
         if let Some(b) = best.filter(|_| switched) {
             self.kept = self.cloud.poses[b];
             self.kept_pairs.clear();
@@ -437,34 +433,17 @@ impl Tracker {
         let ess = effective_sample_size(&self.weights);
         let mean = weighted_mean(&self.cloud.poses, &self.weights);
         let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
-        if self.config.estimate == EstimateMode::Tracked && best.is_some() {
-            // The carried weights are the prior of a step without resampling.
-            self.scratch_weights.clear();
-            if self.carried.len() == n {
-                normalize_log_weights(&self.carried, &mut self.scratch_weights);
-            }
-            self.kept = informed_update(
-                &self.kept,
-                self.object.centroid,
-                &self.cloud.poses,
-                &self.scratch_weights,
-                &self.weights,
-            );
-        }
-        if let (EstimateMode::ModeMean, Some(b)) = (self.config.estimate, best) {
-            // The mean of the best particle's mode; it is predicted next step with the best
-            // particle's contacts (it lies within the mode radius of it).
+        if self.config.estimate == EstimateMode::ModeMean && best.is_some() {
+            // The mean of the chosen pose's mode; it is predicted next step with the chosen
+            // pose's pairs (it lies within the mode radius of it).
             self.kept = mode_mean(
                 &self.cloud.poses,
                 &self.weights,
-                b,
+                &self.kept,
                 self.config.mode_radius_m,
                 self.config.mode_radius_rad,
                 &mut self.scratch_weights,
             );
-            self.kept_pairs.clear();
-            self.kept_pairs
-                .extend_from_slice(&self.cloud.pairs[b * s..(b + 1) * s]);
         }
 
         // Plausibility over the last k steps.

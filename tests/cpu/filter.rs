@@ -17,7 +17,7 @@ use inhand::filter::{
     BackendChoice, Estimate, InitialGuess, JointReading, Measurement, Spread, Tracker,
     TrackerConfig,
 };
-use inhand::filter::{GivenMotionPredictor, ResamplePolicy, StaticPredictor};
+use inhand::filter::{EstimateMode, GivenMotionPredictor, ResamplePolicy, StaticPredictor};
 use inhand::weigh::{PairDistance, Weigh, WeighInput, WeighOutput};
 use inhand::{Error, Pose};
 
@@ -490,7 +490,10 @@ fn pick_carry_and_release() {
         rig.object.centroid,
         [0.0005, -0.0005, 0.0005, 0.005, 0.0, 0.005],
     );
-    let mut tracker = cpu_tracker(config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3));
+    let mut cfg = config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3);
+    if std::env::var("V").as_deref() == Ok("best") { cfg.estimate = EstimateMode::Best; }
+    if std::env::var("V").as_deref() == Ok("norev") { cfg.process_noise.reversion = 0.0; }
+    let mut tracker = cpu_tracker(cfg);
     let centre = |p: &Pose| p.transform_point(rig.object.centroid);
     let mut t = 0.0;
     let mut step = |q: &[f32], palm: &Pose, truth: &Pose, tracker: &mut Tracker| {
@@ -643,10 +646,13 @@ fn line_tracker(
         resample,
         hysteresis_margin: 1.0,
         implausible_steps: 3,
+        // These tests check the paper's kept-or-best rule (hysteresis) itself.
+        estimate: EstimateMode::Best,
         ..TrackerConfig::default()
     };
     config.process_noise.position_m = 0.0;
     config.process_noise.rotation_rad = 0.0;
+    config.process_noise.reversion = 0.0;
     Tracker::with_scene(
         rig.hand.clone(),
         rig.object.clone(),

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::{Quat, Vec3};
 use inhand::filter::estimate::{mode_mean, weighted_mean};
-use inhand::filter::informed::pull_towards;
+use inhand::filter::particles::pull_towards;
 use inhand::filter::uncertainty::set_position_sigmas;
 use inhand::filter::{JointFilter, JointNoiseConfig, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
@@ -269,7 +269,7 @@ fn mode_mean_is_the_mean_of_the_best_particles_mode_only() {
         weights.push(0.05);
     }
     let mut scratch = Vec::new();
-    let mode = mode_mean(&poses, &weights, 3, 0.005, 0.1, &mut scratch);
+    let mode = mode_mean(&poses, &weights, &poses[3], 0.005, 0.1, &mut scratch);
     let plain = weighted_mean(&poses, &weights);
     assert!(
         mode.translation.x < 0.002,
