@@ -43,12 +43,17 @@ pub struct ModelParams {
     /// ε: the probability that an active tactile reading is a misfire (beyond the paper). The
     /// sensor term becomes `log((1 − ε)·exp(−½(d/σ_s)²) + ε)`, which never falls below `log ε`:
     /// one misfiring sensor costs every pose the same bounded amount instead of vetoing the
-    /// true one. 0 is the paper's term.
+    /// true one. 0 is the paper's term. Default 0.01, chosen on `inhand evaluate` cells
+    /// (both hands x bottle and box, 1 run each): with 5 % flipped readings 0 gives ADD-S up
+    /// to 4x the no-filter baseline and false alarms, 0.01-0.05 remove both; 0.05 weakens
+    /// the pull of a far sensor so much that a 10 mm / 10° start converges worse (ratio
+    /// 0.14 -> 0.92 on the bundled bottle), 0.01 does not (0.15).
     pub sensor_outlier: f32,
 }
 
 impl Default for ModelParams {
-    /// `sigma_link = 0.002 m`, `sigma_sensor = 0.001 m`, `d_max = 6 σ_l = 0.012 m`.
+    /// `sigma_link = 0.002 m`, `sigma_sensor = 0.001 m`, `d_max = 6 σ_l = 0.012 m`,
+    /// `sensor_outlier = 0.01`.
     ///
     /// σ_s is half σ_l because the two terms pull against each other at every contact: the
     /// link term `log Φ(d/σ_l)` rewards backing away from a touching link, the sensor term
@@ -67,7 +72,7 @@ impl Default for ModelParams {
             sigma_link: 0.002,
             sigma_sensor: 0.001,
             d_max: 0.012,
-            sensor_outlier: 0.0,
+            sensor_outlier: 0.01,
         }
     }
 }

@@ -94,6 +94,12 @@ pub enum EstimateMode {
     /// it (which the plain mean would). Measured on the bundled power grasp (10 s, 1 run):
     /// ADD-S 0.60 -> 0.34 mm with perfect joints, 1.16 -> 0.80 mm with 1° joint noise.
     ModeMean,
+    /// The kept estimate, moved by its own prediction and corrected towards the cloud's
+    /// posterior only along the directions the measurement informs (beyond the paper; see
+    /// [`super::informed`]): where no contact constrains the object (a bottle's axis) it
+    /// keeps what it had, like the initial guess, instead of taking the random position of
+    /// the best particle or of the cloud's mean.
+    Tracked,
 }
 
 /// Everything the tracker needs besides the hand, the object and the backend. Fields missing

@@ -174,6 +174,36 @@ impl SpreadSampler {
         [x[0], x[1], x[2], x[3], x[4], x[5]]
     }
 
+    /// `count` draws with their sample mean subtracted (beyond the paper), into `out`: the
+    /// perturbations spread the particles as the covariance says but do not move the
+    /// cloud's mean. Plain draws move it by `σ/√N` per step, a random walk that the
+    /// weighing only pulls back along the directions a measurement constrains; along the
+    /// others (a bottle's axis) the cloud, and any estimate drawn from it, would wander off
+    /// the guess (measured: 1 mm in 8 s with 60 particles on a pinched box, where holding
+    /// the guess is 0.3 mm off). A zero spread gives zeros and draws nothing.
+    pub fn draw_centred(&self, count: usize, rng: &mut impl Rng, out: &mut Vec<[f64; 6]>) {
+        out.clear();
+        if self.zero {
+            out.resize(count, [0.0; 6]);
+            return;
+        }
+        out.extend((0..count).map(|_| self.draw(rng)));
+        if count < 2 {
+            return;
+        }
+        let mut mean = [0.0f64; 6];
+        for d in out.iter() {
+            for (m, x) in mean.iter_mut().zip(d) {
+                *m += x / count as f64;
+            }
+        }
+        for d in out.iter_mut() {
+            for (x, m) in d.iter_mut().zip(&mean) {
+                *x -= m;
+            }
+        }
+    }
+
     /// `pose` perturbed by one draw about the object centroid (module docs). A zero spread
     /// returns `pose` unchanged and draws nothing.
     pub fn perturb(&self, pose: &Pose, centroid_object: Vec3, rng: &mut impl Rng) -> Pose {
@@ -326,10 +356,11 @@ pub fn sample_initial(
 ) -> Result<()> {
     let sampler = guess.validate()?;
     out.clear();
+    let mut deltas = Vec::new();
     for ((pose, _), count) in guess.hypotheses.iter().zip(guess.shares(n)) {
-        for _ in 0..count {
-            out.push(sampler.perturb(pose, centroid_object, rng));
-        }
+        // Centred: each hypothesis's particles have it as their mean.
+        sampler.draw_centred(count, rng, &mut deltas);
+        out.extend(deltas.iter().map(|d| perturb_about(pose, centroid_object, *d)));
     }
     Ok(())
 }

@@ -38,11 +38,12 @@ use super::estimate::{
 };
 use super::measurement::Measurement;
 use super::memory::{try_reserve, MemoryEstimate};
+use super::informed::informed_update;
 use super::joints::JointFilter;
 use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
 use super::particles::{
-    check_world_pose, pull_towards, sample_initial, ParticleCloud, SpreadSampler,
+    check_world_pose, perturb_about, pull_towards, sample_initial, ParticleCloud, SpreadSampler,
 };
 use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
@@ -104,6 +105,8 @@ pub struct Tracker {
     output: WeighOutput,
     weights: Vec<f64>,
     scratch_weights: Vec<f64>,
+    /// This step's centred process-noise draws, one per particle (reused).
+    noise_deltas: Vec<[f64; 6]>,
     ancestors: Vec<usize>,
     spare: ParticleCloud,
 }
@@ -254,6 +257,7 @@ impl Tracker {
             output,
             weights,
             scratch_weights: Vec::new(),
+            noise_deltas: Vec::new(),
             ancestors,
             spare,
             config,
@@ -341,12 +345,13 @@ impl Tracker {
                 "process_noise",
             )?;
             let reversion = self.config.process_noise.reversion;
+            noise.draw_centred(n, &mut self.rng, &mut self.noise_deltas);
             let (particles, kept) = self.poses.split_at_mut(n);
-            for pose in particles {
+            for (pose, delta) in particles.iter_mut().zip(&self.noise_deltas) {
                 if reversion > 0.0 {
                     *pose = pull_towards(pose, &kept[0], self.object.centroid, reversion);
                 }
-                *pose = noise.perturb(pose, self.object.centroid, &mut self.rng);
+                *pose = perturb_about(pose, self.object.centroid, *delta);
             }
         }
 
@@ -404,9 +409,15 @@ impl Tracker {
         // Estimate with hysteresis.
         let best = best_index(&lw[..n]);
         let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
-        // Both modes choose by the paper's rule; the mode mean then averages about it.
-        let switched =
-            best.is_some_and(|_| should_switch(kept_ll, best_ll, self.config.hysteresis_margin));
+        // Both modes switch by the paper's rule; the mode mean then reports the mean of the
+        // best particle's mode instead of the particle itself.
+        let switched = best.is_some_and(|_| match self.config.estimate {
+            EstimateMode::Best | EstimateMode::ModeMean => {
+                should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
+            }
+            // The kept estimate, updated below; a replacement only if it became impossible.
+            EstimateMode::Tracked => !kept_ll.is_finite(),
+        });
         if let Some(b) = best.filter(|_| switched) {
             self.kept = self.cloud.poses[b];
             self.kept_pairs.clear();
@@ -433,7 +444,21 @@ impl Tracker {
         let ess = effective_sample_size(&self.weights);
         let mean = weighted_mean(&self.cloud.poses, &self.weights);
         let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
-        if self.config.estimate == EstimateMode::ModeMean && best.is_some() {
+        if self.config.estimate == EstimateMode::Tracked && best.is_some() {
+            // The carried weights are the prior of a step without resampling.
+            self.scratch_weights.clear();
+            if self.carried.len() == n {
+                normalize_log_weights(&self.carried, &mut self.scratch_weights);
+            }
+            self.kept = informed_update(
+                &self.kept,
+                self.object.centroid,
+                &self.cloud.poses,
+                &self.scratch_weights,
+                &self.weights,
+            );
+        }
+        if self.config.estimate == EstimateMode::ModeMean && switched {
             // The mean of the chosen pose's mode; it is predicted next step with the chosen
             // pose's pairs (it lies within the mode radius of it).
             self.kept = mode_mean(
@@ -548,9 +573,6 @@ impl Tracker {
             &self.joint_sigmas,
             &mut self.set_sigmas,
         )?;
-        if std::env::var("INHAND_EXP_NOWIDEN").is_ok() {
-            self.set_sigmas.clear();
-        }
         self.pending_joint_filter = Some(filter);
         let names: Vec<&str> = self.sensor_names.iter().map(String::as_str).collect();
         let mut active = Vec::new();
@@ -611,10 +633,10 @@ impl Tracker {
         let sampler = SpreadSampler::new(&spread, "init.spread")?;
         let n = self.config.particles;
         self.poses.clear();
-        for _ in 0..n {
-            let p = sampler.perturb(&self.kept, self.object.centroid, &mut self.rng);
-            self.poses.push(p);
-        }
+        sampler.draw_centred(n, &mut self.rng, &mut self.noise_deltas);
+        let (kept, centroid) = (self.kept, self.object.centroid);
+        self.poses
+            .extend(self.noise_deltas.iter().map(|d| perturb_about(&kept, centroid, *d)));
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
         weigh_checked(

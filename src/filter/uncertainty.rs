@@ -68,6 +68,7 @@ fn lever_arm(before: &Pose, after: &Pose, set: &SampleSet) -> f32 {
     let centre_shift = (after.transform_point(set.centre) - before.transform_point(set.centre))
         .length();
     let turn = (after.rotation * before.rotation.conjugate()).normalize();
-    let angle = 2.0 * turn.w.abs().min(1.0).acos();
+    // From the vector part: `acos(w)` of a 1 mrad turn is off by tens of percent in f32.
+    let angle = 2.0 * turn.xyz().length().atan2(turn.w.abs());
     centre_shift + angle * set.radius
 }

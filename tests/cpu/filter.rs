@@ -490,10 +490,7 @@ fn pick_carry_and_release() {
         rig.object.centroid,
         [0.0005, -0.0005, 0.0005, 0.005, 0.0, 0.005],
     );
-    let mut cfg = config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3);
-    if std::env::var("V").as_deref() == Ok("best") { cfg.estimate = EstimateMode::Best; }
-    if std::env::var("V").as_deref() == Ok("norev") { cfg.process_noise.reversion = 0.0; }
-    let mut tracker = cpu_tracker(cfg);
+    let mut tracker = cpu_tracker(config_around(guess, Spread::isotropic(0.001, 0.02), 300, 3));
     let centre = |p: &Pose| p.transform_point(rig.object.centroid);
     let mut t = 0.0;
     let mut step = |q: &[f32], palm: &Pose, truth: &Pose, tracker: &mut Tracker| {
@@ -632,12 +629,24 @@ fn still_measurement(t: f64) -> Measurement {
     }
 }
 
-/// A tracker of 200 particles on the synthetic backend: no motion, no noise, margin 1.
+/// A tracker of 200 particles on the synthetic backend: no motion, no noise, margin 1,
+/// reporting the best particle (the paper's rule).
 fn line_tracker(
     init: InitialGuess,
     line: Arc<Mutex<Line>>,
     distances: Vec<f32>,
     resample: ResamplePolicy,
+) -> Tracker {
+    line_tracker_estimating(init, line, distances, resample, EstimateMode::Best)
+}
+
+/// [`line_tracker`] with another estimate mode.
+fn line_tracker_estimating(
+    init: InitialGuess,
+    line: Arc<Mutex<Line>>,
+    distances: Vec<f32>,
+    resample: ResamplePolicy,
+    estimate: EstimateMode,
 ) -> Tracker {
     let rig = rig();
     let mut config = TrackerConfig {
@@ -646,8 +655,7 @@ fn line_tracker(
         resample,
         hysteresis_margin: 1.0,
         implausible_steps: 3,
-        // These tests check the paper's kept-or-best rule (hysteresis) itself.
-        estimate: EstimateMode::Best,
+        estimate,
         ..TrackerConfig::default()
     };
     config.process_noise.position_m = 0.0;
@@ -702,6 +710,43 @@ fn hysteresis_keeps_the_estimate_unless_clearly_beaten() {
     );
     assert_eq!(e2.log_likelihood, e2.best_log_likelihood);
     assert!(e2.log_likelihood > -4.0);
+}
+
+/// The mode mean switches by the same rule: a marginally better particle leaves the
+/// estimate exactly where it was (a plain weighted mean would move it by 0.2 mm); a clearly
+/// better mode moves it to that mode's mean.
+#[test]
+fn mode_mean_holds_the_estimate_unless_the_best_particle_clearly_beats_it() {
+    let shared = line(0.0, 1250.0);
+    let sets = rig().scene.sets.len();
+    let guess = Pose::IDENTITY;
+    let init = InitialGuess::single(guess, Spread::isotropic(0.005, 0.0));
+    let never = ResamplePolicy::BelowEss(1e-6);
+    let mut tracker = line_tracker_estimating(
+        init,
+        shared.clone(),
+        vec![0.01; sets],
+        never,
+        EstimateMode::ModeMean,
+    );
+    assert_eq!(tracker.step(&still_measurement(0.0)).unwrap().pose, guess);
+    shared.lock().unwrap().target_x = 0.0004;
+    let e1 = tracker.step(&still_measurement(0.05)).unwrap();
+    assert!(e1.best_log_likelihood > e1.log_likelihood + 0.3, "{e1:?}");
+    assert!(!e1.switched);
+    assert_eq!(e1.pose, guess, "a marginally better particle moved the estimate");
+    shared.lock().unwrap().target_x = 0.004;
+    let e2 = tracker.step(&still_measurement(0.1)).unwrap();
+    assert!(e2.switched, "{e2:?}");
+    // Never resampled, the weights hold both steps' evidence (targets 0.4 and 4 mm): the
+    // mode's mean lies between them.
+    let x = e2.pose.translation.x;
+    assert!(x > 0.0008 && x < 0.0036, "{:?}", e2.pose);
+    // The mean of the mode, not the best particle itself.
+    assert!(
+        tracker.particles().iter().all(|p| *p != e2.pose),
+        "the estimate is one of the particles"
+    );
 }
 
 #[test]

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use glam::{Quat, Vec3};
 use inhand::filter::estimate::{mode_mean, weighted_mean};
-use inhand::filter::particles::pull_towards;
+use inhand::filter::particles::{pull_towards, SpreadSampler};
 use inhand::filter::uncertainty::set_position_sigmas;
-use inhand::filter::{JointFilter, JointNoiseConfig, TrackerConfig};
+use inhand::filter::{JointFilter, JointNoiseConfig, Spread, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
 use inhand::model::{sensor_term, sensor_term_sigma, widened_sigma, ModelParams, SensorMixture};
 use inhand::object::ObjectModel;
@@ -303,4 +303,28 @@ fn mean_reversion_pulls_a_particle_by_its_fraction_about_the_centroid() {
     let kept = pull_towards(&particle, &reference, centroid, 0.0);
     assert!((kept.translation - particle.translation).length() < 1e-6);
     assert!(kept.rotation.angle_between(particle.rotation) < 1e-4);
+}
+
+#[test]
+fn centred_process_noise_keeps_the_cloud_mean_and_its_spread() {
+    let sampler =
+        SpreadSampler::new(&Spread::isotropic(0.002, 0.02), "process_noise").unwrap();
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut deltas = Vec::new();
+    sampler.draw_centred(4000, &mut rng, &mut deltas);
+    assert_eq!(deltas.len(), 4000);
+    for axis in 0..6 {
+        let mean: f64 = deltas.iter().map(|d| d[axis]).sum::<f64>() / 4000.0;
+        assert!(mean.abs() < 1e-15, "axis {axis}: mean {mean}");
+        let sd = (deltas.iter().map(|d| d[axis] * d[axis]).sum::<f64>() / 4000.0).sqrt();
+        let expected = if axis < 3 { 0.002 } else { 0.02 };
+        assert!((sd / expected - 1.0).abs() < 0.05, "axis {axis}: σ {sd}");
+    }
+    // Plain draws of the same generator do not have a zero mean.
+    let mut rng = StdRng::seed_from_u64(7);
+    let plain: f64 = (0..4000).map(|_| sampler.draw(&mut rng)[0]).sum::<f64>() / 4000.0;
+    assert!(plain.abs() > 1e-7, "{plain}");
+    let zero = SpreadSampler::new(&Spread::isotropic(0.0, 0.0), "process_noise").unwrap();
+    zero.draw_centred(3, &mut rng, &mut deltas);
+    assert_eq!(deltas, vec![[0.0; 6]; 3]);
 }

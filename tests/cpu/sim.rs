@@ -52,6 +52,20 @@ fn short_config(seconds: f32) -> SimConfig {
     }
 }
 
+/// The ±1° tilt (one period over the run, no slide) that the default motion was until
+/// 2026-12: the tests of mechanisms measured on it (self-calibration, creeping thumbs) keep it.
+fn small_tilt(seconds: f32) -> SimConfig {
+    SimConfig {
+        motion: inhand::sim::MotionSpec {
+            tilt_deg: 1.0,
+            slide_mm: 0.0,
+            lift_mm: 0.0,
+            period_s: seconds,
+        },
+        ..short_config(seconds)
+    }
+}
+
 #[test]
 fn auto_grasp_touches_the_bottle_with_three_digits_without_penetrating() {
     let hand = SimSetup::with_tactile(bundled_hand(), inhand::sim::TactileMode::Skin).unwrap();
@@ -361,7 +375,11 @@ fn metrics_on_a_synthetic_trajectory_with_known_errors() {
         "{summary:?}"
     );
     assert_eq!(summary.convergence_s, Some(1.0));
-    assert!((summary.final_add_s_mm - 1.0).abs() < 0.3, "{summary:?}");
+    // The final window holds the 1 mm error alone: its ADD-S, which a 1 mm shift bounds
+    // (points on the sides it slides along stay on the surface: well below 1 mm).
+    let one_mm = errors.last().unwrap().add_s_mm;
+    assert!((summary.final_add_s_mm - one_mm).abs() < 1e-4, "{summary:?}");
+    assert!(one_mm > 0.2 && one_mm <= 1.0 + 1e-3, "{one_mm}");
 
     // Anomalies: implausible at step 0 (not found yet), found at step 1, flagged from step 7;
     // the object left at step 5; steps 0-4 held.
@@ -710,7 +728,7 @@ fn self_calibration_keeps_a_biased_grasp_at_the_pose_vision_gave() {
                 particles: 60,
                 joint_bias_deg: 2.0,
                 self_calibrate,
-                ..short_config(3.0)
+                ..small_tilt(3.0)
             },
         )
         .unwrap();
@@ -806,7 +824,7 @@ fn sliding_contacts_track_the_allegro_thumb_creeping_along_a_box() {
             SimConfig {
                 particles: 60,
                 tracker,
-                ..short_config(8.0)
+                ..small_tilt(8.0)
             },
         )
         .unwrap();
