@@ -83,23 +83,22 @@ pub enum EstimateMode {
     /// The paper's: the particle of highest log-likelihood, kept (and moved by its own
     /// prediction) unless a new best beats it by [`TrackerConfig::hysteresis_margin`].
     Best,
-    /// The weighted mean of the particles within [`TrackerConfig::mode_radius_m`] /
-    /// [`TrackerConfig::mode_radius_rad`] of a centre chosen by the paper's rule (the kept
-    /// estimate unless the best particle beats it by the hysteresis margin; beyond the
-    /// paper): the mean of the mode that holds the estimate. Where no measurement tells the
-    /// particles apart (fingers opened) the centre stays the kept pose, so the estimate does
-    /// not follow a random best particle. With noisy joints the best particle is the one
-    /// that fits this step's noise best, and the kept one lags a motion whose contacts slip;
-    /// the mode's mean averages both out, and a second hypothesis farther away does not pull
-    /// it (which the plain mean would). Measured on the bundled power grasp (10 s, 1 run):
-    /// ADD-S 0.60 -> 0.34 mm with perfect joints, 1.16 -> 0.80 mm with 1° joint noise.
+    /// The paper's rule decides when the estimate moves (the kept pose unless the best
+    /// particle beats it by [`TrackerConfig::hysteresis_margin`]); when it does, it moves to
+    /// the weighted mean of the particles within [`TrackerConfig::mode_radius_m`] /
+    /// [`TrackerConfig::mode_radius_rad`] of the best one (beyond the paper), the mean of
+    /// that particle's mode: with noisy joints the best particle is the one that fits this
+    /// step's noise best, and a second hypothesis farther away does not pull the mode's mean
+    /// (which the plain mean would). Measured (bundled hand and bottle, 10 s, 1 run; ADD-S
+    /// best / this / the mode mean reported at every step): perfect joints 0.51 / 0.61 /
+    /// 0.39 mm, 1° joint noise 0.94 / 1.07 / 0.76 mm; but the mean at every step follows a
+    /// posterior that the model's errors bias where nothing beats the kept pose (Allegro
+    /// pinching the cracker box, ±1° tilt: 0.04 / 0.04 / 1.02 mm, the guess held 0.29 mm),
+    /// and on 30 cells of `inhand evaluate` this mode had the lower median ratio (0.60 vs
+    /// 0.67) and fewer false alarms (7 vs 10 steps). A tracked estimate corrected only along
+    /// the directions each measurement informs (a Kalman-style update from the cloud's
+    /// moments) was worse than both (0.71 / 1.54 / 0.64 mm) and was removed.
     ModeMean,
-    /// The kept estimate, moved by its own prediction and corrected towards the cloud's
-    /// posterior only along the directions the measurement informs (beyond the paper; see
-    /// [`super::informed`]): where no contact constrains the object (a bottle's axis) it
-    /// keeps what it had, like the initial guess, instead of taking the random position of
-    /// the best particle or of the cloud's mean.
-    Tracked,
 }
 
 /// Everything the tracker needs besides the hand, the object and the backend. Fields missing

@@ -21,7 +21,6 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
-pub mod informed;
 pub mod joints;
 pub mod measurement;
 pub mod memory;

@@ -38,7 +38,6 @@ use super::estimate::{
 };
 use super::measurement::Measurement;
 use super::memory::{try_reserve, MemoryEstimate};
-use super::informed::informed_update;
 use super::joints::JointFilter;
 use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
@@ -411,13 +410,8 @@ impl Tracker {
         let best_ll = best.map_or(f32::NEG_INFINITY, |b| lw[b]);
         // Both modes switch by the paper's rule; the mode mean then reports the mean of the
         // best particle's mode instead of the particle itself.
-        let switched = best.is_some_and(|_| match self.config.estimate {
-            EstimateMode::Best | EstimateMode::ModeMean => {
-                should_switch(kept_ll, best_ll, self.config.hysteresis_margin)
-            }
-            // The kept estimate, updated below; a replacement only if it became impossible.
-            EstimateMode::Tracked => !kept_ll.is_finite(),
-        });
+        let switched =
+            best.is_some_and(|_| should_switch(kept_ll, best_ll, self.config.hysteresis_margin));
         if let Some(b) = best.filter(|_| switched) {
             self.kept = self.cloud.poses[b];
             self.kept_pairs.clear();
@@ -444,20 +438,6 @@ impl Tracker {
         let ess = effective_sample_size(&self.weights);
         let mean = weighted_mean(&self.cloud.poses, &self.weights);
         let covariance = tangent_covariance(&self.cloud.poses, &self.weights, &mean);
-        if self.config.estimate == EstimateMode::Tracked && best.is_some() {
-            // The carried weights are the prior of a step without resampling.
-            self.scratch_weights.clear();
-            if self.carried.len() == n {
-                normalize_log_weights(&self.carried, &mut self.scratch_weights);
-            }
-            self.kept = informed_update(
-                &self.kept,
-                self.object.centroid,
-                &self.cloud.poses,
-                &self.scratch_weights,
-                &self.weights,
-            );
-        }
         if self.config.estimate == EstimateMode::ModeMean && switched {
             // The mean of the chosen pose's mode; it is predicted next step with the chosen
             // pose's pairs (it lies within the mode radius of it).
