@@ -30,16 +30,14 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use super::backend::BackendChoice;
-use super::config::TrackerConfig;
 use super::config::EstimateMode;
+use super::config::TrackerConfig;
 use super::estimate::{
-    best_index, mode_mean, reportable, should_switch, tangent_covariance, weighted_mean,
-    Estimate,
+    best_index, mode_mean, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
 };
+use super::joints::JointFilter;
 use super::measurement::Measurement;
 use super::memory::{try_reserve, MemoryEstimate};
-use super::joints::JointFilter;
-use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
 use super::particles::{
     check_world_pose, perturb_about, pull_towards, sample_initial, ParticleCloud, SpreadSampler,
@@ -48,6 +46,7 @@ use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
 };
+use super::uncertainty::set_position_sigmas;
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
@@ -61,6 +60,10 @@ struct Previous {
     /// From the joints corrected by the offsets as they are now (the step's update included).
     link_poses_world: Vec<Pose>,
 }
+
+/// An active sensor farther than this many σ_s from the estimate's surface counts as a
+/// misfit for [`Tracker`]'s plausibility (see `sensors_mostly_misfiring`).
+const MISFIT_SENSOR_SIGMAS: f32 = 3.0;
 
 /// The particle filter for one hand and one object.
 pub struct Tracker {
@@ -457,7 +460,9 @@ impl Tracker {
         } else {
             kept_ll
         };
-        let plausible_now = top.is_finite() && top >= self.config.implausible_threshold;
+        let plausible_now = top.is_finite()
+            && top >= self.config.implausible_threshold
+            && !self.sensors_mostly_misfiring();
         let (streak, run) = if plausible_now {
             (0, 0)
         } else {
@@ -536,11 +541,9 @@ impl Tracker {
         // The measured vector is checked (count, NaN, limits) before it is filtered.
         self.hand.check_joint_vector(&measured)?;
         let mut filter = self.joint_filter.clone();
-        let q = self.hand.clamp_to_limits(&filter.filter(
-            m.t,
-            &measured,
-            &mut self.joint_sigmas,
-        ));
+        let q = self
+            .hand
+            .clamp_to_limits(&filter.filter(m.t, &measured, &mut self.joint_sigmas));
         let corrected = match &self.offsets {
             Some(offsets) => offsets.corrected(&self.hand, &q),
             None => q.clone(),
@@ -580,6 +583,28 @@ impl Tracker {
             .collect()
     }
 
+    /// With misfires in the model (`model.sensor_outlier` ε > 0) a far sensor costs at most
+    /// `log ε`, so a few active sensors that the estimate does not explain can no longer reach
+    /// the implausibility threshold (4 fingertips, ε = 0.01: −18.4 > −20) and a pose 10 m away
+    /// would pass as "every reading misfired". A pose that leaves more than half of the
+    /// active sensors farther than 3 σ_s from its surface does not fit the measurement,
+    /// whatever ε. With ε = 0 the paper's threshold alone decides.
+    fn sensors_mostly_misfiring(&self) -> bool {
+        let params = &self.scene.params;
+        if params.sensor_outlier <= 0.0 {
+            return false;
+        }
+        let limit = MISFIT_SENSOR_SIGMAS * params.sigma_sensor;
+        let (mut active, mut misfits) = (0usize, 0usize);
+        for (pair, _) in self.kept_pairs.iter().zip(&self.active).filter(|(_, &a)| a) {
+            active += 1;
+            if pair.distance.abs() > limit {
+                misfits += 1;
+            }
+        }
+        2 * misfits > active
+    }
+
     /// Systematic resampling by the configured policy (`total`: accumulated log-weights).
     fn resample(&mut self, total: &[f32], ess: f64) {
         let n = self.config.particles;
@@ -615,8 +640,11 @@ impl Tracker {
         self.poses.clear();
         sampler.draw_centred(n, &mut self.rng, &mut self.noise_deltas);
         let (kept, centroid) = (self.kept, self.object.centroid);
-        self.poses
-            .extend(self.noise_deltas.iter().map(|d| perturb_about(&kept, centroid, *d)));
+        self.poses.extend(
+            self.noise_deltas
+                .iter()
+                .map(|d| perturb_about(&kept, centroid, *d)),
+        );
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
         weigh_checked(

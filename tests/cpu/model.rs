@@ -130,7 +130,7 @@ fn terms_follow_their_formulas() {
         sigma_link: 0.004,
         sigma_sensor: 0.001,
         d_max: 0.03,
-        ..ModelParams::default()
+        sensor_outlier: 0.0,
     };
     for d in [-0.05f32, -0.004, 0.0, 0.001, 0.02] {
         assert_eq!(link_term(d, &p), log_phi(d / 0.004));
