@@ -21,7 +21,7 @@ enum Command {
     Inspect(cli::inspect::Args),
     /// Weigh random particles on the GPU and the parry reference and compare.
     Crosscheck(cli::crosscheck::Args),
-    /// Time one weighing per backend and particle count.
+    /// Time one weighing per backend and particle count (--step: the whole filter step).
     Bench(cli::bench::Args),
     /// Simulate a grasp and track it end to end (the main job).
     Simulate(cli::simulate::Args),

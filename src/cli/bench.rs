@@ -1,5 +1,6 @@
 //! `inhand bench`: median seconds per weighing and pairs per second for each backend and
-//! particle count, all backends in one run on the same inputs.
+//! particle count, all backends in one run on the same inputs. With `--step`, the whole
+//! tracker step per phase instead (`super::bench_step`).
 //!
 //! Each (backend, N) is weighed once to warm up (buffers grown, pipelines compiled), then
 //! `--repetitions` times; the GPU time includes the submit, the wait and the readback of the
@@ -40,11 +41,27 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
     pub particles: Vec<usize>,
     /// Backends, comma separated: gpu, cpu (the fast CPU backend), parry (the reference).
-    #[arg(long, value_delimiter = ',', default_value = "gpu,cpu,parry")]
-    pub backends: Vec<String>,
+    /// Default: gpu,cpu,parry; with --step: cpu.
+    #[arg(long, value_delimiter = ',')]
+    pub backends: Option<Vec<String>>,
     /// Timed weighings per (backend, N) after one warm-up.
     #[arg(long, default_value_t = 5)]
     pub repetitions: usize,
+    /// Time the whole tracker step per phase on the simulated power grasp instead of one
+    /// weighing (FK, prediction, process noise, weighing, estimate, resampling).
+    #[arg(long)]
+    pub step: bool,
+    /// With --step: the clouds, comma separated: converged (a held grasp), wide (a guess
+    /// 20 mm / 20° off).
+    #[arg(long, value_delimiter = ',', default_value = "converged,wide")]
+    pub cases: Vec<String>,
+    /// With --step: timed steps per (case, backend, N); the median is reported.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// With --step: untimed steps of the converged case before the timed ones (the wide case
+    /// always skips only its first step).
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
     /// Also read back the pair distances (what the prediction step needs).
     #[arg(long)]
     pub with_pairs: bool,
@@ -127,17 +144,23 @@ fn gpu_pass_times(
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<ExitCode> {
-    if args.repetitions == 0 {
-        return Err(Error::invalid("--repetitions", "must be at least 1"));
-    }
     if let Some(n) = args.particles.iter().find(|&&n| n == 0) {
         return Err(Error::invalid(
             "--particles",
             format!("{n}: need at least 1"),
         ));
     }
-    if let Some(b) = args
+    if args.step {
+        return super::bench_step::run(&args);
+    }
+    let backend_names = args
         .backends
+        .clone()
+        .unwrap_or_else(|| ["gpu", "cpu", "parry"].map(String::from).to_vec());
+    if args.repetitions == 0 {
+        return Err(Error::invalid("--repetitions", "must be at least 1"));
+    }
+    if let Some(b) = backend_names
         .iter()
         .find(|b| !matches!(b.as_str(), "gpu" | "cpu" | "parry"))
     {
@@ -162,7 +185,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             None,
         )?;
     }
-    let wants_gpu = args.backends.iter().any(|b| b == "gpu");
+    let wants_gpu = backend_names.iter().any(|b| b == "gpu");
     // Timestamp queries where the adapter offers them; the device works without.
     let ctx = if wants_gpu {
         Some(GpuContext::with_optional_features(
@@ -193,7 +216,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     };
     let mut backends: Vec<(String, Backend)> = Vec::new();
-    for name in &args.backends {
+    for name in &backend_names {
         let backend = match name.as_str() {
             "gpu" => {
                 let ctx = ctx.as_ref().expect("created above");

@@ -2,6 +2,7 @@
 
 pub mod adapter;
 pub mod bench;
+pub mod bench_step;
 pub mod crosscheck;
 pub mod evaluate;
 pub mod figures;

@@ -13,6 +13,7 @@
 //! - [`offsets`]: joint-offset self-calibration (beyond the paper);
 //! - [`uncertainty`]: each sample set's position σ from the joints' σ (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
+//! - [`timing`]: where the time of a step goes, per phase;
 //! - [`tracker`]: the loop.
 //!
 //! Tests: `tests/cpu/filter.rs` (CPU backends) and `tests/gpu/tracking.rs` (GPU backend).
@@ -28,6 +29,7 @@ pub mod offsets;
 pub mod particles;
 pub mod predict;
 pub mod resample;
+pub mod timing;
 pub mod tracker;
 pub mod uncertainty;
 
@@ -44,4 +46,5 @@ pub use predict::{
     GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,
 };
 pub use resample::{resample_systematic, ResamplePolicy, Resampled};
+pub use timing::{Phase, StepTimes};
 pub use tracker::Tracker;

@@ -48,6 +48,7 @@ use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
 };
+use super::timing::{Phase, PhaseClock, StepTimes};
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
@@ -96,6 +97,8 @@ pub struct Tracker {
     /// Whether the next step updates the offsets: every cloud so far, the initial one
     /// included, converged and plausible.
     calibrate_next: bool,
+    /// Where the last step's time went.
+    times: StepTimes,
     // Scratch, reused every step.
     poses: Vec<Pose>,
     pairs: Vec<PairDistance>,
@@ -234,6 +237,7 @@ impl Tracker {
             set_sigmas: Vec::new(),
             offsets,
             calibrate_next,
+            times: StepTimes::default(),
             kept: config.init.heaviest(),
             hand,
             object,
@@ -296,6 +300,12 @@ impl Tracker {
         self.kept
     }
 
+    /// The wall-clock time of each phase of the last [`Tracker::step`] (of its successful
+    /// part, for a step that failed), and how long its weighing waited for a device.
+    pub fn last_step_times(&self) -> StepTimes {
+        self.times
+    }
+
     /// The estimated joint offsets (documented joint order; subtract them from measured
     /// joints), or `None` without [`TrackerConfig::joint_offsets`].
     pub fn joint_offsets(&self) -> Option<Vec<f32>> {
@@ -307,7 +317,10 @@ impl Tracker {
     /// kinematics (count, NaN, limits, unknown names), unknown tactile sensor names, a
     /// failed weighing.
     pub fn step(&mut self, m: &Measurement) -> Result<Estimate> {
+        self.times = StepTimes::default();
+        let mut clock = PhaseClock::start();
         let (joints_measured, mut link_poses) = self.check_measurement(m)?;
+        clock.lap(Phase::Kinematics, &mut self.times);
         let n = self.config.particles;
         let s = self.scene.sets.len();
 
@@ -339,6 +352,7 @@ impl Tracker {
             };
             self.predictor
                 .predict(&ctx, &mut self.poses, &mut self.contacts)?;
+            clock.lap(Phase::Prediction, &mut self.times);
             let noise = SpreadSampler::new(
                 &self.config.process_noise.spread(m.t - prev.t),
                 "process_noise",
@@ -352,6 +366,7 @@ impl Tracker {
                 }
                 *pose = perturb_about(pose, self.object.centroid, *delta);
             }
+            clock.lap(Phase::ProcessNoise, &mut self.times);
         }
 
         // Offsets, on a copy (committed with the weighing): updated at the predicted kept
@@ -373,6 +388,7 @@ impl Tracker {
                 link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
             }
             updated_offsets = Some(estimator);
+            clock.lap(Phase::Kinematics, &mut self.times);
         }
 
         weigh_checked(
@@ -384,6 +400,8 @@ impl Tracker {
             s,
             &mut self.output,
         )?;
+        clock.lap(Phase::Weighing, &mut self.times);
+        self.times.device_wait += self.weigher.last_device_wait();
 
         // Commit the joint filter, the offsets, the prediction and the weighing.
         if let Some(filter) = self.pending_joint_filter.take() {
@@ -485,11 +503,13 @@ impl Tracker {
                 .offsets
                 .as_ref()
                 .is_some_and(|o| o.cloud_converged(&covariance));
+        clock.lap(Phase::Estimate, &mut self.times);
         if recovered {
-            self.recover(&link_poses)?;
+            self.recover(&link_poses, &mut clock)?;
         } else {
             self.resample(&total, ess);
         }
+        clock.lap(Phase::Resampling, &mut self.times);
         self.previous = Some(Previous {
             t: m.t,
             link_poses_world: link_poses,
@@ -604,7 +624,7 @@ impl Tracker {
 
     /// Re-draws the cloud around the kept estimate with the inflated initial spread and
     /// weighs it, so the next prediction knows its contacts.
-    fn recover(&mut self, link_poses: &[Pose]) -> Result<()> {
+    fn recover(&mut self, link_poses: &[Pose], clock: &mut PhaseClock) -> Result<()> {
         let spread = self
             .config
             .init
@@ -619,6 +639,7 @@ impl Tracker {
             .extend(self.noise_deltas.iter().map(|d| perturb_about(&kept, centroid, *d)));
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
+        clock.lap(Phase::Resampling, &mut self.times);
         weigh_checked(
             self.weigher.as_mut(),
             &self.poses,
@@ -628,6 +649,8 @@ impl Tracker {
             s,
             &mut self.output,
         )?;
+        clock.lap(Phase::Weighing, &mut self.times);
+        self.times.device_wait += self.weigher.last_device_wait();
         self.cloud.poses.clear();
         self.cloud.poses.extend_from_slice(&self.poses[..n]);
         self.cloud.pairs.clear();

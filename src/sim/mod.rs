@@ -11,7 +11,8 @@
 //! - [`track`]: feeds the measurements to the [`crate::filter`] tracker;
 //! - [`metrics`]: errors, ADD / ADD-S, convergence, anomaly flags;
 //! - [`run`]: runs R runs with baselines;
-//! - [`report`]: aggregates, the JSON document, the summary, the trajectory lines.
+//! - [`report`]: aggregates, the JSON document, the summary, the trajectory lines;
+//! - [`step_bench`]: the step-level benchmark (`inhand bench --step`) on this simulation.
 //!
 //! Plots of the results live in [`crate::plot`].
 
@@ -24,6 +25,7 @@ pub mod motion;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod step_bench;
 pub mod track;
 pub mod truth;
 pub mod truth_run;

@@ -142,7 +142,8 @@ pub enum SimBackend {
 }
 
 impl SimBackend {
-    fn choice(&self) -> BackendChoice {
+    /// The tracker's backend for this choice.
+    pub fn choice(&self) -> BackendChoice {
         match self {
             SimBackend::Cpu => BackendChoice::Cpu,
             SimBackend::Gpu { device, queue } => BackendChoice::Gpu {

@@ -23,6 +23,8 @@ mod scene;
 
 pub use scene::{SampleCluster, SampleSet, SetKind, WeighScene};
 
+use std::time::Duration;
+
 use crate::pose::Pose;
 use crate::Result;
 
@@ -83,4 +85,12 @@ pub trait Weigh {
         want_pairs: bool,
         out: &mut WeighOutput,
     ) -> Result<()>;
+
+    /// Of the last [`Weigh::weigh`], the wall time spent waiting for a device (the GPU's
+    /// work and the readback's mapping) rather than working on the calling thread; zero for
+    /// backends that compute on the host. What a step costs the host's CPU is its time
+    /// without this wait (`inhand bench --step`).
+    fn last_device_wait(&self) -> Duration {
+        Duration::ZERO
+    }
 }

@@ -225,3 +225,63 @@ fn generate_assets_writes_the_bundled_files() {
         .is_file());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `bench --step` on a tiny cloud: one row per case with all six phases, a weighing and (in
+/// the held grasp) a prediction that took time, no device wait on the CPU, and the median
+/// step no shorter than its longest phase; a backend the tracker cannot step is refused.
+#[test]
+fn bench_step_reports_every_phase() {
+    let out = inhand(&[
+        "bench",
+        "--step",
+        "--particles",
+        "40",
+        "--steps",
+        "2",
+        "--warmup",
+        "1",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let rows = array(&report, "results");
+    let cases: Vec<&str> = rows.iter().map(|r| r["case"].as_str().unwrap()).collect();
+    assert_eq!(cases, ["converged", "wide"]);
+    for row in rows {
+        let phases = array(row, "phases");
+        let names: Vec<&str> = phases.iter().map(|p| p[0].as_str().unwrap()).collect();
+        assert_eq!(
+            names,
+            [
+                "kinematics",
+                "prediction",
+                "process-noise",
+                "weighing",
+                "estimate",
+                "resampling"
+            ]
+        );
+        let seconds = |name: &str| {
+            phases
+                .iter()
+                .find(|p| p[0] == name)
+                .and_then(|p| p[1].as_f64())
+                .unwrap()
+        };
+        assert!(seconds("weighing") > 0.0, "{row}");
+        if row["case"] == "converged" {
+            assert!(seconds("prediction") > 0.0, "{row}");
+        }
+        assert_eq!(row["device_wait_seconds"].as_f64(), Some(0.0));
+        let step = row["step_seconds"].as_f64().unwrap();
+        assert!(step >= seconds("weighing"), "{row}");
+        assert_eq!(row["host_seconds"].as_f64(), Some(step));
+    }
+    let refused = inhand(&["bench", "--step", "--backends", "parry"]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--backends"));
+}

@@ -38,6 +38,14 @@ fn gpu_tracking_converges_while_fingers_close() {
         tracker.backend_name()
     );
     let (estimates, truth) = run_closing(&mut tracker, 10, 20);
+    // The step's time: the weighing waited for the device, and only it did.
+    let times = tracker.last_step_times();
+    let weighing = times.phase(inhand::filter::Phase::Weighing);
+    assert!(
+        times.device_wait > std::time::Duration::ZERO && times.device_wait <= weighing,
+        "{times:?}"
+    );
+    assert_eq!(times.host(), times.total() - times.device_wait);
     let last = estimates.last().unwrap();
     let (across, along, tilt) = errors(rig, &last.pose, &truth);
     println!("gpu final: across {across:.4} m, along {along:.4} m, tilt {tilt:.3} rad");

@@ -119,6 +119,8 @@ pub struct GpuWeigher {
     host_sigmas: Vec<f32>,
     host_sigma_table: Vec<[f32; 4]>,
     host_dispatch: Vec<u8>,
+    /// The device wait of the last [`Weigh::weigh`] ([`Weigh::last_device_wait`]).
+    device_wait: Duration,
 }
 
 /// Limits the passes need beyond what every scene needs.
@@ -209,6 +211,7 @@ impl GpuWeigher {
             host_sigmas: Vec::with_capacity(MAX_SETS),
             host_sigma_table: vec![[0.0; 4]; MAX_SETS / 4],
             host_dispatch: Vec::new(),
+            device_wait: Duration::ZERO,
         })
     }
 
@@ -422,5 +425,9 @@ impl Weigh for GpuWeigher {
     ) -> Result<()> {
         self.upload(input)?;
         self.run_and_read(want_pairs, out)
+    }
+
+    fn last_device_wait(&self) -> Duration {
+        self.device_wait
     }
 }

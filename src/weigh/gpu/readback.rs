@@ -13,6 +13,7 @@ use crate::{Error, Result};
 impl GpuWeigher {
     /// Submits, waits (bounded by the timeout) and reads the outputs back.
     pub(super) fn run_and_read(&mut self, want_pairs: bool, out: &mut WeighOutput) -> Result<()> {
+        self.device_wait = Duration::ZERO;
         let bufs = self
             .particle_buffers
             .as_ref()
@@ -61,6 +62,8 @@ impl GpuWeigher {
                 });
         }
         drop(sender);
+        // From here until every map has answered the host only waits for the device.
+        let wait_start = Instant::now();
         let poll = self.device.poll(wgpu::PollType::Wait {
             submission_index: Some(submission),
             timeout: Some(self.options.timeout),
@@ -92,6 +95,7 @@ impl GpuWeigher {
                 }
             }
         }
+        self.device_wait = wait_start.elapsed();
         let read = if failure.is_none() {
             read_outputs(&maps, want_pairs, out)
         } else {
