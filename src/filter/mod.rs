@@ -5,6 +5,7 @@
 //! - [`particles`]: the initial cloud (several weighted hypotheses) and pose perturbations;
 //! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models;
 //! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
+//! - [`groups`]: particles with equal contact lists, which share one grasp solve;
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
@@ -22,6 +23,7 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
+pub mod groups;
 pub mod joints;
 pub mod measurement;
 pub mod memory;

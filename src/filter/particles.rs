@@ -13,8 +13,10 @@
 
 use glam::{Quat, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
-use rand::Rng;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::limits::MAX_WORLD_COORDINATE_M;
@@ -213,6 +215,36 @@ impl SpreadSampler {
         let d = self.draw(rng);
         perturb_about(pose, centroid_object, d)
     }
+
+    /// Perturbs every pose of `poses` by its own draw (as [`SpreadSampler::perturb`]), in
+    /// parallel: the poses are cut into fixed runs of [`NOISE_RUN`], and run `k` draws from a
+    /// generator seeded with `seed` and `k`, so the result depends on `seed` only, not on the
+    /// thread count. Draw `seed` from the filter's generator.
+    pub fn perturb_all(&self, poses: &mut [Pose], centroid_object: Vec3, seed: u64) {
+        if self.zero {
+            return;
+        }
+        poses
+            .par_chunks_mut(NOISE_RUN)
+            .enumerate()
+            .for_each(|(k, run)| {
+                let mut rng = StdRng::seed_from_u64(run_seed(seed, k as u64));
+                for pose in run {
+                    *pose = perturb_about(pose, centroid_object, self.draw(&mut rng));
+                }
+            });
+    }
+}
+
+/// Poses per generator in [`SpreadSampler::perturb_all`].
+pub const NOISE_RUN: usize = 1024;
+
+/// The seed of run `k` of [`SpreadSampler::perturb_all`] (SplitMix64 of both).
+fn run_seed(seed: u64, k: u64) -> u64 {
+    let mut z = seed ^ k.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// `T · translate(c + δp) · rot(δθ) · translate(−c)` for `delta = [δp, δθ]` (object frame).
@@ -366,33 +398,62 @@ pub fn sample_initial(
 }
 
 /// The particles and the contact data each carries from its last weighing.
+///
+/// The pairs are not copied when the cloud is resampled: `pairs` keeps the weighing's rows
+/// (one per weighed pose, `sets` pair distances each) and `rows` says which row each
+/// particle carries (paper III.D: the contact data travels with the particle), so a
+/// resampling moves one index per particle instead of a row of pairs.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleCloud {
     /// Object poses in the world `T_WO`.
     pub poses: Vec<Pose>,
-    /// Pair distances of the last weighing, particle-major (`poses.len() × sets`), or empty
-    /// when the cloud has not been weighed since it was (re)sampled.
+    /// Pair distances of the last weighing, row-major (rows of `sets` pairs, at least one
+    /// row per particle), or empty when the cloud has not been weighed since it was
+    /// (re)sampled.
     pub pairs: Vec<PairDistance>,
+    /// The row of `pairs` of each particle; empty: particle `i` carries row `i`.
+    pub rows: Vec<u32>,
 }
 
 impl ParticleCloud {
-    /// Replaces the cloud by copies of `ancestors` (indices into it); each copy keeps its
-    /// ancestor's pairs (paper III.D: the contact data travels with the particle). `scratch`
-    /// is reused to avoid allocating every step.
-    pub fn resample_from(&mut self, ancestors: &[usize], sets: usize, scratch: &mut ParticleCloud) {
+    /// The row of `pairs` that particle `i` carries.
+    #[inline]
+    pub fn row(&self, i: usize) -> usize {
+        self.rows.get(i).map_or(i, |&r| r as usize)
+    }
+
+    /// The pairs of particle `i` (`sets` of them), or `None` when the cloud carries none.
+    pub fn pairs_of(&self, i: usize, sets: usize) -> Option<&[PairDistance]> {
+        let start = self.row(i) * sets;
+        self.pairs.get(start..start + sets)
+    }
+
+    /// Replaces the poses and pairs by those of a new weighing: `pairs` holds at least one
+    /// row per pose (row `i` for pose `i`). The old pair buffer is handed back in `pairs`, for
+    /// the next weighing to reuse.
+    pub fn replace_weighed(&mut self, poses: &[Pose], pairs: &mut Vec<PairDistance>) {
+        self.poses.clear();
+        self.poses.extend_from_slice(poses);
+        std::mem::swap(&mut self.pairs, pairs);
+        self.rows.clear();
+    }
+
+    /// Replaces the cloud by copies of `ancestors` (indices into it); each copy carries its
+    /// ancestor's row of pairs (by index: no pair is copied). `scratch` is reused to avoid
+    /// allocating every step.
+    pub fn resample_from(&mut self, ancestors: &[usize], scratch: &mut ParticleCloud) {
         scratch.poses.clear();
         scratch
             .poses
             .extend(ancestors.iter().map(|&a| self.poses[a]));
-        scratch.pairs.clear();
-        if self.pairs.len() == self.poses.len() * sets {
-            for &a in ancestors {
-                scratch
-                    .pairs
-                    .extend_from_slice(&self.pairs[a * sets..(a + 1) * sets]);
-            }
+        scratch.rows.clear();
+        if !self.pairs.is_empty() {
+            scratch
+                .rows
+                .extend(ancestors.iter().map(|&a| self.row(a) as u32));
         }
-        std::mem::swap(self, scratch);
+        std::mem::swap(&mut self.poses, &mut scratch.poses);
+        std::mem::swap(&mut self.rows, &mut scratch.rows);
     }
 }
 

@@ -30,6 +30,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::grasp::{contact_information, ContactMotion, GraspSolver};
+use super::groups::{contact_index, ContactGroups};
 use crate::distance::DistanceField;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SampleSet, SetKind};
@@ -55,9 +56,12 @@ pub struct PredictContext<'a> {
     pub link_poses_before: &'a [Pose],
     /// Link poses in the world now, `T_WL(t)`.
     pub link_poses_now: &'a [Pose],
-    /// The previous weighing's pairs, particle-major (`particles × sets`); empty when unknown
+    /// The previous weighing's pairs, in rows of `sets` pair distances; empty when unknown
     /// (then no particle has contacts).
     pub pairs: &'a [PairDistance],
+    /// The row of `pairs` of each particle (a resampled cloud carries its ancestors' rows);
+    /// empty: particle `i` has row `i`.
+    pub rows: &'a [u32],
     /// Active flag per sensor set (in set order), this step's reading: a sensor active now is
     /// a contact that moved with its link.
     pub active_sensors: &'a [bool],
@@ -72,20 +76,43 @@ pub struct PredictContext<'a> {
     pub t_before: f64,
     /// This measurement time, seconds.
     pub t_now: f64,
+    /// Particles from this index on are solved on their own, never sharing a solve with
+    /// others ([`GraspMatrixPredictor`]): the tracker's kept estimate (the reported pose).
+    /// `usize::MAX`: every particle may share.
+    pub solo_from: usize,
 }
 
 impl PredictContext<'_> {
-    /// Checks the sizes and every contact sample index, so that predictors can index freely.
+    /// Checks the sizes, the rows and every contact sample index, so that predictors can
+    /// index freely.
     pub fn check(&self, particles: usize) -> Result<()> {
         let s = self.sets.len();
-        if !self.pairs.is_empty() && self.pairs.len() != particles * s {
-            return Err(Error::invalid(
-                "pairs",
-                format!(
-                    "{} pairs for {particles} particles x {s} sets",
-                    self.pairs.len()
-                ),
-            ));
+        if !self.pairs.is_empty() {
+            let weighed = self.pairs.len() / s.max(1);
+            if self.pairs.len() % s.max(1) != 0 {
+                return Err(Error::invalid(
+                    "pairs",
+                    format!("{} pairs are not rows of {s} sets", self.pairs.len()),
+                ));
+            }
+            if self.rows.is_empty() && weighed != particles {
+                return Err(Error::invalid(
+                    "pairs",
+                    format!("{weighed} rows of pairs for {particles} particles x {s} sets"),
+                ));
+            }
+            if !self.rows.is_empty() && self.rows.len() != particles {
+                return Err(Error::invalid(
+                    "rows",
+                    format!("{} rows for {particles} particles", self.rows.len()),
+                ));
+            }
+            if let Some(k) = self.rows.iter().position(|&r| r as usize >= weighed) {
+                return Err(Error::invalid(
+                    format!("rows[{k}]"),
+                    format!("row {} beyond the {weighed} rows of pairs", self.rows[k]),
+                ));
+            }
         }
         if self.link_poses_before.len() != self.link_poses_now.len() {
             return Err(Error::invalid(
@@ -112,23 +139,61 @@ impl PredictContext<'_> {
                 ));
             }
         }
-        for (k, p) in self.pairs.iter().enumerate() {
-            let set = &self.sets[k % s];
-            if p.sample_index != PairDistance::NO_SAMPLE
-                && p.sample_index as usize >= set.points.len()
-            {
-                return Err(Error::invalid(
-                    format!("pairs[{k}]"),
-                    format!(
-                        "sample index {} beyond the {} points of '{}'",
-                        p.sample_index,
-                        set.points.len(),
-                        set.name
-                    ),
-                ));
+        for (r, row) in self.pairs.chunks(s.max(1)).enumerate() {
+            for (j, (p, set)) in row.iter().zip(self.sets).enumerate() {
+                if p.sample_index != PairDistance::NO_SAMPLE
+                    && p.sample_index as usize >= set.points.len()
+                {
+                    return Err(Error::invalid(
+                        format!("pairs[{}]", r * s + j),
+                        format!(
+                            "sample index {} beyond the {} points of '{}'",
+                            p.sample_index,
+                            set.points.len(),
+                            set.name
+                        ),
+                    ));
+                }
             }
         }
         Ok(())
+    }
+
+    /// The pair of particle `i` and set `j` (`pairs` must not be empty).
+    #[inline]
+    pub fn pair(&self, i: usize, j: usize) -> PairDistance {
+        let row = self.rows.get(i).map_or(i, |&r| r as usize);
+        self.pairs[row * self.sets.len() + j]
+    }
+
+    /// For each set in order: whether it can be a contact this step (link sets always; a
+    /// sensor set while its sensor is active).
+    pub(crate) fn set_activity(&self) -> impl Iterator<Item = bool> + '_ {
+        let mut sensor = 0usize;
+        self.sets.iter().map(move |set| match set.kind {
+            SetKind::Link => true,
+            SetKind::Sensor => {
+                sensor += 1;
+                self.active_sensors[sensor - 1]
+            }
+        })
+    }
+
+    /// The contact of set `j` in `pair`: `Some(sample index)` (`NO_SAMPLE`: an active
+    /// sensor's patch centre) or `None` (see the module docs).
+    #[inline]
+    pub(crate) fn contact_point_index(
+        &self,
+        j: usize,
+        pair: PairDistance,
+        active: bool,
+    ) -> Option<u32> {
+        contact_index(
+            self.sets[j].kind == SetKind::Link,
+            pair,
+            self.contact_distance,
+            active,
+        )
     }
 
     /// The contacts of particle `i`, whose pose (the weighed one) is `pose`, appended to `out`.
@@ -136,29 +201,12 @@ impl PredictContext<'_> {
         if self.pairs.is_empty() {
             return;
         }
-        let s = self.sets.len();
-        let mut sensor = 0usize;
-        for (j, set) in self.sets.iter().enumerate() {
-            let pair = self.pairs[i * s + j];
-            let has_sample = pair.sample_index != PairDistance::NO_SAMPLE;
-            let point_link = match set.kind {
-                SetKind::Link => {
-                    // NaN distances fail the comparison: no contact.
-                    (has_sample && pair.distance < self.contact_distance)
-                        .then(|| set.points[pair.sample_index as usize])
-                }
-                SetKind::Sensor => {
-                    let active = self.active_sensors[sensor];
-                    sensor += 1;
-                    active.then(|| {
-                        if has_sample {
-                            set.points[pair.sample_index as usize]
-                        } else {
-                            set.centre
-                        }
-                    })
-                }
-            };
+        for (j, (set, active)) in self.sets.iter().zip(self.set_activity()).enumerate() {
+            let pair = self.pair(i, j);
+            let point_link = self.contact_point_index(j, pair, active).map(|k| match k {
+                PairDistance::NO_SAMPLE => set.centre,
+                k => set.points[k as usize],
+            });
             if let Some(p) = point_link {
                 let before = self.link_poses_before[set.link].transform_point(p);
                 let after = self.link_poses_now[set.link].transform_point(p);
@@ -226,16 +274,35 @@ pub trait Predictor: Send {
 }
 
 /// The paper's prediction: each particle moves with its contacts through the grasp matrix.
-#[derive(Clone, Copy, Debug, Default)]
+///
+/// Particles with equal contact lists ([`super::groups`]) share one solve: the group's
+/// representative (its lowest particle index) is solved as the paper says, with its own
+/// surface normals and centre, and every particle of the group moves by the same world-frame
+/// rigid motion, `T_WO ← M · T_WO`. The representative's result is exactly the per-particle
+/// one; another member's differs from its own solve only through its surface normals (the
+/// members' poses differ by the cloud's spread, ~1° in a converged cloud, and the normals
+/// weigh only the sliding contacts' tangential part and decide the unilateral test) and the
+/// second-order effect of the twist's centre (`|ω|²·|Δo|`, ~10⁻⁹ m per step): the
+/// least-squares rigid motion of shared contact points does not depend on where the object
+/// is. A converged cloud of 10,000 particles has ~130 groups, so the prediction costs about
+/// as much as for 130 particles.
+#[derive(Clone, Debug, Default)]
 pub struct GraspMatrixPredictor {
     /// The least-squares solver.
     pub solver: GraspSolver,
+    /// Scratch: the groups of the last prediction.
+    groups: ContactGroups,
+    /// Scratch: each group's contact count and motion (`None`: no motion).
+    motions: Vec<(u32, Option<Pose>)>,
 }
 
 impl GraspMatrixPredictor {
     /// With the given solver.
     pub fn new(solver: GraspSolver) -> Self {
-        Self { solver }
+        Self {
+            solver,
+            ..Self::default()
+        }
     }
 }
 
@@ -253,25 +320,46 @@ impl Predictor for GraspMatrixPredictor {
         ctx.check(particles.len())?;
         contacts.clear();
         contacts.resize(particles.len(), 0);
+        if ctx.pairs.is_empty() {
+            // No pairs: no contacts, no motion.
+            return Ok(());
+        }
         let solver = self.solver;
         let slip_budget_m = solver.slip_speed_m_per_s * (ctx.t_now - ctx.t_before).max(0.0);
-        // Each particle is independent and no randomness is used: the parallel loop gives
-        // the same bits as a sequential one.
+        self.groups.assign(ctx, particles.len());
+        // Each group and each particle is independent and no randomness is used: the
+        // parallel loops give the same bits as sequential ones.
+        let poses: &[Pose] = particles;
+        self.motions.clear();
+        self.motions
+            .par_extend(self.groups.representatives().par_iter().map_init(
+                Vec::new,
+                |buffer, &rep| {
+                    let pose = &poses[rep as usize];
+                    buffer.clear();
+                    ctx.contacts_of(rep as usize, pose, buffer);
+                    let count = buffer.len() as u32;
+                    if buffer.is_empty() {
+                        return (count, None);
+                    }
+                    let centre_world = pose.transform_point(ctx.centroid_object);
+                    let twist = solver.solve_with_slip_budget(buffer, centre_world, slip_budget_m);
+                    (
+                        count,
+                        (!twist.is_zero()).then(|| twist.to_pose(centre_world)),
+                    )
+                },
+            ));
+        let motions = &self.motions;
         particles
             .par_iter_mut()
             .zip(contacts.par_iter_mut())
-            .enumerate()
-            .for_each_init(Vec::new, |buffer, (i, (pose, count))| {
-                buffer.clear();
-                ctx.contacts_of(i, pose, buffer);
-                *count = buffer.len() as u32;
-                if buffer.is_empty() {
-                    return;
-                }
-                let centre_world = pose.transform_point(ctx.centroid_object);
-                let twist = solver.solve_with_slip_budget(buffer, centre_world, slip_budget_m);
-                if !twist.is_zero() {
-                    *pose = twist.to_pose(centre_world) * *pose;
+            .zip(self.groups.group_of().par_iter())
+            .for_each(|((pose, count), &g)| {
+                let (n, motion) = motions[g as usize];
+                *count = n;
+                if let Some(m) = motion {
+                    *pose = m * *pose;
                 }
             });
         Ok(())

@@ -101,7 +101,9 @@ pub struct Tracker {
     times: StepTimes,
     // Scratch, reused every step.
     poses: Vec<Pose>,
-    pairs: Vec<PairDistance>,
+    /// Rows of the cloud's pairs for the prediction (the particles' and the kept
+    /// estimate's).
+    prediction_rows: Vec<u32>,
     contacts: Vec<u32>,
     active: Vec<bool>,
     output: WeighOutput,
@@ -196,17 +198,20 @@ impl Tracker {
         // Every buffer whose size N decides, reserved now: a failed allocation is an error
         // here, and the steps do not allocate them again.
         let n = config.particles;
-        let (mut poses, mut pairs, mut contacts) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut poses, mut prediction_rows, mut contacts) = (Vec::new(), Vec::new(), Vec::new());
         let (mut output, mut weights, mut ancestors) =
             (WeighOutput::default(), Vec::new(), Vec::new());
         let (mut spare, mut carried, mut kept_pairs) =
             (ParticleCloud::default(), Vec::new(), Vec::new());
         for cloud in [&mut cloud, &mut spare] {
             try_reserve(&mut cloud.poses, n, "particles")?;
-            try_reserve(&mut cloud.pairs, n * sets, "particles")?;
+            try_reserve(&mut cloud.rows, n, "particles")?;
         }
+        // The cloud's pairs and the weighing's are swapped every step: both hold n + 1 rows
+        // (row n: the kept estimate's).
+        try_reserve(&mut cloud.pairs, (n + 1) * sets, "particles")?;
         try_reserve(&mut poses, n + 1, "particles")?;
-        try_reserve(&mut pairs, (n + 1) * sets, "particles")?;
+        try_reserve(&mut prediction_rows, n + 1, "particles")?;
         try_reserve(&mut contacts, n + 1, "particles")?;
         try_reserve(&mut output.log_weights, n + 1, "particles")?;
         try_reserve(&mut output.pairs, (n + 1) * sets, "particles")?;
@@ -254,7 +259,7 @@ impl Tracker {
             implausible_run: 0,
             acquired: false,
             poses,
-            pairs,
+            prediction_rows,
             contacts,
             active: Vec::new(),
             output,
@@ -330,11 +335,21 @@ impl Tracker {
         self.poses.push(self.kept);
         self.contacts.clear();
         if let Some(prev) = &self.previous {
-            self.pairs.clear();
-            if self.cloud.pairs.len() == n * s && self.kept_pairs.len() == s {
-                self.pairs.extend_from_slice(&self.cloud.pairs);
-                self.pairs.extend_from_slice(&self.kept_pairs);
+            // The kept estimate predicts from its own pairs, written into row n of the
+            // cloud's pairs (the row its pose was weighed in, which no particle carries).
+            let has_pairs = self.cloud.pairs.len() >= (n + 1) * s && self.kept_pairs.len() == s;
+            self.prediction_rows.clear();
+            if has_pairs {
+                self.cloud.pairs[n * s..(n + 1) * s].copy_from_slice(&self.kept_pairs);
+                if !self.cloud.rows.is_empty() {
+                    self.prediction_rows.extend_from_slice(&self.cloud.rows);
+                    self.prediction_rows.push(n as u32);
+                }
             }
+            let pairs = match has_pairs {
+                true => &self.cloud.pairs[..(n + 1) * s],
+                false => &[],
+            };
             let ctx = PredictContext {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
@@ -342,8 +357,10 @@ impl Tracker {
                 sliding: self.config.grasp.tangential_weight < 1.0,
                 link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
-                pairs: &self.pairs,
+                pairs,
+                rows: &self.prediction_rows,
                 active_sensors: &self.active,
+                solo_from: n,
                 contact_distance: self.config.contact_distance,
                 centroid_object: self.object.centroid,
                 set_sigmas: &self.set_sigmas,
@@ -411,16 +428,13 @@ impl Tracker {
             self.offsets = updated_offsets;
         }
         let lw = &self.output.log_weights;
-        self.cloud.poses.clear();
-        self.cloud.poses.extend_from_slice(&self.poses[..n]);
-        self.cloud.pairs.clear();
-        self.cloud
-            .pairs
-            .extend_from_slice(&self.output.pairs[..n * s]);
         self.kept = self.poses[n];
         self.kept_pairs.clear();
         self.kept_pairs
             .extend_from_slice(&self.output.pairs[n * s..]);
+        // The weighing's pairs become the cloud's (by swapping buffers, not copying).
+        self.cloud
+            .replace_weighed(&self.poses[..n], &mut self.output.pairs);
         let mut kept_ll = lw[n];
 
         // Estimate with hysteresis.
@@ -616,9 +630,7 @@ impl Tracker {
         // All-impossible clouds keep their particles (identity ancestors); the estimate
         // already says so through `plausible_now`.
         resample_systematic(total, u, &mut self.weights, &mut self.ancestors);
-        let s = self.scene.sets.len();
-        self.cloud
-            .resample_from(&self.ancestors, s, &mut self.spare);
+        self.cloud.resample_from(&self.ancestors, &mut self.spare);
         self.carried.clear();
     }
 
@@ -651,12 +663,8 @@ impl Tracker {
         )?;
         clock.lap(Phase::Weighing, &mut self.times);
         self.times.device_wait += self.weigher.last_device_wait();
-        self.cloud.poses.clear();
-        self.cloud.poses.extend_from_slice(&self.poses[..n]);
-        self.cloud.pairs.clear();
         self.cloud
-            .pairs
-            .extend_from_slice(&self.output.pairs[..n * s]);
+            .replace_weighed(&self.poses[..n], &mut self.output.pairs);
         self.carried.clear();
         self.implausible_streak = 0;
         Ok(())
