@@ -1,5 +1,6 @@
 //! The particle filter: grasp matrix, systematic resampling, hysteresis, and small tracking
-//! runs on the bundled hand and bottle (fast CPU backend).
+//! runs on the bundled hand and bottle (fast CPU backend); `filter/prediction.rs`: the
+//! shared grasp solves.
 
 use std::sync::{Arc, Mutex};
 
@@ -438,6 +439,9 @@ fn resampling_skips_impossible_particles_and_flags_all_impossible() {
 #[path = "filter_rig.rs"]
 pub mod filter_rig;
 use filter_rig::*;
+
+mod cloud;
+mod prediction;
 
 /// Held still while the fingers close: from 10 mm / 10° the estimate converges to within
 /// 3 mm across the bottle axis. (Along the axis and about it a body of revolution is
