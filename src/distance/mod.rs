@@ -20,7 +20,7 @@ mod triangle;
 pub use build::MAX_STACK;
 pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
 pub use layout::{BvhNode, GridHeader, TriangleRecord};
-pub use pair::{pair_distance, pair_distance_counted, pair_distance_reference};
+pub use pair::{pair_distance, pair_distance_counted, pair_distance_reference, pair_distance_warm};
 pub use query::{QueryStats, BOUNDS_EPS};
 pub use triangle::{closest_point_on_triangle, Feature};
 

@@ -39,6 +39,8 @@
 
 use std::cell::RefCell;
 
+use glam::{Vec3, Vec3A};
+
 use super::query::QueryStats;
 use super::{box_distance_squared, DistanceField};
 use crate::pose::Pose;
@@ -52,11 +54,12 @@ pub fn pair_distance(
     set: &SampleSet,
     d_max: f32,
 ) -> PairDistance {
-    pair_distance_counted(
+    pair_distance_warm(
         field,
         link_to_object,
         set,
         d_max,
+        None,
         &mut QueryStats::default(),
     )
 }
@@ -69,78 +72,167 @@ pub fn pair_distance_counted(
     d_max: f32,
     stats: &mut QueryStats,
 ) -> PairDistance {
+    pair_distance_warm(field, link_to_object, set, d_max, None, stats)
+}
+
+/// A pose that places link points in the object frame as SIMD vectors (the same bits as
+/// [`Pose::transform_point`]).
+#[derive(Clone, Copy)]
+struct Placement {
+    rotation: glam::Quat,
+    translation: Vec3A,
+}
+
+impl Placement {
+    #[inline(always)]
+    fn new(pose: &Pose) -> Self {
+        Self {
+            rotation: pose.rotation,
+            translation: pose.translation.into(),
+        }
+    }
+
+    #[inline(always)]
+    fn apply(&self, p: Vec3) -> Vec3A {
+        self.rotation.mul_vec3a(p.into()) + self.translation
+    }
+}
+
+/// A key that sorts like `f32::total_cmp` on `x`, then by `index`.
+#[inline(always)]
+fn sort_key(x: f32, index: u32) -> u64 {
+    let bits = x.to_bits();
+    let ordered = if bits & 0x8000_0000 != 0 {
+        !bits
+    } else {
+        bits | 0x8000_0000
+    };
+    (u64::from(ordered) << 32) | u64::from(index)
+}
+
+/// [`pair_distance_counted`] that searches sample `warm` first, when given: the pair's
+/// closest sample at the previous weighing (the tracker's cloud is temporally coherent, so
+/// it is usually still the closest, or nearly). Its exact distance then caps the minimum
+/// before any other bound is looked at, which rules out more clusters and samples and
+/// shrinks the remaining searches. The result is the same distance as without it (the
+/// warm sample is one more sample searched first; ties go to the lower index as always).
+pub fn pair_distance_warm(
+    field: &DistanceField,
+    link_to_object: &Pose,
+    set: &SampleSet,
+    d_max: f32,
+    warm: Option<u32>,
+    stats: &mut QueryStats,
+) -> PairDistance {
     let culled = PairDistance {
         distance: d_max,
         sample_index: PairDistance::NO_SAMPLE,
     };
-    let centre = link_to_object.transform_point(set.centre);
-    let centre_to_box = box_distance_squared(centre, field.aabb_min, field.aabb_max).sqrt();
+    let placement = Placement::new(link_to_object);
+    let centre = placement.apply(set.centre);
+    let centre_to_box = box_distance_squared(centre.into(), field.aabb_min, field.aabb_max).sqrt();
     if centre_to_box - set.radius > d_max {
         stats.pairs_culled += 1;
         return culled;
     }
     // The grid bound at the centre is tighter than the box: sd(s) >= lo(c) − |s − c|.
-    let (centre_lo, _) = field.bounds(centre);
+    let (centre_lo, _) = field.bounds_a(centre);
     if centre_lo - set.radius >= d_max {
         stats.pairs_culled += 1;
         return culled;
     }
     stats.pairs_evaluated += 1;
+    stats.samples += set.points.len() as u64;
+    let mut m = d_max;
+    let mut best = PairDistance::NO_SAMPLE;
+    // Pass 0: the warm sample, searched like any other sample (same bounds, same radius
+    // rule), so its distance is exact and the cap below it is valid.
+    let warm = warm.filter(|&k| (k as usize) < set.points.len());
+    if let Some(k) = warm {
+        let p = placement.apply(set.points[k as usize]);
+        let (lo, hi) = field.bounds_a(p);
+        if lo < m {
+            m = m.min(hi);
+            let stop_d2 = if m <= 0.0 { m * m } else { -1.0 };
+            if let Some((sd, _)) =
+                field.closest_or_stop_a(p, search_radius(lo, hi, m), stop_d2, stats)
+            {
+                if sd < m {
+                    stats.improvements += 1;
+                    m = sd;
+                    best = k;
+                }
+            }
+        }
+    }
     SCRATCH.with(|cell| {
         let mut scratch = cell.borrow_mut();
         let Scratch { clusters, order } = &mut *scratch;
         // Pass 1a: one bound per cluster (centre c, radius r): lo(c) − r <= sd(s) < hi(c) + r
         // for every member s. The smallest upper bound caps the pair's minimum.
         clusters.clear();
-        let mut m = d_max;
         for (index, cluster) in set.clusters.iter().enumerate() {
-            let (lo, hi) = field.bounds(link_to_object.transform_point(cluster.centre));
+            let (lo, hi) = field.bounds_a(placement.apply(cluster.centre));
             m = m.min(hi + cluster.radius);
-            clusters.push((lo - cluster.radius, index as u32));
+            let cluster_lo = lo - cluster.radius;
+            if cluster_lo < m {
+                clusters.push(sort_key(cluster_lo, index as u32));
+            }
         }
-        stats.samples += set.points.len() as u64;
         // Pass 1b: the samples of the clusters that may hold a sample below the cap, most
         // promising cluster first; each sample's own bound lowers the cap further (strictly
         // above the true minimum: hi carries EPS slack).
-        clusters.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        clusters.sort_unstable();
         order.clear();
-        for &(cluster_lo, index) in clusters.iter() {
-            if cluster_lo >= m {
+        for &key in clusters.iter() {
+            if f32_of_key(key) >= m {
                 break;
             }
-            let cluster = &set.clusters[index as usize];
+            let cluster = &set.clusters[key as u32 as usize];
             for &k in &set.cluster_order[cluster.start as usize..cluster.end as usize] {
-                let p = link_to_object.transform_point(set.points[k as usize]);
-                let (lo, hi) = field.bounds(p);
+                if Some(k) == warm {
+                    continue;
+                }
+                let p = placement.apply(set.points[k as usize]);
+                let (lo, hi) = field.bounds_a(p);
                 m = m.min(hi);
                 if lo < m {
-                    order.push((lo, hi, k));
+                    order.push((sort_key(lo, k), hi));
                 }
             }
         }
         if order.is_empty() {
-            // No sample can come below the cutoff (only possible with m == d_max).
-            stats.samples_skipped += set.points.len() as u64;
-            return culled;
+            // Nothing left that can come below the minimum: the warm sample's, or the cutoff.
+            stats.samples_skipped += set.points.len() as u64 - u64::from(warm.is_some());
+            return PairDistance {
+                distance: if best == PairDistance::NO_SAMPLE {
+                    d_max
+                } else {
+                    m
+                },
+                sample_index: best,
+            };
         }
         // Pass 2: the samples that may lower the cap, lowest bound first, so the running
         // minimum reaches its final value early and the rest are skipped or searched with a
         // small radius.
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-        stats.samples_skipped += (set.points.len() - order.len()) as u64;
-        let mut best = PairDistance::NO_SAMPLE;
-        for (i, &(lo, hi, k)) in order.iter().enumerate() {
+        order.sort_unstable_by_key(|e| e.0);
+        stats.samples_skipped +=
+            (set.points.len() - order.len()) as u64 - u64::from(warm.is_some());
+        for (i, &(key, hi)) in order.iter().enumerate() {
+            let lo = f32_of_key(key);
             if lo >= m {
                 // Sorted by lo: no later sample can lower the minimum either.
                 stats.samples_skipped += (order.len() - i) as u64;
                 break;
             }
-            let p = link_to_object.transform_point(set.points[k as usize]);
+            let k = key as u32;
+            let p = placement.apply(set.points[k as usize]);
             let radius = search_radius(lo, hi, m);
             // With m <= 0 only a point deeper than −m can lower the minimum: a triangle
             // within |m| rules the sample out (whatever its sign), so stop at the first one.
             let stop_d2 = if m <= 0.0 { m * m } else { -1.0 };
-            if let Some((sd, _)) = field.closest_or_stop(p, radius, stop_d2, stats) {
+            if let Some((sd, _)) = field.closest_or_stop_a(p, radius, stop_d2, stats) {
                 // Ties go to the lower index, as in the reference's fixed order.
                 if sd < m || (sd == m && k < best) {
                     stats.improvements += 1;
@@ -150,10 +242,26 @@ pub fn pair_distance_counted(
             }
         }
         PairDistance {
-            distance: m,
+            distance: if best == PairDistance::NO_SAMPLE {
+                d_max
+            } else {
+                m
+            },
             sample_index: best,
         }
     })
+}
+
+/// The `f32` whose [`sort_key`] heads `key`.
+#[inline(always)]
+fn f32_of_key(key: u64) -> f32 {
+    let ordered = (key >> 32) as u32;
+    let bits = if ordered & 0x8000_0000 != 0 {
+        ordered & 0x7fff_ffff
+    } else {
+        !ordered
+    };
+    f32::from_bits(bits)
 }
 
 /// The search radius of a sample with bounds `lo <= sd <= hi` (hi strict) under a running
@@ -218,10 +326,10 @@ pub fn pair_distance_reference(
 /// Per-thread scratch of one pair: grows to the largest set once, then is reused.
 #[derive(Default)]
 struct Scratch {
-    /// `(lower bound, cluster index)` of every cluster of the set.
-    clusters: Vec<(f32, u32)>,
-    /// `(lo, hi, sample index)` of the samples that may lower the minimum, sorted by `lo`.
-    order: Vec<(f32, f32, u32)>,
+    /// [`sort_key`]`(lower bound, cluster index)` of the clusters that may hold the minimum.
+    clusters: Vec<u64>,
+    /// [`sort_key`]`(lo, sample index)` and `hi` of the samples that may lower the minimum.
+    order: Vec<(u64, f32)>,
 }
 
 thread_local! {

@@ -2,11 +2,26 @@
 //! algorithm runs per sample, the unbounded signed distance, and the grid bounds
 //! `lo <= sd(p) <= hi` that decide whether and how far to search.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use super::build::MAX_STACK;
-use super::triangle::{sign_by_feature, xyz, Feature};
-use super::{box_distance_squared, DistanceField};
+use super::layout::BvhNode;
+use super::triangle::{closest_point_a, load_a, sign_by_feature_a, Feature};
+use super::DistanceField;
+
+/// Squared distance from `p` to the box `[min, max]` (0 inside), four lanes at a time: the
+/// same operations in the same order as `super::box_distance_squared`, so the same bits.
+#[inline(always)]
+fn box_distance_squared_a(p: Vec3A, min: Vec3A, max: Vec3A) -> f32 {
+    let d = (min - p).max(p - max).max(Vec3A::ZERO);
+    d.dot(d)
+}
+
+/// Squared distance from `p` to a node's box.
+#[inline(always)]
+fn node_distance_squared(p: Vec3A, node: &BvhNode) -> f32 {
+    box_distance_squared_a(p, Vec3A::from_array(node.min), Vec3A::from_array(node.max))
+}
 
 /// Slack added to both grid bounds, metres: covers the f32 rounding of `g` and `|p − node|`.
 pub const BOUNDS_EPS: f32 = 1e-6;
@@ -87,12 +102,23 @@ impl DistanceField {
         stop_d2: f32,
         stats: &mut QueryStats,
     ) -> Option<(f32, u32)> {
+        self.closest_or_stop_a(Vec3A::from(p), radius, stop_d2, stats)
+    }
+
+    /// [`DistanceField::closest_or_stop`] on a SIMD point (the same arithmetic lane by lane,
+    /// so the same result).
+    pub(crate) fn closest_or_stop_a(
+        &self,
+        p: Vec3A,
+        radius: f32,
+        stop_d2: f32,
+        stats: &mut QueryStats,
+    ) -> Option<(f32, u32)> {
         stats.searches += 1;
         let mut best_d2 = radius * radius;
-        let mut best: Option<(u32, Vec3, Feature)> = None;
+        let mut best: Option<(u32, Vec3A, Feature)> = None;
         let mut stack = [(0u32, 0f32); MAX_STACK];
-        let root = &self.nodes[0];
-        let root_d2 = box_distance_squared(p, Vec3::from(root.min), Vec3::from(root.max));
+        let root_d2 = node_distance_squared(p, &self.nodes[0]);
         if root_d2 >= best_d2 {
             return None;
         }
@@ -109,10 +135,8 @@ impl DistanceField {
             if node.count == 0 {
                 stats.inner_nodes += 1;
                 let (i0, i1) = (node.first, node.first + 1);
-                let n0 = &self.nodes[i0 as usize];
-                let n1 = &self.nodes[i1 as usize];
-                let d0 = box_distance_squared(p, Vec3::from(n0.min), Vec3::from(n0.max));
-                let d1 = box_distance_squared(p, Vec3::from(n1.min), Vec3::from(n1.max));
+                let d0 = node_distance_squared(p, &self.nodes[i0 as usize]);
+                let d1 = node_distance_squared(p, &self.nodes[i1 as usize]);
                 let (near, d_near, far, d_far) = if d1 < d0 {
                     (i1, d1, i0, d0)
                 } else {
@@ -136,13 +160,13 @@ impl DistanceField {
                     // The plane is never farther than the triangle: a cheap rejection, with
                     // a margin far above rounding so it only skips triangles the exact test
                     // would reject too (results stay identical to the shader's, which has none).
-                    let a = xyz(&tri.a);
-                    let plane = (p - a).dot(xyz(&tri.normal_face));
+                    let a = load_a(&tri.a);
+                    let plane = (p - a).dot(load_a(&tri.normal_face));
                     if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
                         continue;
                     }
                     stats.triangle_tests += 1;
-                    let (q, feature) = tri.closest_point(p);
+                    let (q, feature) = closest_point_a(p, a, load_a(&tri.b), load_a(&tri.c));
                     let d2 = (p - q).length_squared();
                     if d2 < best_d2 {
                         if d2 <= stop_d2 {
@@ -156,7 +180,7 @@ impl DistanceField {
         }
         best.map(|(index, q, feature)| {
             let tri = &self.triangles[index as usize];
-            (sign_by_feature(tri, p, q, feature), index)
+            (sign_by_feature_a(tri, p, q, feature), index)
         })
     }
 
@@ -175,25 +199,40 @@ impl DistanceField {
     /// gives `g − e − EPS ..= g + e + EPS` (the signed distance is 1-Lipschitz).
     #[inline]
     pub fn bounds(&self, p: Vec3) -> (f32, f32) {
+        self.bounds_a(Vec3A::from(p))
+    }
+
+    /// [`DistanceField::bounds`] on a SIMD point (the same arithmetic lane by lane).
+    #[inline]
+    pub(crate) fn bounds_a(&self, p: Vec3A) -> (f32, f32) {
         let grid = &self.grid;
-        let origin = Vec3::from(grid.origin);
+        let origin = Vec3A::from_array(grid.origin);
         let dims = grid.dims;
         let rel = (p - origin) * (1.0 / grid.cell);
-        let top = Vec3::new(
+        let top = Vec3A::new(
             (dims[0] - 1) as f32,
             (dims[1] - 1) as f32,
             (dims[2] - 1) as f32,
         );
-        if rel.cmplt(Vec3::ZERO).any() || rel.cmpgt(top).any() {
-            let lo = box_distance_squared(p, self.aabb_min, self.aabb_max).sqrt();
+        // Written so that NaN coordinates take the outside branch too.
+        if !(rel.cmpge(Vec3A::ZERO) & rel.cmple(top)).all() {
+            let lo = box_distance_squared_a(p, self.aabb_min.into(), self.aabb_max.into()).sqrt();
             return (lo, f32::INFINITY);
         }
-        // rel >= 0 here, so the truncating cast is floor (and avoids a libm call without
-        // SSE4.1); the shader's floor(rel + 0.5) picks the same node.
+        // 0 <= rel <= top here, so truncation is floor; the shader's floor(rel + 0.5) picks
+        // the same node.
         let r = (rel + 0.5).min(top);
-        let (i, j, k) = (r.x as u32, r.y as u32, r.z as u32);
-        let node = Vec3::new(i as f32, j as f32, k as f32);
-        let g = self.grid_values[(i + dims[0] * (j + dims[1] * k)) as usize];
+        // SAFETY: every lane of `r` is finite and in [0, top] (checked above), so it fits i32.
+        let (i, j, k) = unsafe {
+            (
+                r.x.to_int_unchecked::<i32>(),
+                r.y.to_int_unchecked::<i32>(),
+                r.z.to_int_unchecked::<i32>(),
+            )
+        };
+        let node = Vec3A::new(i as f32, j as f32, k as f32);
+        let index = i as usize + dims[0] as usize * (j as usize + dims[1] as usize * k as usize);
+        let g = self.grid_values[index];
         let e = (p - (origin + node * grid.cell)).length();
         (g - e - BOUNDS_EPS, g + e + BOUNDS_EPS)
     }

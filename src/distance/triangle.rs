@@ -3,7 +3,7 @@
 //! feature's pseudo-normal gives. WGSL mirror: the point-triangle function in
 //! `shaders/common/` (same tests, same order, same branch conditions).
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec4};
 
 use super::layout::TriangleRecord;
 
@@ -32,6 +32,14 @@ pub enum Feature {
 /// edge bc, face. Boundary cases go to the first region whose test passes.
 #[inline]
 pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (Vec3, Feature) {
+    let (q, feature) = closest_point_a(p.into(), a.into(), b.into(), c.into());
+    (q.into(), feature)
+}
+
+/// [`closest_point_on_triangle`] on SIMD vectors: the same operations in the same order
+/// lane by lane (glam's `dot` adds x, y, z in order in both), so the same bits.
+#[inline(always)]
+pub(crate) fn closest_point_a(p: Vec3A, a: Vec3A, b: Vec3A, c: Vec3A) -> (Vec3A, Feature) {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
@@ -79,6 +87,12 @@ pub(crate) fn xyz(v: &[f32; 4]) -> Vec3 {
     Vec3::new(v[0], v[1], v[2])
 }
 
+/// Reads a padded record field (w = 0) as a SIMD vector in one load.
+#[inline(always)]
+pub(crate) fn load_a(v: &[f32; 4]) -> Vec3A {
+    Vec3A::from_vec4(Vec4::from_array(*v))
+}
+
 impl TriangleRecord {
     /// The closest point on this triangle to `p` and its feature.
     #[inline]
@@ -113,9 +127,15 @@ impl TriangleRecord {
 /// `|p − q|` with the sign of `dot(p − q, n_feature)` (>= 0: outside).
 #[inline]
 pub(crate) fn sign_by_feature(tri: &TriangleRecord, p: Vec3, q: Vec3, feature: Feature) -> f32 {
+    sign_by_feature_a(tri, p.into(), q.into(), feature)
+}
+
+/// [`sign_by_feature`] on SIMD vectors (the same bits).
+#[inline]
+pub(crate) fn sign_by_feature_a(tri: &TriangleRecord, p: Vec3A, q: Vec3A, feature: Feature) -> f32 {
     let pq = p - q;
     let d = pq.length();
-    if pq.dot(tri.feature_normal(feature)) >= 0.0 {
+    if pq.dot(tri.feature_normal(feature).into()) >= 0.0 {
         d
     } else {
         -d

@@ -52,7 +52,7 @@ use super::timing::{Phase, PhaseClock, StepTimes};
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
-use crate::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::weigh::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::{Error, Result};
 
 /// The previous step, which the prediction starts from.
@@ -334,22 +334,24 @@ impl Tracker {
         self.poses.extend_from_slice(&self.cloud.poses);
         self.poses.push(self.kept);
         self.contacts.clear();
-        if let Some(prev) = &self.previous {
-            // The kept estimate predicts from its own pairs, written into row n of the
-            // cloud's pairs (the row its pose was weighed in, which no particle carries).
-            let has_pairs = self.cloud.pairs.len() >= (n + 1) * s && self.kept_pairs.len() == s;
-            self.prediction_rows.clear();
-            if has_pairs {
-                self.cloud.pairs[n * s..(n + 1) * s].copy_from_slice(&self.kept_pairs);
-                if !self.cloud.rows.is_empty() {
-                    self.prediction_rows.extend_from_slice(&self.cloud.rows);
-                    self.prediction_rows.push(n as u32);
-                }
+        // The kept estimate predicts from its own pairs, written into row n of the cloud's
+        // pairs (the row its pose was weighed in, which no particle carries).
+        let has_pairs = self.previous.is_some()
+            && self.cloud.pairs.len() >= (n + 1) * s
+            && self.kept_pairs.len() == s;
+        self.prediction_rows.clear();
+        if has_pairs {
+            self.cloud.pairs[n * s..(n + 1) * s].copy_from_slice(&self.kept_pairs);
+            if !self.cloud.rows.is_empty() {
+                self.prediction_rows.extend_from_slice(&self.cloud.rows);
+                self.prediction_rows.push(n as u32);
             }
-            let pairs = match has_pairs {
-                true => &self.cloud.pairs[..(n + 1) * s],
-                false => &[],
-            };
+        }
+        let carried: &[PairDistance] = match has_pairs {
+            true => &self.cloud.pairs[..(n + 1) * s],
+            false => &[],
+        };
+        if let Some(prev) = &self.previous {
             let ctx = PredictContext {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
@@ -357,7 +359,7 @@ impl Tracker {
                 sliding: self.config.grasp.tangential_weight < 1.0,
                 link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
-                pairs,
+                pairs: carried,
                 rows: &self.prediction_rows,
                 active_sensors: &self.active,
                 solo_from: n,
@@ -408,12 +410,18 @@ impl Tracker {
             clock.lap(Phase::Kinematics, &mut self.times);
         }
 
+        // Each particle's search starts where its ancestor's ended (the same pairs result).
+        let hints = PairHints {
+            pairs: carried,
+            rows: &self.prediction_rows,
+        };
         weigh_checked(
             self.weigher.as_mut(),
             &self.poses,
             &link_poses,
             &self.active,
             &self.set_sigmas,
+            &hints,
             s,
             &mut self.output,
         )?;
@@ -658,6 +666,7 @@ impl Tracker {
             link_poses,
             &self.active,
             &self.set_sigmas,
+            &PairHints::default(),
             s,
             &mut self.output,
         )?;
@@ -678,6 +687,7 @@ fn weigh_checked(
     link_poses: &[Pose],
     active: &[bool],
     set_sigmas: &[f32],
+    hints: &PairHints<'_>,
     sets: usize,
     out: &mut WeighOutput,
 ) -> Result<()> {
@@ -687,7 +697,7 @@ fn weigh_checked(
         active_sensors: active,
         set_sigmas,
     };
-    weigher.weigh(&input, true, out)?;
+    weigher.weigh_hinted(&input, hints, true, out)?;
     if out.log_weights.len() != poses.len() || out.pairs.len() != poses.len() * sets {
         return Err(Error::invalid(
             "backend",

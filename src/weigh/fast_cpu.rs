@@ -8,14 +8,17 @@
 //! A set with the same link and the same points as an earlier set (a "skin" sensor made of
 //! its link's samples) has, by construction, the same pair distance: it is copied, not
 //! recomputed (a pure speed-up; the GPU computes both and agrees).
+//!
+//! [`Weigh::weigh_hinted`] starts each pair's search at the particle's closest sample of the
+//! last weighing ([`crate::distance::pair_distance_warm`]): the same results, sooner.
 
 use std::cell::RefCell;
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
-use crate::distance::{pair_distance, pair_distance_counted, QueryStats};
+use super::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::distance::{pair_distance_counted, pair_distance_warm, QueryStats};
 use crate::model::SensorMixture;
 use crate::pose::Pose;
 use crate::Result;
@@ -83,12 +86,14 @@ impl FastCpuWeigher {
 }
 
 /// What every particle of one weighing shares: the scene, the duplicate sets, the step's σ
-/// per set and the sensor mixture.
+/// per set, the sensor mixture and the warm-start hints.
 struct Step<'a> {
     scene: &'a WeighScene,
     same_as: &'a [Option<usize>],
     sigmas: &'a [f32],
     mixture: SensorMixture,
+    /// Each particle's closest samples at its last weighing (warm starts).
+    hints: &'a PairHints<'a>,
 }
 
 /// The log-weight of one particle; with `pairs`, also its pair distances (one per set).
@@ -96,7 +101,7 @@ struct Step<'a> {
 /// [`WeighScene::log_weight_with`] sums them.
 fn weigh_particle(
     step: &Step<'_>,
-    particle: &Pose,
+    particle: (usize, &Pose),
     input: &WeighInput<'_>,
     pairs: Option<&mut [PairDistance]>,
 ) -> f32 {
@@ -110,15 +115,17 @@ fn weigh_particle(
     }
 }
 
-/// [`weigh_particle`] writing every set's pair into `pairs`.
+/// [`weigh_particle`] writing every set's pair into `pairs`; each pair's search starts at
+/// the hint's sample (particle `index`'s closest sample of that set at its last weighing).
 fn weigh_into(
     step: &Step<'_>,
-    particle: &Pose,
+    (index, particle): (usize, &Pose),
     input: &WeighInput<'_>,
     pairs: &mut [PairDistance],
 ) -> f32 {
     let scene = step.scene;
     let params = &scene.params;
+    let sets = scene.sets.len();
     let object_from_world = particle.inverse();
     let inactive = PairDistance {
         distance: params.d_max,
@@ -137,7 +144,9 @@ fn weigh_into(
             Some(i) if active(i) => pairs[i],
             _ => {
                 let t = object_from_world * input.link_poses_world[set.link];
-                pair_distance(&scene.field, &t, set, params.d_max)
+                let warm = step.hints.sample(index, j, sets);
+                let mut stats = QueryStats::default();
+                pair_distance_warm(&scene.field, &t, set, params.d_max, warm, &mut stats)
             }
         };
         sum += scene.pair_term(j, pair.distance, step.sigmas[j], &step.mixture);
@@ -162,6 +171,16 @@ impl Weigh for FastCpuWeigher {
         want_pairs: bool,
         out: &mut WeighOutput,
     ) -> Result<()> {
+        self.weigh_hinted(input, &PairHints::default(), want_pairs, out)
+    }
+
+    fn weigh_hinted(
+        &mut self,
+        input: &WeighInput<'_>,
+        hints: &PairHints<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()> {
         let scene = &*self.scene;
         scene.check_input(input)?;
         scene.step_sigmas(input, &mut self.sigmas);
@@ -170,6 +189,7 @@ impl Weigh for FastCpuWeigher {
             same_as: &self.same_as,
             sigmas: &self.sigmas,
             mixture: scene.mixture(),
+            hints,
         };
         let step = &step;
         let n = input.particles.len();
@@ -181,13 +201,16 @@ impl Weigh for FastCpuWeigher {
                 .par_chunks_mut(PARTICLES_PER_TASK)
                 .zip(out.pairs.par_chunks_mut(PARTICLES_PER_TASK * sets))
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
-                .for_each(|((weights, pairs), particles)| {
-                    for ((w, p), particle_pairs) in weights
+                .enumerate()
+                .for_each(|(c, ((weights, pairs), particles))| {
+                    for (k, ((w, p), particle_pairs)) in weights
                         .iter_mut()
                         .zip(particles)
                         .zip(pairs.chunks_mut(sets))
+                        .enumerate()
                     {
-                        *w = weigh_particle(step, p, input, Some(particle_pairs));
+                        let i = c * PARTICLES_PER_TASK + k;
+                        *w = weigh_particle(step, (i, p), input, Some(particle_pairs));
                     }
                 });
         } else {
@@ -195,9 +218,11 @@ impl Weigh for FastCpuWeigher {
             out.log_weights
                 .par_chunks_mut(PARTICLES_PER_TASK)
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
-                .for_each(|(weights, particles)| {
-                    for (w, p) in weights.iter_mut().zip(particles) {
-                        *w = weigh_particle(step, p, input, None);
+                .enumerate()
+                .for_each(|(c, (weights, particles))| {
+                    for (k, (w, p)) in weights.iter_mut().zip(particles).enumerate() {
+                        let i = c * PARTICLES_PER_TASK + k;
+                        *w = weigh_particle(step, (i, p), input, None);
                     }
                 });
         }

@@ -61,6 +61,30 @@ impl PairDistance {
     pub const NO_SAMPLE: u32 = u32::MAX;
 }
 
+/// Each particle's pairs from its last weighing, as hints for this one: `pairs` in rows of
+/// `sets` pair distances, `rows[i]` the row of particle `i` (empty: row `i`). The tracker
+/// passes what each (resampled, predicted) particle carries from its ancestor.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairHints<'a> {
+    /// Rows of pair distances (empty: no hints).
+    pub pairs: &'a [PairDistance],
+    /// The row of each particle; empty: particle `i` has row `i`.
+    pub rows: &'a [u32],
+}
+
+impl PairHints<'_> {
+    /// The hint of particle `i` for set `j` of `sets`: its closest sample at the last
+    /// weighing, if there is one.
+    #[inline]
+    pub fn sample(&self, i: usize, j: usize, sets: usize) -> Option<u32> {
+        let row = self.rows.get(i).map_or(i, |&r| r as usize);
+        self.pairs
+            .get(row * sets + j)
+            .map(|p| p.sample_index)
+            .filter(|&k| k != PairDistance::NO_SAMPLE)
+    }
+}
+
 /// The result of a weighing.
 #[derive(Clone, Debug, Default)]
 pub struct WeighOutput {
@@ -92,5 +116,20 @@ pub trait Weigh {
     /// without this wait (`inhand bench --step`).
     fn last_device_wait(&self) -> Duration {
         Duration::ZERO
+    }
+
+    /// [`Weigh::weigh`] with hints from the particles' last weighing, which a backend may
+    /// use to start its searches (the fast CPU backend searches each pair's previous closest
+    /// sample first); the results are exactly those of [`Weigh::weigh`]. The default ignores
+    /// the hints.
+    fn weigh_hinted(
+        &mut self,
+        input: &WeighInput<'_>,
+        hints: &PairHints<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()> {
+        let _ = hints;
+        self.weigh(input, want_pairs, out)
     }
 }

@@ -5,7 +5,9 @@
 
 use std::time::Instant;
 
-use inhand::distance::{pair_distance_counted, pair_distance_reference, QueryStats};
+use inhand::distance::{
+    pair_distance_counted, pair_distance_reference, pair_distance_warm, QueryStats,
+};
 use std::path::Path;
 
 use inhand::hand::{HandModel, HandOptions};
@@ -112,6 +114,47 @@ fn fast_pair_loop_gives_the_reference_distances_with_fewer_searches() {
                 "{object} x {hand}: fast {} searches, reference {}",
                 fast_work.searches,
                 ref_work.searches
+            );
+        }
+    }
+}
+
+/// A warm start (the pair's last closest sample searched first) changes no distance,
+/// whichever sample it names: the reference's own closest sample (the tracker's usual case),
+/// another sample, or none at all (an index beyond the set); the right one saves searches.
+#[test]
+fn warm_started_pairs_give_the_reference_distances() {
+    let s = setup(BUNDLED_HAND, BUNDLED_BOTTLE, 200, 31);
+    let cloud = filter_like(&s, 5);
+    let particles = &cloud[..200];
+    let (reference, _) = all_pairs(&s, particles, pair_distance_reference);
+    let (_, cold) = all_pairs(&s, particles, pair_distance_counted);
+    let sets = s.scene.sets.len();
+    let d_max = s.scene.params.d_max;
+    let mut g = super::rng(3);
+    for warm_of in ["closest", "random", "beyond"] {
+        let mut work = QueryStats::default();
+        for (k, r) in reference.iter().enumerate() {
+            let (i, j) = (k / sets, k % sets);
+            let set = &s.scene.sets[j];
+            if set.kind == SetKind::Sensor && !s.active[j - s.scene.link_sets().len()] {
+                continue;
+            }
+            let warm = match warm_of {
+                "closest" => Some(r.sample_index),
+                "random" => Some(rand::Rng::random_range(&mut g, 0..set.points.len() as u32)),
+                _ => Some(u32::MAX - 1),
+            };
+            let t = particles[i].inverse() * s.link_poses[set.link];
+            let fast = pair_distance_warm(&s.scene.field, &t, set, d_max, warm, &mut work);
+            assert_eq!(fast.distance, r.distance, "{warm_of}: particle {i} set {j}");
+        }
+        if warm_of == "closest" {
+            assert!(
+                work.searches < cold.searches,
+                "warm {} searches, cold {}",
+                work.searches,
+                cold.searches
             );
         }
     }
