@@ -49,7 +49,6 @@ fn equal_contact_lists_share_their_representatives_motion() {
     // after its noise), particle 2 with one contact fewer.
     let near = perturb_about(&object, centroid, [4e-4, -3e-4, 2e-4, 0.008, -0.006, 0.004]);
     let mut rows = true_pairs(rig, &closed, &palm, &object);
-    let s = rows.len();
     let links = rig.scene.link_sets().len();
     let dropped = (0..links)
         .find(|&j| rows[j].distance < 0.002 && rows[j].sample_index != PairDistance::NO_SAMPLE)
