@@ -8,9 +8,13 @@
 //! - `triangle.rs`: closest point on a triangle with its Voronoi feature (Ericson 5.1.5);
 //! - `query.rs`: bounded nearest-triangle search, unbounded signed distance, grid bounds;
 //! - `grid.rs`: the bounds grid (exact signed distances at regular nodes);
-//! - `pair.rs`: the minimum over a sample set, the per-(particle, set) GPU work item.
+//! - `pair.rs`: the minimum over a sample set, the per-(particle, set) GPU work item, and
+//!   the shader's literal loop; `fast.rs`: the CPU's fast loop;
+//! - `coherent.rs`: bounds from a reference placement of a coherent cloud.
 
 mod build;
+mod coherent;
+mod fast;
 mod grid;
 mod layout;
 mod pair;
@@ -18,9 +22,13 @@ mod query;
 mod triangle;
 
 pub use build::MAX_STACK;
+pub use coherent::{ReferenceBounds, ReferenceView, SetReference};
+pub use fast::Coherence as PairCoherence;
 pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
 pub use layout::{BvhNode, GridHeader, TriangleRecord};
-pub use pair::{pair_distance, pair_distance_counted, pair_distance_reference, pair_distance_warm};
+pub use pair::{
+    pair_distance, pair_distance_coherent, pair_distance_counted, pair_distance_reference,
+};
 pub use query::{QueryStats, BOUNDS_EPS};
 pub use triangle::{closest_point_on_triangle, Feature};
 

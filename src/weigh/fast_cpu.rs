@@ -18,13 +18,19 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
-use crate::distance::{pair_distance_counted, pair_distance_warm, QueryStats};
+use crate::distance::{
+    pair_distance_coherent, pair_distance_counted, PairCoherence, QueryStats, ReferenceBounds,
+};
 use crate::model::SensorMixture;
 use crate::pose::Pose;
 use crate::Result;
 
 /// Particles per rayon task: large enough to amortise scheduling, small enough to balance.
 const PARTICLES_PER_TASK: usize = 16;
+
+/// Fewest particles for which a weighing places the cloud's reference first (it costs about
+/// as much as weighing a dozen particles).
+const REFERENCE_MIN_PARTICLES: usize = 64;
 
 /// The fast CPU backend: the pair algorithm of `src/distance`, on all cores.
 #[derive(Clone, Debug)]
@@ -34,6 +40,8 @@ pub struct FastCpuWeigher {
     same_as: Vec<Option<usize>>,
     /// This step's σ per set ([`WeighScene::step_sigmas`]), reused.
     sigmas: Vec<f32>,
+    /// The cloud's reference bounds of the current weighing (`crate::distance::coherent`).
+    reference: ReferenceBounds,
 }
 
 /// For each set of `scene`, the first earlier set with the same link and identical points.
@@ -52,6 +60,7 @@ impl FastCpuWeigher {
             scene,
             same_as,
             sigmas: Vec::new(),
+            reference: ReferenceBounds::default(),
         }
     }
 
@@ -67,7 +76,7 @@ impl FastCpuWeigher {
         let mut stats = QueryStats::default();
         let d_max = self.scene.params.d_max;
         for particle in input.particles {
-            let object_from_world = particle.inverse();
+    let object_from_world = particle.inverse();
             let mut sensor = 0;
             for set in &self.scene.sets {
                 if set.kind == SetKind::Sensor {
@@ -94,6 +103,9 @@ struct Step<'a> {
     mixture: SensorMixture,
     /// Each particle's closest samples at its last weighing (warm starts).
     hints: &'a PairHints<'a>,
+    /// The cloud's reference bounds of this weighing (`crate::distance::coherent`), for
+    /// clouds of at least [`REFERENCE_MIN_PARTICLES`].
+    reference: Option<&'a ReferenceBounds>,
 }
 
 /// The log-weight of one particle; with `pairs`, also its pair distances (one per set).
@@ -126,6 +138,7 @@ fn weigh_into(
     let scene = step.scene;
     let params = &scene.params;
     let sets = scene.sets.len();
+    let spin = step.reference.and_then(|r| r.spin(particle));
     let object_from_world = particle.inverse();
     let inactive = PairDistance {
         distance: params.d_max,
@@ -144,9 +157,12 @@ fn weigh_into(
             Some(i) if active(i) => pairs[i],
             _ => {
                 let t = object_from_world * input.link_poses_world[set.link];
-                let warm = step.hints.sample(index, j, sets);
+                let coherence = PairCoherence {
+                    warm: step.hints.sample(index, j, sets),
+                    reference: step.reference.zip(spin).and_then(|(r, spin)| r.view(j, spin)),
+                };
                 let mut stats = QueryStats::default();
-                pair_distance_warm(&scene.field, &t, set, params.d_max, warm, &mut stats)
+                pair_distance_coherent(&scene.field, &t, set, params.d_max, &coherence, &mut stats)
             }
         };
         sum += scene.pair_term(j, pair.distance, step.sigmas[j], &step.mixture);
@@ -184,15 +200,32 @@ impl Weigh for FastCpuWeigher {
         let scene = &*self.scene;
         scene.check_input(input)?;
         scene.step_sigmas(input, &mut self.sigmas);
+        let n = input.particles.len();
+        let reference = if n >= REFERENCE_MIN_PARTICLES {
+            // Placed: the sets weighed this step (σ > 0: links and active sensors) that are
+            // not copies of another.
+            let (sigmas, same_as) = (&self.sigmas, &self.same_as);
+            self.reference.update(
+                &scene.field,
+                &scene.sets,
+                input.particles,
+                input.link_poses_world,
+                scene.params.d_max,
+                |j| sigmas[j] > 0.0 && same_as[j].is_none(),
+            );
+            Some(&self.reference)
+        } else {
+            None
+        };
         let step = Step {
             scene,
             same_as: &self.same_as,
             sigmas: &self.sigmas,
             mixture: scene.mixture(),
             hints,
+            reference,
         };
         let step = &step;
-        let n = input.particles.len();
         let sets = scene.sets.len();
         out.log_weights.resize(n, 0.0);
         if want_pairs {

@@ -6,7 +6,8 @@
 use std::time::Instant;
 
 use inhand::distance::{
-    pair_distance_counted, pair_distance_reference, pair_distance_warm, QueryStats,
+    pair_distance_coherent, pair_distance_counted, pair_distance_reference, PairCoherence,
+    QueryStats, ReferenceBounds, ReferenceView,
 };
 use std::path::Path;
 
@@ -146,7 +147,12 @@ fn warm_started_pairs_give_the_reference_distances() {
                 _ => Some(u32::MAX - 1),
             };
             let t = particles[i].inverse() * s.link_poses[set.link];
-            let fast = pair_distance_warm(&s.scene.field, &t, set, d_max, warm, &mut work);
+            let coherence = PairCoherence {
+                warm,
+                reference: None,
+            };
+            let fast =
+                pair_distance_coherent(&s.scene.field, &t, set, d_max, &coherence, &mut work);
             assert_eq!(fast.distance, r.distance, "{warm_of}: particle {i} set {j}");
         }
         if warm_of == "closest" {
@@ -157,6 +163,93 @@ fn warm_started_pairs_give_the_reference_distances() {
                 cold.searches
             );
         }
+    }
+}
+
+/// The cloud's reference bounds (every sample's distance at the cloud's mean pose, widened
+/// by how far each particle's samples lie from there) change no distance: on a filter-like
+/// cloud and on the wide random cloud of `setup`, with and without warm starts; on the
+/// filter-like cloud they save searches. Understating δ (the rotation term left out) gives
+/// wrong distances, so the comparison can fail.
+#[test]
+fn reference_bounded_pairs_give_the_reference_distances() {
+    let s = setup(BUNDLED_HAND, BUNDLED_BOTTLE, 200, 37);
+    let filter = filter_like(&s, 7);
+    let sets = s.scene.sets.len();
+    let d_max = s.scene.params.d_max;
+    let links = s.scene.link_sets().len();
+    let active = |j: usize| j < links || s.active[j - links];
+    for (name, particles) in [("filter-like", &filter[..300]), ("wide", &s.particles[..])] {
+        let (reference, _) = all_pairs(&s, particles, pair_distance_reference);
+        let (_, cold) = all_pairs(&s, particles, pair_distance_counted);
+        let mut bounds = ReferenceBounds::default();
+        bounds.update(
+            &s.scene.field,
+            &s.scene.sets,
+            particles,
+            &s.link_poses,
+            d_max,
+            active,
+        );
+        let mut understated = 0;
+        // Work of the cold passes with the bounds, and of the warm ones.
+        let mut work = [QueryStats::default(), QueryStats::default()];
+        for (k, r) in reference.iter().enumerate() {
+            let (i, j) = (k / sets, k % sets);
+            if !active(j) {
+                continue;
+            }
+            let set = &s.scene.sets[j];
+            let t = particles[i].inverse() * s.link_poses[set.link];
+            let spin = bounds.spin(&particles[i]).unwrap();
+            for (pass, warm) in [None, Some(r.sample_index)].into_iter().enumerate() {
+                let coherence = PairCoherence {
+                    warm,
+                    reference: bounds.view(j, spin),
+                };
+                assert!(coherence.reference.is_some(), "{name}: set {j} not placed");
+                let fast = pair_distance_coherent(
+                    &s.scene.field,
+                    &t,
+                    set,
+                    d_max,
+                    &coherence,
+                    &mut work[pass],
+                );
+                assert_eq!(
+                    fast.distance, r.distance,
+                    "{name}: particle {i} set {j} warm {warm:?}"
+                );
+            }
+            let wrong = PairCoherence {
+                warm: None,
+                reference: bounds
+                    .view(j, 0.0)
+                    .map(|v| ReferenceView { spin: 0.0, ..v }),
+            };
+            let fast = pair_distance_coherent(
+                &s.scene.field,
+                &t,
+                set,
+                d_max,
+                &wrong,
+                &mut QueryStats::default(),
+            );
+            understated += usize::from(fast.distance != r.distance);
+        }
+        eprintln!(
+            "{name}: searches without bounds {}, with {} (cold) and {} (warm)",
+            cold.searches, work[0].searches, work[1].searches
+        );
+        if name == "filter-like" {
+            assert!(
+                work[0].searches < cold.searches,
+                "{name}: with bounds {} searches, without {}",
+                work[0].searches,
+                cold.searches
+            );
+        }
+        assert!(understated > 0, "{name}: an understated δ went unnoticed");
     }
 }
 
