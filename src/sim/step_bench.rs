@@ -83,19 +83,20 @@ pub fn bench_setup(hand: &Path, object: &Path, steps: usize) -> Result<SimSetup>
 /// The truth's measurements of `setup` (exact joints, palm and tactile readings).
 pub fn measurements(setup: &SimSetup) -> Result<Vec<Measurement>> {
     let mut sensor = JointSensor::new(&setup.hand, 0.0, 0.0, 1)?;
-    Ok(setup
+    setup
         .truth
-        .steps
-        .iter()
+        .steps()
         .map(|s| {
-            to_measurement(&SimMeasurement {
-                t: s.t,
-                joints: sensor.read(&s.q),
-                palm_world: s.palm_world,
-                tactile: s.tactile.clone(),
+            s.map(|s| {
+                to_measurement(&SimMeasurement {
+                    t: s.t,
+                    joints: sensor.read(&s.q),
+                    palm_world: s.palm_world,
+                    tactile: s.tactile.clone(),
+                })
             })
         })
-        .collect())
+        .collect()
 }
 
 /// A tracker of `particles` for `case` on `setup`'s first measurement.
@@ -110,7 +111,8 @@ pub fn bench_tracker(
     config.particles = particles;
     config.validate()?;
     let seed = config.seed;
-    let first = &setup.truth.steps[0];
+    let first = setup.truth.steps().next().transpose()?;
+    let first = first.ok_or_else(|| crate::Error::invalid("seconds", "no true step"))?;
     let guess = initial_guess(&first.object_world, setup.object.centroid, &config, seed);
     Tracker::with_scene(
         setup.hand.clone(),

@@ -66,7 +66,12 @@ fn equal_contact_lists_share_their_representatives_motion() {
         .filter(|set| set.kind == SetKind::Sensor)
         .map(|_| true)
         .collect();
-    let ctx = |solo_from: usize| PredictContext {
+    // Uneven contact information (per set σ of 0 to 0.9 mm), which the shared solve must
+    // weigh as the member's own solve does.
+    let sigmas: Vec<f32> = (0..rig.scene.sets.len())
+        .map(|j| 0.0003 * (j % 4) as f32)
+        .collect();
+    let ctx_with = |solo_from: usize, set_sigmas: &'static [f32]| PredictContext {
         sets: &rig.scene.sets,
         field: &rig.scene.field,
         unilateral: true,
@@ -78,10 +83,13 @@ fn equal_contact_lists_share_their_representatives_motion() {
         active_sensors: &active,
         contact_distance: 0.002,
         centroid_object: centroid,
+        set_sigmas,
         t_before: 0.0,
         t_now: 0.05,
         solo_from,
     };
+    let sigmas: &'static [f32] = sigmas.leak();
+    let ctx = |solo_from: usize| ctx_with(solo_from, sigmas);
     let start = [object, near, object];
     let predict = |solo_from: usize| {
         let mut poses = start;
@@ -93,6 +101,13 @@ fn equal_contact_lists_share_their_representatives_motion() {
     };
     let (shared, shared_contacts) = predict(usize::MAX);
     let (solo, solo_contacts) = predict(0);
+    // The information weights move the solve.
+    let mut unweighted = start;
+    GraspMatrixPredictor::new(GraspSolver::default())
+        .predict(&ctx_with(0, &[]), &mut unweighted, &mut Vec::new())
+        .unwrap();
+    let (apart, _) = pose_gap(&unweighted[0], &solo[0]);
+    assert!(apart > 1e-7, "the set sigmas changed nothing: {apart} m");
 
     let mut groups = ContactGroups::default();
     groups.assign(&ctx(usize::MAX), 3);
