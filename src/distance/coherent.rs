@@ -43,6 +43,8 @@ pub struct SetReference {
     pub placed: bool,
     /// The set's centre at the reference placement, object frame.
     pub centre: Vec3A,
+    /// Each sample's point at the reference placement, object frame (cluster order).
+    pub points: Vec<Vec3A>,
     /// A lower bound of `sd_ref` per sample (cluster order).
     pub lower: Vec<f32>,
     /// A strict upper bound of `sd_ref` per sample (cluster order; +∞ where not exact).
@@ -79,6 +81,14 @@ impl ReferenceView<'_> {
     pub fn delta(&self, centre: Vec3A, radius: f32) -> f32 {
         let d = (centre - self.set.centre).length() + self.spin * radius;
         d * (1.0 + DELTA_REL) + DELTA_ABS
+    }
+
+    /// The offset of one sample, with the same slack: `point` is where this particle places
+    /// the sample at `position` (cluster order), and its reference point is that far away.
+    /// Never more than [`ReferenceView::delta`], and usually much less.
+    #[inline(always)]
+    pub fn sample_delta(&self, position: usize, point: Vec3A) -> f32 {
+        (point - self.set.points[position]).length() * (1.0 + DELTA_REL) + DELTA_ABS
     }
 }
 
@@ -188,11 +198,13 @@ fn place_set(field: &DistanceField, set: &SampleSet, t: &Pose, d_max: f32, out: 
     let translation = Vec3A::from(t.translation);
     let place = |p: glam::Vec3| rotation.mul_vec3a(p.into()) + translation;
     out.centre = place(set.centre);
+    out.points.clear();
     out.lower.clear();
     out.upper.clear();
     let mut stats = QueryStats::default();
     for &k in &set.cluster_order {
         let p = place(set.points[k as usize]);
+        out.points.push(p);
         let (lo, hi) = field.bounds_a(p);
         let (lower, upper) = if lo >= d_max + EXACT_REACH {
             (lo, f32::INFINITY)

@@ -105,8 +105,8 @@ impl Minimum {
         // With m <= 0 only a point deeper than −m can lower the minimum: a triangle within
         // |m| rules the sample out (whatever its sign), so the search stops at the first one.
         let stop_d2 = if m <= 0.0 { m * m } else { -1.0 };
-        if let Some((sd, _)) = field.closest_or_stop_a(p, search_radius(lo, hi, m), stop_d2, stats)
-        {
+        let radius = search_radius(lo, hi, m);
+        if let Some((sd, _)) = field.closest_or_stop_a(p, radius, stop_d2, stats) {
             if sd < m || (sd == m && k < self.best) {
                 stats.improvements += 1;
                 self.m = sd;
@@ -217,18 +217,22 @@ pub(crate) fn pair_distance_fast(
                 if Some(k) == warm {
                     continue;
                 }
-                let (reference_lo, reference_hi) = match reference {
-                    Some((r, delta)) => {
-                        (r.set.lower[position] - delta, r.set.upper[position] + delta)
-                    }
-                    None => (f32::NEG_INFINITY, f32::INFINITY),
-                };
-                if reference_lo >= min.m {
+                if reference.is_some_and(|(r, delta)| r.set.lower[position] - delta >= min.m) {
                     continue;
                 }
                 let p = placement.apply(set.points[k as usize]);
                 let (lo, hi) = field.bounds_a(p);
-                let (lo, hi) = (lo.max(reference_lo), hi.min(reference_hi));
+                // The reference bounds with this sample's own offset (tighter than δ).
+                let (lo, hi) = match reference {
+                    Some((r, _)) => {
+                        let delta = r.sample_delta(position, p);
+                        (
+                            lo.max(r.set.lower[position] - delta),
+                            hi.min(r.set.upper[position] + delta),
+                        )
+                    }
+                    None => (lo, hi),
+                };
                 min.m = min.m.min(hi);
                 if lo < min.m {
                     order.push((sort_key(lo, k), hi));

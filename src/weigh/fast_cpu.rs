@@ -76,7 +76,7 @@ impl FastCpuWeigher {
         let mut stats = QueryStats::default();
         let d_max = self.scene.params.d_max;
         for particle in input.particles {
-    let object_from_world = particle.inverse();
+            let object_from_world = particle.inverse();
             let mut sensor = 0;
             for set in &self.scene.sets {
                 if set.kind == SetKind::Sensor {
@@ -159,7 +159,10 @@ fn weigh_into(
                 let t = object_from_world * input.link_poses_world[set.link];
                 let coherence = PairCoherence {
                     warm: step.hints.sample(index, j, sets),
-                    reference: step.reference.zip(spin).and_then(|(r, spin)| r.view(j, spin)),
+                    reference: step
+                        .reference
+                        .zip(spin)
+                        .and_then(|(r, spin)| r.view(j, spin)),
                 };
                 let mut stats = QueryStats::default();
                 pair_distance_coherent(&scene.field, &t, set, params.d_max, &coherence, &mut stats)
