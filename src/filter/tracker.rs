@@ -415,16 +415,13 @@ impl Tracker {
             pairs: carried,
             rows: &self.prediction_rows,
         };
-        weigh_checked(
-            self.weigher.as_mut(),
-            &self.poses,
-            &link_poses,
-            &self.active,
-            &self.set_sigmas,
-            &hints,
-            s,
-            &mut self.output,
-        )?;
+        let input = WeighInput {
+            particles: &self.poses,
+            link_poses_world: &link_poses,
+            active_sensors: &self.active,
+            set_sigmas: &self.set_sigmas,
+        };
+        weigh_checked(self.weigher.as_mut(), &input, &hints, s, &mut self.output)?;
         clock.lap(Phase::Weighing, &mut self.times);
         self.times.device_wait += self.weigher.last_device_wait();
 
@@ -660,16 +657,14 @@ impl Tracker {
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
         clock.lap(Phase::Resampling, &mut self.times);
-        weigh_checked(
-            self.weigher.as_mut(),
-            &self.poses,
-            link_poses,
-            &self.active,
-            &self.set_sigmas,
-            &PairHints::default(),
-            s,
-            &mut self.output,
-        )?;
+        let input = WeighInput {
+            particles: &self.poses,
+            link_poses_world: link_poses,
+            active_sensors: &self.active,
+            set_sigmas: &self.set_sigmas,
+        };
+        let hints = PairHints::default();
+        weigh_checked(self.weigher.as_mut(), &input, &hints, s, &mut self.output)?;
         clock.lap(Phase::Weighing, &mut self.times);
         self.times.device_wait += self.weigher.last_device_wait();
         self.cloud
@@ -683,21 +678,13 @@ impl Tracker {
 /// One weighing with pairs, checking that the backend returned what was asked.
 fn weigh_checked(
     weigher: &mut dyn Weigh,
-    poses: &[Pose],
-    link_poses: &[Pose],
-    active: &[bool],
-    set_sigmas: &[f32],
+    input: &WeighInput<'_>,
     hints: &PairHints<'_>,
     sets: usize,
     out: &mut WeighOutput,
 ) -> Result<()> {
-    let input = WeighInput {
-        particles: poses,
-        link_poses_world: link_poses,
-        active_sensors: active,
-        set_sigmas,
-    };
-    weigher.weigh_hinted(&input, hints, true, out)?;
+    let poses = input.particles;
+    weigher.weigh_hinted(input, hints, true, out)?;
     if out.log_weights.len() != poses.len() || out.pairs.len() != poses.len() * sets {
         return Err(Error::invalid(
             "backend",
