@@ -1,7 +1,7 @@
 //! Where the time of one [`super::Tracker::step`] goes: the wall clock of each phase of the
 //! step (paper Fig. 6), and of the weighing the part spent waiting for a device.
 //!
-//! The tracker laps one clock at each phase boundary ([`PhaseClock`]), so the phases add up
+//! The tracker laps one clock at each phase boundary (`PhaseClock`), so the phases add up
 //! to the whole step (a few `Instant::now()` calls per step, ~100 ns). `inhand bench --step`
 //! and `benches/step.rs` report them.
 

@@ -1,6 +1,6 @@
 //! The shader's traversal, in Rust, parallel over particles: the fast CPU backend.
 //!
-//! Every (particle, set) pair runs [`pair_distance`] (the same steps as
+//! Every (particle, set) pair runs [`crate::distance::pair_distance`] (the same steps as
 //! `shaders/pair_distance.wgsl`); particles are split into fixed chunks over rayon's pool and
 //! each particle is computed on its own, in fixed set order, so the result does not depend on
 //! the thread count or scheduling.
@@ -10,7 +10,9 @@
 //! recomputed (a pure speed-up; the GPU computes both and agrees).
 //!
 //! [`Weigh::weigh_hinted`] starts each pair's search at the particle's closest sample of the
-//! last weighing ([`crate::distance::pair_distance_warm`]): the same results, sooner.
+//! last weighing, and a weighing of at least 64 particles first places the cloud's reference
+//! ([`crate::distance::ReferenceBounds`]), whose bounds rule out most samples
+//! ([`crate::distance::pair_distance_coherent`]): the same results, sooner.
 
 use std::cell::RefCell;
 use std::sync::Arc;
