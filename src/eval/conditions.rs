@@ -117,7 +117,11 @@ impl Condition {
                     "--conditions",
                     format!(
                         "unknown condition '{part}' (known: {})",
-                        PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                        PRESETS
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
             })?;
@@ -168,7 +172,10 @@ pub fn parse_conditions(list: &str) -> Result<Vec<Condition>> {
         .map(Condition::parse)
         .collect::<Result<_>>()?;
     if conditions.is_empty() {
-        return Err(Error::invalid("--conditions", "name at least one condition"));
+        return Err(Error::invalid(
+            "--conditions",
+            "name at least one condition",
+        ));
     }
     Ok(conditions)
 }

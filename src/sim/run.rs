@@ -476,7 +476,12 @@ fn run_group(
             baseline_palm: s.palm_errors.summary(),
             anomalies: s.anomalies.summary(),
             steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
-            joint_bias_deg: s.sensors.joint_bias().iter().map(|b| b.to_degrees()).collect(),
+            joint_bias_deg: s
+                .sensors
+                .joint_bias()
+                .iter()
+                .map(|b| b.to_degrees())
+                .collect(),
             truth: truth_summary,
             steps: s.steps,
         })

@@ -161,7 +161,10 @@ impl TruthPlan {
         let times = config.measurement_times();
         let len = times.len();
         let removal_step = (0..len).find(|&k| {
-            matches!(script.state(times[k]).fingers, FingerMode::CloseOnNothing(_))
+            matches!(
+                script.state(times[k]).fingers,
+                FingerMode::CloseOnNothing(_)
+            )
         });
         Ok(TruthPlan {
             grasp,
