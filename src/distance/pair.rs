@@ -32,15 +32,20 @@
 //!   early and the rest stop at `lo >= m`; ties go to the lower index (the reference's
 //!   "first sample attaining it", up to bit-equal distances the bounded search cannot see);
 //! - radius `max(−lo, min(hi, m))` (see `search_radius`), and with `m <= 0` the search
-//!   stops at the first triangle within `|m|` (that sample cannot lower the minimum).
+//!   stops at the first triangle within `|m|` (that sample cannot lower the minimum);
+//! - in a tracker's weighing ([`pair_distance_coherent`]): the pair's closest sample at the
+//!   last weighing is searched first (a warm start: its exact distance caps the minimum at
+//!   once), and the cloud's reference bounds ([`super::coherent`]) rule out samples and
+//!   clusters with one subtraction each.
 //!
 //! On 1,000 particles the fast path runs 2.5-3.6x faster than the reference loop (same
 //! distances), with half to a third of its searches. The shader keeps the reference loop.
+//! The fast loop itself lives in `fast.rs`.
 
-use std::cell::RefCell;
-
+use super::box_distance_squared;
+use super::fast::{pair_distance_fast, Coherence};
 use super::query::QueryStats;
-use super::{box_distance_squared, DistanceField};
+use super::DistanceField;
 use crate::pose::Pose;
 use crate::weigh::{PairDistance, SampleSet};
 
@@ -52,11 +57,12 @@ pub fn pair_distance(
     set: &SampleSet,
     d_max: f32,
 ) -> PairDistance {
-    pair_distance_counted(
+    pair_distance_fast(
         field,
         link_to_object,
         set,
         d_max,
+        &Coherence::default(),
         &mut QueryStats::default(),
     )
 }
@@ -69,105 +75,27 @@ pub fn pair_distance_counted(
     d_max: f32,
     stats: &mut QueryStats,
 ) -> PairDistance {
-    let culled = PairDistance {
-        distance: d_max,
-        sample_index: PairDistance::NO_SAMPLE,
-    };
-    let centre = link_to_object.transform_point(set.centre);
-    let centre_to_box = box_distance_squared(centre, field.aabb_min, field.aabb_max).sqrt();
-    if centre_to_box - set.radius > d_max {
-        stats.pairs_culled += 1;
-        return culled;
-    }
-    // The grid bound at the centre is tighter than the box: sd(s) >= lo(c) − |s − c|.
-    let (centre_lo, _) = field.bounds(centre);
-    if centre_lo - set.radius >= d_max {
-        stats.pairs_culled += 1;
-        return culled;
-    }
-    stats.pairs_evaluated += 1;
-    SCRATCH.with(|cell| {
-        let mut scratch = cell.borrow_mut();
-        let Scratch { clusters, order } = &mut *scratch;
-        // Pass 1a: one bound per cluster (centre c, radius r): lo(c) − r <= sd(s) < hi(c) + r
-        // for every member s. The smallest upper bound caps the pair's minimum.
-        clusters.clear();
-        let mut m = d_max;
-        for (index, cluster) in set.clusters.iter().enumerate() {
-            let (lo, hi) = field.bounds(link_to_object.transform_point(cluster.centre));
-            m = m.min(hi + cluster.radius);
-            clusters.push((lo - cluster.radius, index as u32));
-        }
-        stats.samples += set.points.len() as u64;
-        // Pass 1b: the samples of the clusters that may hold a sample below the cap, most
-        // promising cluster first; each sample's own bound lowers the cap further (strictly
-        // above the true minimum: hi carries EPS slack).
-        clusters.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        order.clear();
-        for &(cluster_lo, index) in clusters.iter() {
-            if cluster_lo >= m {
-                break;
-            }
-            let cluster = &set.clusters[index as usize];
-            for &k in &set.cluster_order[cluster.start as usize..cluster.end as usize] {
-                let p = link_to_object.transform_point(set.points[k as usize]);
-                let (lo, hi) = field.bounds(p);
-                m = m.min(hi);
-                if lo < m {
-                    order.push((lo, hi, k));
-                }
-            }
-        }
-        if order.is_empty() {
-            // No sample can come below the cutoff (only possible with m == d_max).
-            stats.samples_skipped += set.points.len() as u64;
-            return culled;
-        }
-        // Pass 2: the samples that may lower the cap, lowest bound first, so the running
-        // minimum reaches its final value early and the rest are skipped or searched with a
-        // small radius.
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-        stats.samples_skipped += (set.points.len() - order.len()) as u64;
-        let mut best = PairDistance::NO_SAMPLE;
-        for (i, &(lo, hi, k)) in order.iter().enumerate() {
-            if lo >= m {
-                // Sorted by lo: no later sample can lower the minimum either.
-                stats.samples_skipped += (order.len() - i) as u64;
-                break;
-            }
-            let p = link_to_object.transform_point(set.points[k as usize]);
-            let radius = search_radius(lo, hi, m);
-            // With m <= 0 only a point deeper than −m can lower the minimum: a triangle
-            // within |m| rules the sample out (whatever its sign), so stop at the first one.
-            let stop_d2 = if m <= 0.0 { m * m } else { -1.0 };
-            if let Some((sd, _)) = field.closest_or_stop(p, radius, stop_d2, stats) {
-                // Ties go to the lower index, as in the reference's fixed order.
-                if sd < m || (sd == m && k < best) {
-                    stats.improvements += 1;
-                    m = sd;
-                    best = k;
-                }
-            }
-        }
-        PairDistance {
-            distance: m,
-            sample_index: best,
-        }
-    })
+    pair_distance_fast(
+        field,
+        link_to_object,
+        set,
+        d_max,
+        &Coherence::default(),
+        stats,
+    )
 }
 
-/// The search radius of a sample with bounds `lo <= sd <= hi` (hi strict) under a running
-/// minimum `m`: `max(−lo, min(hi, m))`, never above the reference's (`min(m, hi)` outside,
-/// `max(−lo, hi)` maybe inside) and enough to decide whether the sample lowers `m`.
-///
-/// A search finds the nearest triangle exactly when it lies within the radius. If nothing
-/// lies within: `dist >= −lo` rules out the inside (an inside point has `dist = −sd <= −lo`,
-/// strictly thanks to EPS), so `sd = dist >= min(hi, m)`; `sd >= hi` is impossible (hi is
-/// strict), so `sd >= m`: the sample cannot lower the minimum, as the reference concludes.
-/// With `m <= 0` that is just `−lo`: only a point deeper than `−m` can lower the minimum.
-#[inline]
-fn search_radius(lo: f32, hi: f32, m: f32) -> f32 {
-    (-lo).max(hi.min(m))
+/// [`pair_distance_counted`] with what a tracker knows of the pair (module docs): the
+/// same distance, found with less work.
+pub fn pair_distance_coherent(
+    field: &DistanceField,
+    link_to_object: &Pose,
+    set: &SampleSet,
+    d_max: f32,
+    coherence: &Coherence<'_>,
+    stats: &mut QueryStats,
+) -> PairDistance {
+    pair_distance_fast(field, link_to_object, set, d_max, coherence, stats)
 }
 
 /// The shader's steps literally (`shaders/pair_distance.wgsl`): the box cull, then every
@@ -213,17 +141,4 @@ pub fn pair_distance_reference(
         }
     }
     result
-}
-
-/// Per-thread scratch of one pair: grows to the largest set once, then is reused.
-#[derive(Default)]
-struct Scratch {
-    /// `(lower bound, cluster index)` of every cluster of the set.
-    clusters: Vec<(f32, u32)>,
-    /// `(lo, hi, sample index)` of the samples that may lower the minimum, sorted by `lo`.
-    order: Vec<(f32, f32, u32)>,
-}
-
-thread_local! {
-    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }

@@ -5,6 +5,7 @@
 //! - [`particles`]: the initial cloud (several weighted hypotheses) and pose perturbations;
 //! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models;
 //! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
+//! - [`groups`]: particles with equal contact lists, which share one grasp solve;
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
@@ -13,6 +14,7 @@
 //! - [`offsets`]: joint-offset self-calibration (beyond the paper);
 //! - [`uncertainty`]: each sample set's position σ from the joints' σ (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
+//! - [`timing`]: where the time of a step goes, per phase;
 //! - [`tracker`]: the loop.
 //!
 //! Tests: `tests/cpu/filter.rs` (CPU backends) and `tests/gpu/tracking.rs` (GPU backend).
@@ -21,6 +23,7 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
+pub mod groups;
 pub mod joints;
 pub mod measurement;
 pub mod memory;
@@ -28,6 +31,7 @@ pub mod offsets;
 pub mod particles;
 pub mod predict;
 pub mod resample;
+pub mod timing;
 pub mod tracker;
 pub mod uncertainty;
 
@@ -44,4 +48,5 @@ pub use predict::{
     GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,
 };
 pub use resample::{resample_systematic, ResamplePolicy, Resampled};
+pub use timing::{Phase, StepTimes};
 pub use tracker::Tracker;

@@ -46,11 +46,12 @@ use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
 };
+use super::timing::{Phase, PhaseClock, StepTimes};
 use super::uncertainty::set_position_sigmas;
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
-use crate::weigh::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::weigh::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::{Error, Result};
 
 /// The previous step, which the prediction starts from.
@@ -99,9 +100,13 @@ pub struct Tracker {
     /// Whether the next step updates the offsets: every cloud so far, the initial one
     /// included, converged and plausible.
     calibrate_next: bool,
+    /// Where the last step's time went.
+    times: StepTimes,
     // Scratch, reused every step.
     poses: Vec<Pose>,
-    pairs: Vec<PairDistance>,
+    /// Rows of the cloud's pairs for the prediction (the particles' and the kept
+    /// estimate's).
+    prediction_rows: Vec<u32>,
     contacts: Vec<u32>,
     active: Vec<bool>,
     output: WeighOutput,
@@ -196,17 +201,20 @@ impl Tracker {
         // Every buffer whose size N decides, reserved now: a failed allocation is an error
         // here, and the steps do not allocate them again.
         let n = config.particles;
-        let (mut poses, mut pairs, mut contacts) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut poses, mut prediction_rows, mut contacts) = (Vec::new(), Vec::new(), Vec::new());
         let (mut output, mut weights, mut ancestors) =
             (WeighOutput::default(), Vec::new(), Vec::new());
         let (mut spare, mut carried, mut kept_pairs) =
             (ParticleCloud::default(), Vec::new(), Vec::new());
         for cloud in [&mut cloud, &mut spare] {
             try_reserve(&mut cloud.poses, n, "particles")?;
-            try_reserve(&mut cloud.pairs, n * sets, "particles")?;
+            try_reserve(&mut cloud.rows, n, "particles")?;
         }
+        // The cloud's pairs and the weighing's are swapped every step: both hold n + 1 rows
+        // (row n: the kept estimate's).
+        try_reserve(&mut cloud.pairs, (n + 1) * sets, "particles")?;
         try_reserve(&mut poses, n + 1, "particles")?;
-        try_reserve(&mut pairs, (n + 1) * sets, "particles")?;
+        try_reserve(&mut prediction_rows, n + 1, "particles")?;
         try_reserve(&mut contacts, n + 1, "particles")?;
         try_reserve(&mut output.log_weights, n + 1, "particles")?;
         try_reserve(&mut output.pairs, (n + 1) * sets, "particles")?;
@@ -237,6 +245,7 @@ impl Tracker {
             set_sigmas: Vec::new(),
             offsets,
             calibrate_next,
+            times: StepTimes::default(),
             kept: config.init.heaviest(),
             hand,
             object,
@@ -253,7 +262,7 @@ impl Tracker {
             implausible_run: 0,
             acquired: false,
             poses,
-            pairs,
+            prediction_rows,
             contacts,
             active: Vec::new(),
             output,
@@ -299,6 +308,12 @@ impl Tracker {
         self.kept
     }
 
+    /// The wall-clock time of each phase of the last [`Tracker::step`] (of its successful
+    /// part, for a step that failed), and how long its weighing waited for a device.
+    pub fn last_step_times(&self) -> StepTimes {
+        self.times
+    }
+
     /// The estimated joint offsets (documented joint order; subtract them from measured
     /// joints), or `None` without [`TrackerConfig::joint_offsets`].
     pub fn joint_offsets(&self) -> Option<Vec<f32>> {
@@ -310,7 +325,10 @@ impl Tracker {
     /// kinematics (count, NaN, limits, unknown names), unknown tactile sensor names, a
     /// failed weighing.
     pub fn step(&mut self, m: &Measurement) -> Result<Estimate> {
+        self.times = StepTimes::default();
+        let mut clock = PhaseClock::start();
         let (joints_measured, mut link_poses) = self.check_measurement(m)?;
+        clock.lap(Phase::Kinematics, &mut self.times);
         let n = self.config.particles;
         let s = self.scene.sets.len();
 
@@ -319,12 +337,24 @@ impl Tracker {
         self.poses.extend_from_slice(&self.cloud.poses);
         self.poses.push(self.kept);
         self.contacts.clear();
-        if let Some(prev) = &self.previous {
-            self.pairs.clear();
-            if self.cloud.pairs.len() == n * s && self.kept_pairs.len() == s {
-                self.pairs.extend_from_slice(&self.cloud.pairs);
-                self.pairs.extend_from_slice(&self.kept_pairs);
+        // The kept estimate predicts from its own pairs, written into row n of the cloud's
+        // pairs (the row its pose was weighed in, which no particle carries).
+        let has_pairs = self.previous.is_some()
+            && self.cloud.pairs.len() >= (n + 1) * s
+            && self.kept_pairs.len() == s;
+        self.prediction_rows.clear();
+        if has_pairs {
+            self.cloud.pairs[n * s..(n + 1) * s].copy_from_slice(&self.kept_pairs);
+            if !self.cloud.rows.is_empty() {
+                self.prediction_rows.extend_from_slice(&self.cloud.rows);
+                self.prediction_rows.push(n as u32);
             }
+        }
+        let carried: &[PairDistance] = match has_pairs {
+            true => &self.cloud.pairs[..(n + 1) * s],
+            false => &[],
+        };
+        if let Some(prev) = &self.previous {
             let ctx = PredictContext {
                 sets: &self.scene.sets,
                 field: &self.scene.field,
@@ -332,8 +362,10 @@ impl Tracker {
                 sliding: self.config.grasp.tangential_weight < 1.0,
                 link_poses_before: &prev.link_poses_world,
                 link_poses_now: &link_poses,
-                pairs: &self.pairs,
+                pairs: carried,
+                rows: &self.prediction_rows,
                 active_sensors: &self.active,
+                solo_from: n,
                 contact_distance: self.config.contact_distance,
                 centroid_object: self.object.centroid,
                 set_sigmas: &self.set_sigmas,
@@ -342,6 +374,7 @@ impl Tracker {
             };
             self.predictor
                 .predict(&ctx, &mut self.poses, &mut self.contacts)?;
+            clock.lap(Phase::Prediction, &mut self.times);
             let noise = SpreadSampler::new(
                 &self.config.process_noise.spread(m.t - prev.t),
                 "process_noise",
@@ -355,6 +388,7 @@ impl Tracker {
                 }
                 *pose = perturb_about(pose, self.object.centroid, *delta);
             }
+            clock.lap(Phase::ProcessNoise, &mut self.times);
         }
 
         // Offsets, on a copy (committed with the weighing): updated at the predicted kept
@@ -376,17 +410,23 @@ impl Tracker {
                 link_poses = self.hand.link_poses_world(&m.palm_world, &q)?;
             }
             updated_offsets = Some(estimator);
+            clock.lap(Phase::Kinematics, &mut self.times);
         }
 
-        weigh_checked(
-            self.weigher.as_mut(),
-            &self.poses,
-            &link_poses,
-            &self.active,
-            &self.set_sigmas,
-            s,
-            &mut self.output,
-        )?;
+        // Each particle's search starts where its ancestor's ended (the same pairs result).
+        let hints = PairHints {
+            pairs: carried,
+            rows: &self.prediction_rows,
+        };
+        let input = WeighInput {
+            particles: &self.poses,
+            link_poses_world: &link_poses,
+            active_sensors: &self.active,
+            set_sigmas: &self.set_sigmas,
+        };
+        weigh_checked(self.weigher.as_mut(), &input, &hints, s, &mut self.output)?;
+        clock.lap(Phase::Weighing, &mut self.times);
+        self.times.device_wait += self.weigher.last_device_wait();
 
         // Commit the joint filter, the offsets, the prediction and the weighing.
         if let Some(filter) = self.pending_joint_filter.take() {
@@ -396,16 +436,13 @@ impl Tracker {
             self.offsets = updated_offsets;
         }
         let lw = &self.output.log_weights;
-        self.cloud.poses.clear();
-        self.cloud.poses.extend_from_slice(&self.poses[..n]);
-        self.cloud.pairs.clear();
-        self.cloud
-            .pairs
-            .extend_from_slice(&self.output.pairs[..n * s]);
         self.kept = self.poses[n];
         self.kept_pairs.clear();
         self.kept_pairs
             .extend_from_slice(&self.output.pairs[n * s..]);
+        // The weighing's pairs become the cloud's (by swapping buffers, not copying).
+        self.cloud
+            .replace_weighed(&self.poses[..n], &mut self.output.pairs);
         let mut kept_ll = lw[n];
 
         // Estimate with hysteresis.
@@ -490,11 +527,13 @@ impl Tracker {
                 .offsets
                 .as_ref()
                 .is_some_and(|o| o.cloud_converged(&covariance));
+        clock.lap(Phase::Estimate, &mut self.times);
         if recovered {
-            self.recover(&link_poses)?;
+            self.recover(&link_poses, &mut clock)?;
         } else {
             self.resample(&total, ess);
         }
+        clock.lap(Phase::Resampling, &mut self.times);
         self.previous = Some(Previous {
             t: m.t,
             link_poses_world: link_poses,
@@ -621,15 +660,13 @@ impl Tracker {
         // All-impossible clouds keep their particles (identity ancestors); the estimate
         // already says so through `plausible_now`.
         resample_systematic(total, u, &mut self.weights, &mut self.ancestors);
-        let s = self.scene.sets.len();
-        self.cloud
-            .resample_from(&self.ancestors, s, &mut self.spare);
+        self.cloud.resample_from(&self.ancestors, &mut self.spare);
         self.carried.clear();
     }
 
     /// Re-draws the cloud around the kept estimate with the inflated initial spread and
     /// weighs it, so the next prediction knows its contacts.
-    fn recover(&mut self, link_poses: &[Pose]) -> Result<()> {
+    fn recover(&mut self, link_poses: &[Pose], clock: &mut PhaseClock) -> Result<()> {
         let spread = self
             .config
             .init
@@ -647,21 +684,19 @@ impl Tracker {
         );
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
-        weigh_checked(
-            self.weigher.as_mut(),
-            &self.poses,
-            link_poses,
-            &self.active,
-            &self.set_sigmas,
-            s,
-            &mut self.output,
-        )?;
-        self.cloud.poses.clear();
-        self.cloud.poses.extend_from_slice(&self.poses[..n]);
-        self.cloud.pairs.clear();
+        clock.lap(Phase::Resampling, &mut self.times);
+        let input = WeighInput {
+            particles: &self.poses,
+            link_poses_world: link_poses,
+            active_sensors: &self.active,
+            set_sigmas: &self.set_sigmas,
+        };
+        let hints = PairHints::default();
+        weigh_checked(self.weigher.as_mut(), &input, &hints, s, &mut self.output)?;
+        clock.lap(Phase::Weighing, &mut self.times);
+        self.times.device_wait += self.weigher.last_device_wait();
         self.cloud
-            .pairs
-            .extend_from_slice(&self.output.pairs[..n * s]);
+            .replace_weighed(&self.poses[..n], &mut self.output.pairs);
         self.carried.clear();
         self.implausible_streak = 0;
         Ok(())
@@ -671,20 +706,13 @@ impl Tracker {
 /// One weighing with pairs, checking that the backend returned what was asked.
 fn weigh_checked(
     weigher: &mut dyn Weigh,
-    poses: &[Pose],
-    link_poses: &[Pose],
-    active: &[bool],
-    set_sigmas: &[f32],
+    input: &WeighInput<'_>,
+    hints: &PairHints<'_>,
     sets: usize,
     out: &mut WeighOutput,
 ) -> Result<()> {
-    let input = WeighInput {
-        particles: poses,
-        link_poses_world: link_poses,
-        active_sensors: active,
-        set_sigmas,
-    };
-    weigher.weigh(&input, true, out)?;
+    let poses = input.particles;
+    weigher.weigh_hinted(input, hints, true, out)?;
     if out.log_weights.len() != poses.len() || out.pairs.len() != poses.len() * sets {
         return Err(Error::invalid(
             "backend",

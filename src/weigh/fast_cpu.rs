@@ -1,6 +1,6 @@
 //! The shader's traversal, in Rust, parallel over particles: the fast CPU backend.
 //!
-//! Every (particle, set) pair runs [`pair_distance`] (the same steps as
+//! Every (particle, set) pair runs [`crate::distance::pair_distance`] (the same steps as
 //! `shaders/pair_distance.wgsl`); particles are split into fixed chunks over rayon's pool and
 //! each particle is computed on its own, in fixed set order, so the result does not depend on
 //! the thread count or scheduling.
@@ -8,20 +8,31 @@
 //! A set with the same link and the same points as an earlier set (a "skin" sensor made of
 //! its link's samples) has, by construction, the same pair distance: it is copied, not
 //! recomputed (a pure speed-up; the GPU computes both and agrees).
+//!
+//! [`Weigh::weigh_hinted`] starts each pair's search at the particle's closest sample of the
+//! last weighing, and a weighing of at least 64 particles first places the cloud's reference
+//! ([`crate::distance::ReferenceBounds`]), whose bounds rule out most samples
+//! ([`crate::distance::pair_distance_coherent`]): the same results, sooner.
 
 use std::cell::RefCell;
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{PairDistance, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
-use crate::distance::{pair_distance, pair_distance_counted, QueryStats};
+use super::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use crate::distance::{
+    pair_distance_coherent, pair_distance_counted, PairCoherence, QueryStats, ReferenceBounds,
+};
 use crate::model::SensorMixture;
 use crate::pose::Pose;
 use crate::Result;
 
 /// Particles per rayon task: large enough to amortise scheduling, small enough to balance.
 const PARTICLES_PER_TASK: usize = 16;
+
+/// Fewest particles for which a weighing places the cloud's reference first (it costs about
+/// as much as weighing a dozen particles).
+const REFERENCE_MIN_PARTICLES: usize = 64;
 
 /// The fast CPU backend: the pair algorithm of `src/distance`, on all cores.
 #[derive(Clone, Debug)]
@@ -31,6 +42,8 @@ pub struct FastCpuWeigher {
     same_as: Vec<Option<usize>>,
     /// This step's σ per set ([`WeighScene::step_sigmas`]), reused.
     sigmas: Vec<f32>,
+    /// The cloud's reference bounds of the current weighing (`crate::distance::coherent`).
+    reference: ReferenceBounds,
 }
 
 /// For each set of `scene`, the first earlier set with the same link and identical points.
@@ -49,6 +62,7 @@ impl FastCpuWeigher {
             scene,
             same_as,
             sigmas: Vec::new(),
+            reference: ReferenceBounds::default(),
         }
     }
 
@@ -83,12 +97,17 @@ impl FastCpuWeigher {
 }
 
 /// What every particle of one weighing shares: the scene, the duplicate sets, the step's σ
-/// per set and the sensor mixture.
+/// per set, the sensor mixture and the warm-start hints.
 struct Step<'a> {
     scene: &'a WeighScene,
     same_as: &'a [Option<usize>],
     sigmas: &'a [f32],
     mixture: SensorMixture,
+    /// Each particle's closest samples at its last weighing (warm starts).
+    hints: &'a PairHints<'a>,
+    /// The cloud's reference bounds of this weighing (`crate::distance::coherent`), for
+    /// clouds of at least [`REFERENCE_MIN_PARTICLES`].
+    reference: Option<&'a ReferenceBounds>,
 }
 
 /// The log-weight of one particle; with `pairs`, also its pair distances (one per set).
@@ -96,7 +115,7 @@ struct Step<'a> {
 /// [`WeighScene::log_weight_with`] sums them.
 fn weigh_particle(
     step: &Step<'_>,
-    particle: &Pose,
+    particle: (usize, &Pose),
     input: &WeighInput<'_>,
     pairs: Option<&mut [PairDistance]>,
 ) -> f32 {
@@ -110,15 +129,18 @@ fn weigh_particle(
     }
 }
 
-/// [`weigh_particle`] writing every set's pair into `pairs`.
+/// [`weigh_particle`] writing every set's pair into `pairs`; each pair's search starts at
+/// the hint's sample (particle `index`'s closest sample of that set at its last weighing).
 fn weigh_into(
     step: &Step<'_>,
-    particle: &Pose,
+    (index, particle): (usize, &Pose),
     input: &WeighInput<'_>,
     pairs: &mut [PairDistance],
 ) -> f32 {
     let scene = step.scene;
     let params = &scene.params;
+    let sets = scene.sets.len();
+    let spin = step.reference.and_then(|r| r.spin(particle));
     let object_from_world = particle.inverse();
     let inactive = PairDistance {
         distance: params.d_max,
@@ -137,7 +159,15 @@ fn weigh_into(
             Some(i) if active(i) => pairs[i],
             _ => {
                 let t = object_from_world * input.link_poses_world[set.link];
-                pair_distance(&scene.field, &t, set, params.d_max)
+                let coherence = PairCoherence {
+                    warm: step.hints.sample(index, j, sets),
+                    reference: step
+                        .reference
+                        .zip(spin)
+                        .and_then(|(r, spin)| r.view(j, spin)),
+                };
+                let mut stats = QueryStats::default();
+                pair_distance_coherent(&scene.field, &t, set, params.d_max, &coherence, &mut stats)
             }
         };
         sum += scene.pair_term(j, pair.distance, step.sigmas[j], &step.mixture);
@@ -162,17 +192,45 @@ impl Weigh for FastCpuWeigher {
         want_pairs: bool,
         out: &mut WeighOutput,
     ) -> Result<()> {
+        self.weigh_hinted(input, &PairHints::default(), want_pairs, out)
+    }
+
+    fn weigh_hinted(
+        &mut self,
+        input: &WeighInput<'_>,
+        hints: &PairHints<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()> {
         let scene = &*self.scene;
         scene.check_input(input)?;
         scene.step_sigmas(input, &mut self.sigmas);
+        let n = input.particles.len();
+        let reference = if n >= REFERENCE_MIN_PARTICLES {
+            // Placed: the sets weighed this step (σ > 0: links and active sensors) that are
+            // not copies of another.
+            let (sigmas, same_as) = (&self.sigmas, &self.same_as);
+            self.reference.update(
+                &scene.field,
+                &scene.sets,
+                input.particles,
+                input.link_poses_world,
+                scene.params.d_max,
+                |j| sigmas[j] > 0.0 && same_as[j].is_none(),
+            );
+            Some(&self.reference)
+        } else {
+            None
+        };
         let step = Step {
             scene,
             same_as: &self.same_as,
             sigmas: &self.sigmas,
             mixture: scene.mixture(),
+            hints,
+            reference,
         };
         let step = &step;
-        let n = input.particles.len();
         let sets = scene.sets.len();
         out.log_weights.resize(n, 0.0);
         if want_pairs {
@@ -181,13 +239,16 @@ impl Weigh for FastCpuWeigher {
                 .par_chunks_mut(PARTICLES_PER_TASK)
                 .zip(out.pairs.par_chunks_mut(PARTICLES_PER_TASK * sets))
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
-                .for_each(|((weights, pairs), particles)| {
-                    for ((w, p), particle_pairs) in weights
+                .enumerate()
+                .for_each(|(c, ((weights, pairs), particles))| {
+                    for (k, ((w, p), particle_pairs)) in weights
                         .iter_mut()
                         .zip(particles)
                         .zip(pairs.chunks_mut(sets))
+                        .enumerate()
                     {
-                        *w = weigh_particle(step, p, input, Some(particle_pairs));
+                        let i = c * PARTICLES_PER_TASK + k;
+                        *w = weigh_particle(step, (i, p), input, Some(particle_pairs));
                     }
                 });
         } else {
@@ -195,9 +256,11 @@ impl Weigh for FastCpuWeigher {
             out.log_weights
                 .par_chunks_mut(PARTICLES_PER_TASK)
                 .zip(input.particles.par_chunks(PARTICLES_PER_TASK))
-                .for_each(|(weights, particles)| {
-                    for (w, p) in weights.iter_mut().zip(particles) {
-                        *w = weigh_particle(step, p, input, None);
+                .enumerate()
+                .for_each(|(c, (weights, particles))| {
+                    for (k, (w, p)) in weights.iter_mut().zip(particles).enumerate() {
+                        let i = c * PARTICLES_PER_TASK + k;
+                        *w = weigh_particle(step, (i, p), input, None);
                     }
                 });
         }

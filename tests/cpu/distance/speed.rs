@@ -5,7 +5,10 @@
 
 use std::time::Instant;
 
-use inhand::distance::{pair_distance_counted, pair_distance_reference, QueryStats};
+use inhand::distance::{
+    pair_distance_coherent, pair_distance_counted, pair_distance_reference, PairCoherence,
+    QueryStats, ReferenceBounds, ReferenceView,
+};
 use std::path::Path;
 
 use inhand::hand::{HandModel, HandOptions};
@@ -114,6 +117,139 @@ fn fast_pair_loop_gives_the_reference_distances_with_fewer_searches() {
                 ref_work.searches
             );
         }
+    }
+}
+
+/// A warm start (the pair's last closest sample searched first) changes no distance,
+/// whichever sample it names: the reference's own closest sample (the tracker's usual case),
+/// another sample, or none at all (an index beyond the set); the right one saves searches.
+#[test]
+fn warm_started_pairs_give_the_reference_distances() {
+    let s = setup(BUNDLED_HAND, BUNDLED_BOTTLE, 200, 31);
+    let cloud = filter_like(&s, 5);
+    let particles = &cloud[..200];
+    let (reference, _) = all_pairs(&s, particles, pair_distance_reference);
+    let (_, cold) = all_pairs(&s, particles, pair_distance_counted);
+    let sets = s.scene.sets.len();
+    let d_max = s.scene.params.d_max;
+    let mut g = super::rng(3);
+    for warm_of in ["closest", "random", "beyond"] {
+        let mut work = QueryStats::default();
+        for (k, r) in reference.iter().enumerate() {
+            let (i, j) = (k / sets, k % sets);
+            let set = &s.scene.sets[j];
+            if set.kind == SetKind::Sensor && !s.active[j - s.scene.link_sets().len()] {
+                continue;
+            }
+            let warm = match warm_of {
+                "closest" => Some(r.sample_index),
+                "random" => Some(rand::Rng::random_range(&mut g, 0..set.points.len() as u32)),
+                _ => Some(u32::MAX - 1),
+            };
+            let t = particles[i].inverse() * s.link_poses[set.link];
+            let coherence = PairCoherence {
+                warm,
+                reference: None,
+            };
+            let fast =
+                pair_distance_coherent(&s.scene.field, &t, set, d_max, &coherence, &mut work);
+            assert_eq!(fast.distance, r.distance, "{warm_of}: particle {i} set {j}");
+        }
+        if warm_of == "closest" {
+            assert!(
+                work.searches < cold.searches,
+                "warm {} searches, cold {}",
+                work.searches,
+                cold.searches
+            );
+        }
+    }
+}
+
+/// The cloud's reference bounds (every sample's distance at the cloud's mean pose, widened
+/// by how far each particle's samples lie from there) change no distance: on a filter-like
+/// cloud and on the wide random cloud of `setup`, with and without warm starts; on the
+/// filter-like cloud they save searches. Understating δ (the rotation term left out) gives
+/// wrong distances, so the comparison can fail.
+#[test]
+fn reference_bounded_pairs_give_the_reference_distances() {
+    let s = setup(BUNDLED_HAND, BUNDLED_BOTTLE, 200, 37);
+    let filter = filter_like(&s, 7);
+    let sets = s.scene.sets.len();
+    let d_max = s.scene.params.d_max;
+    let links = s.scene.link_sets().len();
+    let active = |j: usize| j < links || s.active[j - links];
+    for (name, particles) in [("filter-like", &filter[..300]), ("wide", &s.particles[..])] {
+        let (reference, _) = all_pairs(&s, particles, pair_distance_reference);
+        let (_, cold) = all_pairs(&s, particles, pair_distance_counted);
+        let mut bounds = ReferenceBounds::default();
+        bounds.update(
+            &s.scene.field,
+            &s.scene.sets,
+            particles,
+            &s.link_poses,
+            d_max,
+            active,
+        );
+        let mut understated = 0;
+        // Work of the cold passes with the bounds, and of the warm ones.
+        let mut work = [QueryStats::default(), QueryStats::default()];
+        for (k, r) in reference.iter().enumerate() {
+            let (i, j) = (k / sets, k % sets);
+            if !active(j) {
+                continue;
+            }
+            let set = &s.scene.sets[j];
+            let t = particles[i].inverse() * s.link_poses[set.link];
+            let spin = bounds.spin(&particles[i]).unwrap();
+            for (pass, warm) in [None, Some(r.sample_index)].into_iter().enumerate() {
+                let coherence = PairCoherence {
+                    warm,
+                    reference: bounds.view(j, spin),
+                };
+                assert!(coherence.reference.is_some(), "{name}: set {j} not placed");
+                let fast = pair_distance_coherent(
+                    &s.scene.field,
+                    &t,
+                    set,
+                    d_max,
+                    &coherence,
+                    &mut work[pass],
+                );
+                assert_eq!(
+                    fast.distance, r.distance,
+                    "{name}: particle {i} set {j} warm {warm:?}"
+                );
+            }
+            let wrong = PairCoherence {
+                warm: None,
+                reference: bounds
+                    .view(j, 0.0)
+                    .map(|v| ReferenceView { spin: 0.0, ..v }),
+            };
+            let fast = pair_distance_coherent(
+                &s.scene.field,
+                &t,
+                set,
+                d_max,
+                &wrong,
+                &mut QueryStats::default(),
+            );
+            understated += usize::from(fast.distance != r.distance);
+        }
+        eprintln!(
+            "{name}: searches without bounds {}, with {} (cold) and {} (warm)",
+            cold.searches, work[0].searches, work[1].searches
+        );
+        if name == "filter-like" {
+            assert!(
+                work[0].searches < cold.searches,
+                "{name}: with bounds {} searches, without {}",
+                work[0].searches,
+                cold.searches
+            );
+        }
+        assert!(understated > 0, "{name}: an understated δ went unnoticed");
     }
 }
 
