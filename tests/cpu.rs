@@ -12,6 +12,7 @@ mod cpu {
     pub mod mesh;
     pub mod model;
     pub mod noise;
+    pub mod physics;
     pub mod robust;
     pub mod sim;
 }

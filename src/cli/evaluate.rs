@@ -39,7 +39,9 @@ pub struct Args {
     objects: Vec<PathBuf>,
     /// Conditions, comma separated; `a+b` combines two (default: every named condition:
     /// perfect, joint-noise, joint-noise-1, joint-bias, noise-and-bias, large-motion,
-    /// init-error, wide-init, tactile-faults, dropouts, fingertip-tactile).
+    /// init-error, wide-init, tactile-faults, dropouts, fingertip-tactile). The physics
+    /// scenarios are conditions too, named only: acquire, pick-place-physics, slip, drop
+    /// (`acquire+joint-noise`).
     #[arg(long)]
     conditions: Option<String>,
     /// Runs per cell (each with its own noise, bias, guess direction and tracker seed).

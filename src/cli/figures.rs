@@ -86,10 +86,11 @@ struct CloudArgs {
     /// Simulated seconds (pick-place: approach 0-15%, closing 15-30% of it).
     #[arg(long, default_value_t = 10.0)]
     seconds: f32,
-    /// Initial error, millimetres.
+    /// Initial error, millimetres (scripted scenarios; the physics ones start from vision's
+    /// guess, 15 mm / 10° off).
     #[arg(long, default_value_t = 10.0)]
     init_error_mm: f32,
-    /// Initial error, degrees.
+    /// Initial error, degrees (scripted scenarios).
     #[arg(long, default_value_t = 10.0)]
     init_error_deg: f32,
     /// Joint bias σ, degrees.
@@ -188,12 +189,19 @@ fn step_time(args: StepTimeArgs) -> Result<ExitCode> {
 }
 
 fn cloud(args: CloudArgs) -> Result<ExitCode> {
+    // The physics scenarios start the tracker from vision's guess (their default error);
+    // the initial-error flags are for the scripted ones.
+    let (init_error_mm, init_error_deg) = if args.scenario.is_physics() {
+        (0.0, 0.0)
+    } else {
+        (args.init_error_mm, args.init_error_deg)
+    };
     let config = SimConfig {
         scenario: args.scenario,
         particles: args.particles,
         seconds: args.seconds,
-        init_error_mm: args.init_error_mm,
-        init_error_deg: args.init_error_deg,
+        init_error_mm,
+        init_error_deg,
         joint_bias_deg: args.joint_bias_deg,
         seed: args.common.seed,
         ..SimConfig::default()
@@ -210,8 +218,9 @@ fn cloud(args: CloudArgs) -> Result<ExitCode> {
             if s.touching { "  contact" } else { "" }
         );
     }
+    let (error_mm, error_deg) = setup.config.guess_error();
     let title = format!(
-        "particle cloud — {} {} in {}, {} particles, init error {} mm / {}°",
+        "particle cloud — {} {} in {}, {} particles, initial error {} mm / {}°",
         args.scenario.name(),
         setup
             .object
@@ -221,8 +230,8 @@ fn cloud(args: CloudArgs) -> Result<ExitCode> {
             .unwrap_or(&setup.object.name),
         setup.hand.name,
         args.particles,
-        args.init_error_mm,
-        args.init_error_deg
+        error_mm,
+        error_deg
     );
     plot_cloud(&args.common.out, &title, &steps, &args.at)?;
     eprintln!("wrote {}", args.common.out.display());

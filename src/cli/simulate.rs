@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use inhand::filter::TrackerConfig;
 use inhand::output::Reserved;
+use inhand::sim::physics::PhysicsConfig;
 use inhand::sim::report::{SimReport, TrajectoryWriter};
 use inhand::sim::run::{run_with, RunOptions, SimBackend, SimSetup};
 use inhand::sim::{
@@ -78,6 +79,8 @@ pub struct Args {
     #[arg(long)]
     trajectory: Option<PathBuf>,
     /// Plot the estimated vs true trajectory per axis (PNG; shaded: spread over the runs).
+    /// Physics scenarios: run 0 in the palm frame with both baselines and the ADD-S (the
+    /// paper's Fig. 12 situation).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Tactile sensors of the simulated hand: a skin on every phalanx, or the hand's own.
@@ -136,6 +139,43 @@ pub struct Args {
     /// Timing jitter of the measurements, as a fraction of the period (0.2: ±20 %).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     timing_jitter: f32,
+    /// Physics scenarios: vision's position error of the object on the table, millimetres
+    /// (a horizontal shift, its direction drawn per run). Default 15.
+    #[arg(long, allow_negative_numbers = true)]
+    vision_error_mm: Option<f32>,
+    /// Physics scenarios: vision's rotation error about the vertical, degrees. Default 10.
+    #[arg(long, allow_negative_numbers = true)]
+    vision_error_deg: Option<f32>,
+    /// Physics scenarios: object density, kg/m³. Default 700.
+    #[arg(long, allow_negative_numbers = true)]
+    object_density: Option<f32>,
+    /// Physics scenarios: object mass, kg (replaces the density).
+    #[arg(long, allow_negative_numbers = true)]
+    object_mass_kg: Option<f32>,
+    /// Physics scenarios: friction of the finger-object contacts. Default 1.5.
+    #[arg(long, allow_negative_numbers = true)]
+    friction: Option<f32>,
+    /// Physics scenarios: friction of the object-table contact. Default 0.5.
+    #[arg(long, allow_negative_numbers = true)]
+    table_friction: Option<f32>,
+    /// Physics scenarios: restitution of every contact (0 to 1). Default 0.
+    #[arg(long, allow_negative_numbers = true)]
+    restitution: Option<f32>,
+    /// Physics scenarios: physics steps per second. Default 400.
+    #[arg(long, allow_negative_numbers = true)]
+    physics_rate: Option<f32>,
+    /// Physics scenarios: a tactile sensor is active when pressed with at least this force,
+    /// N. Default 0.05.
+    #[arg(long, allow_negative_numbers = true)]
+    tactile_force_n: Option<f32>,
+    /// Physics scenarios: the grip's torque per closing joint, N·m. Default 0.5.
+    #[arg(long, allow_negative_numbers = true)]
+    grip_torque_nm: Option<f32>,
+    /// Physics scenarios: physics settings as JSON (any subset of
+    /// `inhand::sim::physics::PhysicsConfig`'s fields, its phases included; the rest keep
+    /// their defaults); the flags above override it.
+    #[arg(long)]
+    physics_config: Option<PathBuf>,
 }
 
 impl Args {
@@ -144,6 +184,10 @@ impl Args {
             Some(path) => read_tracker_config(path)?,
             None => TrackerConfig::default(),
         };
+        let physics = self.physics(match &self.physics_config {
+            Some(path) => read_json(path, "--physics-config")?,
+            None => PhysicsConfig::default(),
+        });
         Ok(SimConfig {
             scenario: self.scenario,
             particles: self.particles,
@@ -178,8 +222,26 @@ impl Args {
                 dropout_fraction: self.dropouts,
                 timing_jitter: self.timing_jitter,
             },
+            physics,
             ..SimConfig::default()
         })
+    }
+
+    /// `base` with the physics flags that were given.
+    fn physics(&self, base: PhysicsConfig) -> PhysicsConfig {
+        PhysicsConfig {
+            vision_error_mm: self.vision_error_mm.unwrap_or(base.vision_error_mm),
+            vision_error_deg: self.vision_error_deg.unwrap_or(base.vision_error_deg),
+            object_density: self.object_density.unwrap_or(base.object_density),
+            object_mass_kg: self.object_mass_kg.or(base.object_mass_kg),
+            friction: self.friction.unwrap_or(base.friction),
+            table_friction: self.table_friction.unwrap_or(base.table_friction),
+            restitution: self.restitution.unwrap_or(base.restitution),
+            physics_rate_hz: self.physics_rate.unwrap_or(base.physics_rate_hz),
+            tactile_force_n: self.tactile_force_n.unwrap_or(base.tactile_force_n),
+            grip_torque_nm: self.grip_torque_nm.unwrap_or(base.grip_torque_nm),
+            ..base
+        }
     }
 }
 
@@ -190,6 +252,23 @@ pub(crate) fn read_tracker_config(path: &std::path::Path) -> inhand::Result<Trac
             Error::invalid(format!("--tracker-config {field}"), reason)
         }
         other => other,
+    })
+}
+
+/// Reads a JSON configuration file given by `flag`; errors name the file, line and column.
+fn read_json<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    flag: &str,
+) -> inhand::Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        Error::invalid(
+            flag,
+            format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
+        )
     })
 }
 
@@ -302,7 +381,11 @@ fn simulate(
     let report = SimReport::new(&setup, backend_name, &results);
     report.check_finite()?;
     if let Some(plot) = plot {
-        inhand::plot::plot_trajectories(plot.path(), &setup, &results)?;
+        if setup.config.scenario.is_physics() {
+            inhand::plot::plot_in_palm(plot.path(), &setup, &results[0])?;
+        } else {
+            inhand::plot::plot_trajectories(plot.path(), &setup, &results)?;
+        }
     }
     if args.json {
         let text = serde_json::to_string_pretty(&report)

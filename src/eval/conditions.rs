@@ -1,8 +1,13 @@
 //! The named conditions of `inhand evaluate`: each a preset of `inhand simulate`'s flags,
 //! applied on top of the matrix's base configuration. Conditions compose with `+`
 //! (`joint-noise-1+large-motion` applies both, left to right).
+//!
+//! The physics scenarios (`acquire`, `pick-place-physics`, `slip`, `drop`: a rapier3d truth,
+//! [`crate::sim::physics`]) are presets too, composed like the others (`acquire+joint-noise`);
+//! they lengthen the run to their phases when it is shorter. They are not in the default
+//! matrix (each run simulates its own truth): name them.
 
-use crate::sim::{SimConfig, TactileMode};
+use crate::sim::{Scenario, SimConfig, TactileMode};
 use crate::{Error, Result};
 
 /// One named preset.
@@ -11,7 +16,15 @@ pub struct Preset {
     pub name: &'static str,
     /// What it simulates (the simulate flags it stands for).
     pub description: &'static str,
+    /// Whether the default matrix has it ([`Condition::all`]).
+    pub default: bool,
     apply: fn(&mut SimConfig),
+}
+
+/// `config` switched to the physics scenario `scenario`, at least as long as its phases.
+fn physics(config: &mut SimConfig, scenario: Scenario) {
+    config.scenario = scenario;
+    config.seconds = config.seconds.max(config.physics_seconds());
 }
 
 impl Preset {
@@ -25,26 +38,31 @@ impl Preset {
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "perfect",
+        default: true,
         description: "perfect measurements",
         apply: |_| {},
     },
     Preset {
         name: "joint-noise",
+        default: true,
         description: "--joint-noise-deg 0.5",
         apply: |c| c.joint_noise_deg = 0.5,
     },
     Preset {
         name: "joint-noise-1",
+        default: true,
         description: "--joint-noise-deg 1",
         apply: |c| c.joint_noise_deg = 1.0,
     },
     Preset {
         name: "joint-bias",
+        default: true,
         description: "--joint-bias-deg 2",
         apply: |c| c.joint_bias_deg = 2.0,
     },
     Preset {
         name: "noise-and-bias",
+        default: true,
         description: "--joint-noise-deg 0.5 --joint-bias-deg 2",
         apply: |c| {
             c.joint_noise_deg = 0.5;
@@ -54,6 +72,7 @@ pub const PRESETS: &[Preset] = &[
     // Twice the default motion (which is itself a 10° tilt and a 5 mm slide).
     Preset {
         name: "large-motion",
+        default: true,
         description: "--tilt-deg 20 --slide-mm 10",
         apply: |c| {
             c.motion.tilt_deg = 20.0;
@@ -62,6 +81,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "init-error",
+        default: true,
         description: "--init-error-mm 10 --init-error-deg 10",
         apply: |c| {
             c.init_error_mm = 10.0;
@@ -70,6 +90,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "wide-init",
+        default: true,
         description: "--init-error-mm 20 --init-error-deg 20",
         apply: |c| {
             c.init_error_mm = 20.0;
@@ -78,11 +99,13 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "tactile-faults",
+        default: true,
         description: "--tactile-flip 0.05",
         apply: |c| c.faults.tactile_flip_probability = 0.05,
     },
     Preset {
         name: "dropouts",
+        default: true,
         description: "--dropouts 0.1 --timing-jitter 0.2",
         apply: |c| {
             c.faults.dropout_fraction = 0.1;
@@ -91,8 +114,33 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "fingertip-tactile",
+        default: true,
         description: "--tactile hand (only the hand's fingertip pads sense)",
         apply: |c| c.tactile = TactileMode::Hand,
+    },
+    Preset {
+        name: "acquire",
+        default: false,
+        description: "--scenario acquire (physics truth)",
+        apply: |c| physics(c, Scenario::Acquire),
+    },
+    Preset {
+        name: "pick-place-physics",
+        default: false,
+        description: "--scenario pick-place-physics (physics truth)",
+        apply: |c| physics(c, Scenario::PickPlacePhysics),
+    },
+    Preset {
+        name: "slip",
+        default: false,
+        description: "--scenario slip (physics truth)",
+        apply: |c| physics(c, Scenario::Slip),
+    },
+    Preset {
+        name: "drop",
+        default: false,
+        description: "--scenario drop (physics truth)",
+        apply: |c| physics(c, Scenario::Drop),
     },
 ];
 
@@ -117,7 +165,11 @@ impl Condition {
                     "--conditions",
                     format!(
                         "unknown condition '{part}' (known: {})",
-                        PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                        PRESETS
+                            .iter()
+                            .map(|p| p.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
             })?;
@@ -129,11 +181,13 @@ impl Condition {
         })
     }
 
-    /// Every preset on its own, in [`PRESETS`] order (the default matrix's conditions).
+    /// Every preset of the default matrix on its own ([`Preset::default`]), in [`PRESETS`]
+    /// order.
     pub fn all() -> Vec<Condition> {
         PRESETS
             .iter()
             .enumerate()
+            .filter(|(_, p)| p.default)
             .map(|(i, p)| Condition {
                 name: p.name.to_string(),
                 presets: vec![i],
@@ -168,7 +222,10 @@ pub fn parse_conditions(list: &str) -> Result<Vec<Condition>> {
         .map(Condition::parse)
         .collect::<Result<_>>()?;
     if conditions.is_empty() {
-        return Err(Error::invalid("--conditions", "name at least one condition"));
+        return Err(Error::invalid(
+            "--conditions",
+            "name at least one condition",
+        ));
     }
     Ok(conditions)
 }

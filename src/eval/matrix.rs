@@ -40,8 +40,10 @@ pub struct MatrixSpec {
 
 /// An object's name in the table: its file stem (`bottle`, `mustard_bottle`).
 fn display_name(path: &std::path::Path) -> String {
-    path.file_stem()
-        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
 }
 
 /// One cell of the matrix.

@@ -106,6 +106,7 @@ impl HandModel {
                 lower: rj.lower,
                 upper: rj.upper,
                 mimic,
+                effort: rj.effort,
             });
         }
         check_mimic_chains(path, &raw.joints, &joint_final, &joints)?;

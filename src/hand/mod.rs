@@ -107,6 +107,9 @@ pub struct Joint {
     pub upper: f32,
     /// `<mimic>`: this joint's position is `multiplier * q[joint] + offset`.
     pub mimic: Option<Mimic>,
+    /// `<limit effort>`: the largest torque (N·m) or force (N) the joint's actuator exerts,
+    /// when the URDF gives one (the physics simulation's controllers use it).
+    pub effort: Option<f32>,
 }
 
 /// A mimic relation.

@@ -6,7 +6,8 @@
 //! `<mesh filename scale>`, `<box size>`, `<cylinder radius length>`, `<sphere radius>`);
 //! `<joint>` of type revolute, continuous, prismatic, fixed with `<origin>`, `<axis xyz>`
 //! (default `1 0 0`, normalised), `<limit lower upper>` (required for revolute and
-//! prismatic, ignored for continuous and fixed) and `<mimic joint multiplier offset>`.
+//! prismatic, ignored for continuous and fixed; its optional `effort` is kept for every joint)
+//! and `<mimic joint multiplier offset>`.
 //! Other elements (`inertial`, `material`, `transmission`, `gazebo`, ...) are ignored.
 //!
 //! Ranges ([`crate::limits`]): nesting at most [`MAX_XML_DEPTH`] elements deep (checked
@@ -81,6 +82,8 @@ pub(crate) struct RawJoint {
     pub lower: f32,
     pub upper: f32,
     pub mimic: Option<RawMimic>,
+    /// `<limit effort>`, when given (any joint type).
+    pub effort: Option<f32>,
 }
 
 /// A parsed `<mimic>`.
@@ -465,6 +468,19 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
         JointKind::Fixed => (0.0, 0.0),
     };
 
+    let effort = match child(node, "limit") {
+        Some(limit) => match ctx.number(limit, "effort", &what)? {
+            Some(e) if e < 0.0 => {
+                return Err(ctx.err(
+                    limit,
+                    format!("{what}: limit effort {e} is negative (an actuator's largest torque or force is >= 0)"),
+                ))
+            }
+            e => e,
+        },
+        None => None,
+    };
+
     let mimic = match child(node, "mimic") {
         None => None,
         Some(m) if kind == JointKind::Fixed => {
@@ -503,6 +519,7 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
         lower,
         upper,
         mimic,
+        effort,
     })
 }
 

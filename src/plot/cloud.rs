@@ -15,8 +15,8 @@ use plotters::prelude::*;
 use super::font::{ensure_font, FONT_FAMILY};
 use crate::filter::{BackendChoice, Tracker};
 use crate::sim::measure::{JointSensor, SimMeasurement};
-use crate::sim::run::{run_seed, SimSetup};
-use crate::sim::track::{initial_guess, to_measurement, tracker_config};
+use crate::sim::run::{run_seed, run_tracker_config, SimSetup};
+use crate::sim::track::to_measurement;
 use crate::{Error, Result};
 
 /// The cloud of one step.
@@ -36,17 +36,18 @@ pub struct CloudStep {
 pub fn record_cloud(setup: &SimSetup) -> Result<Vec<CloudStep>> {
     let config = &setup.config;
     let seed = run_seed(config.seed, 0);
-    let mut truth = setup.truth.steps();
+    let plan = setup.truth_of(0);
+    let mut truth = plan.steps();
     let centroid = setup.object.centroid;
     let Some(first) = truth.next().transpose()? else {
         return Ok(Vec::new());
     };
-    let guess = initial_guess(&first.object_world, centroid, config, seed);
+    let (tracker_settings, _) = run_tracker_config(setup, 0)?;
     let mut tracker = Tracker::with_scene(
         setup.hand.clone(),
         setup.object.clone(),
         setup.scene.clone(),
-        tracker_config(config, guess, seed),
+        tracker_settings,
         BackendChoice::Cpu,
     )?;
     let mut sensor = JointSensor::new(
@@ -55,7 +56,7 @@ pub fn record_cloud(setup: &SimSetup) -> Result<Vec<CloudStep>> {
         config.joint_noise_deg.to_radians(),
         seed.wrapping_add(1),
     )?;
-    let mut steps = Vec::with_capacity(setup.truth.len);
+    let mut steps = Vec::with_capacity(plan.len);
     for true_step in std::iter::once(Ok(first)).chain(truth) {
         let true_step = true_step?;
         let measurement = SimMeasurement {

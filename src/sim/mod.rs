@@ -7,11 +7,16 @@
 //! - [`motion`]: the true object and palm motion of each scenario;
 //! - [`ik`]: the fingers follow their contact points by damped least squares;
 //! - [`truth`], [`truth_run`]: true distances and the whole true trajectory;
+//! - [`physics`]: the physics truth of the `acquire`, `pick-place-physics`, `slip` and `drop`
+//!   scenarios (rapier3d), one trajectory per run;
 //! - [`measure`]: biased, noisy joints, palm pose, tactile readings;
 //! - [`track`]: feeds the measurements to the [`crate::filter`] tracker;
 //! - [`metrics`]: errors, ADD / ADD-S, convergence, anomaly flags;
 //! - [`run`]: runs R runs with baselines;
-//! - [`report`]: aggregates, the JSON document, the summary, the trajectory lines.
+//! - [`phases`]: the tracker's figures over a physics scenario's phases (lift-off, carry,
+//!   release, slide, drop);
+//! - [`report`], [`physics_report`]: aggregates, the JSON document, the summary, the
+//!   trajectory lines.
 //!
 //! Plots of the results live in [`crate::plot`].
 
@@ -21,6 +26,9 @@ pub mod ik;
 pub mod measure;
 pub mod metrics;
 pub mod motion;
+pub mod phases;
+pub mod physics;
+pub mod physics_report;
 pub mod report;
 pub mod run;
 pub mod scenario;

@@ -116,7 +116,14 @@ impl Script {
     pub fn state(&self, t: f32) -> TrueState {
         let held_pose = |palm: Pose, motion: Pose| palm * motion * self.object_in_palm;
         match self.scenario {
-            Scenario::PowerGrasp | Scenario::PrecisionGrasp => TrueState {
+            // The physics scenarios are simulated, not scripted ([`crate::sim::physics`]); a
+            // script of one holds the grasp like the power grasp.
+            Scenario::PowerGrasp
+            | Scenario::PrecisionGrasp
+            | Scenario::Acquire
+            | Scenario::PickPlacePhysics
+            | Scenario::Slip
+            | Scenario::Drop => TrueState {
                 palm_world: self.grasp_palm_world,
                 object_world: held_pose(
                     self.grasp_palm_world,

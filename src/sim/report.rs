@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::physics_report::PhysicsReport;
 use super::run::{RunResult, SimSetup, TrackedStep};
 use crate::pose::Pose;
 use crate::{Error, Result};
@@ -207,6 +208,9 @@ pub struct SimReport {
     pub steps_per_second: f32,
     /// Per-run figures.
     pub per_run: Vec<RunFigures>,
+    /// The physics scenarios: truth facts and the tracker's phase figures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics: Option<PhysicsReport>,
 }
 
 impl SimReport {
@@ -217,8 +221,20 @@ impl SimReport {
         let s = |f: &dyn Fn(&RunFigures) -> f32| spread(figures.iter().map(f));
         let converged: Vec<f32> = figures.iter().filter_map(|f| f.convergence_s).collect();
         let truth = &setup.truth;
-        let truth_facts = results.first().map(|r| r.truth).unwrap_or_default();
-        let latency = if truth.removal_step.is_some() {
+        // The physics scenarios have one truth per run: the worst of them.
+        let truth_facts =
+            results
+                .iter()
+                .map(|r| r.truth)
+                .fold(super::run::TruthSummary::default(), |a, b| {
+                    super::run::TruthSummary {
+                        max_ik_residual: a.max_ik_residual.max(b.max_ik_residual),
+                        max_touch_error: a.max_touch_error.max(b.max_touch_error),
+                        max_true_penetration: a.max_true_penetration.max(b.max_true_penetration),
+                    }
+                });
+        let removal = setup.truths().iter().any(|t| t.removal_step.is_some());
+        let latency = if removal {
             figures
                 .iter()
                 .map(|f| f.detection_latency_steps)
@@ -275,6 +291,7 @@ impl SimReport {
             detection_latency_steps: latency,
             steps_per_second: s(&|f| f.steps_per_second).mean,
             per_run: figures,
+            physics: PhysicsReport::new(setup, results),
         }
     }
 
@@ -390,6 +407,9 @@ impl SimReport {
             self.acquiring_steps
         );
         s += &format!("  speed: {:.1} steps/s\n", self.steps_per_second);
+        if let Some(physics) = &self.physics {
+            s += &physics.summary();
+        }
         s
     }
 }
@@ -405,6 +425,7 @@ struct TrajectoryLine {
     t: f32,
     truth: PoseLine,
     estimate: PoseLine,
+    palm: PoseLine,
     plausible: bool,
 }
 
@@ -416,8 +437,9 @@ fn pose_line(p: &Pose) -> PoseLine {
 }
 
 /// Writes the trajectory file of `inhand simulate --trajectory` as the run goes: one JSON
-/// line per step (time, true and estimated object poses in the world, metres, quaternion
-/// `[x, y, z, w]`, and the plausibility flag). The file is created by
+/// line per step (time, true and estimated object poses and the palm pose in the world,
+/// metres, quaternion `[x, y, z, w]` (the object's motion in the palm is `palm⁻¹ · truth`),
+/// and the plausibility flag). The file is created by
 /// [`TrajectoryWriter::create`], before the run, so a path that cannot be written fails at
 /// once.
 pub struct TrajectoryWriter {
@@ -447,6 +469,7 @@ impl TrajectoryWriter {
             t: step.t,
             truth: pose_line(&step.truth),
             estimate: pose_line(&step.estimate),
+            palm: pose_line(&step.palm),
             plausible: step.plausible,
         };
         let text = serde_json::to_string(&line)

@@ -3,7 +3,9 @@
 //! and the run index), their metrics, the two baselines and the aggregate.
 //!
 //! Baselines on the same run: "no filter" holds the initial guess in the world; "attached to
-//! the palm" moves the initial guess rigidly with the palm (`T_WP(t)·T_WP(0)⁻¹·guess`).
+//! the palm" moves the initial guess rigidly with the palm (`T_WP(t)·T_WP(t_a)⁻¹·guess` from
+//! the attach step `t_a` on: 0 in the scripted scenarios, the closure of the grasp in the
+//! physics ones, before which it holds the guess).
 //!
 //! Memory: the truth is computed one step at a time and every run of a group takes that step
 //! before the next is computed (the runs of a group step in lockstep; each run's results are
@@ -11,6 +13,10 @@
 //! one true step, the trackers and, only when asked ([`RunOptions::keep_steps`], for plots),
 //! each run's steps. Groups hold as many runs as half the memory budget allows (all of them,
 //! usually); each further group computes the truth again.
+//!
+//! The physics scenarios simulate one truth per run (each run's vision error points its own
+//! way; in parallel, whole, cached per configuration: [`super::physics::cache`]); each run is
+//! then a group of its own, its truth streamed from memory.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -25,6 +31,8 @@ use super::measure::{JointSensor, SimMeasurement};
 use super::metrics::{
     AnomalyAccumulator, AnomalySummary, ErrorAccumulator, ErrorModel, ErrorSummary, StepError,
 };
+use super::phases::{phase_figures, PhaseFigures};
+use super::physics::{physics_trajectory, PhysicsScene, TruthCache};
 use super::scenario::{SimConfig, TactileMode};
 use super::track::{initial_guess, to_measurement, tracker_config};
 use super::truth_run::{TrueStep, TruthPlan};
@@ -35,6 +43,7 @@ use crate::object::ObjectModel;
 use crate::pose::Pose;
 use crate::weigh::WeighScene;
 use crate::Result;
+use rayon::prelude::*;
 
 /// Hand, object, scene and truth shared by every run of a simulation.
 pub struct SimSetup {
@@ -44,8 +53,12 @@ pub struct SimSetup {
     pub object: Arc<ObjectModel>,
     /// The weighing scene (built once, shared by the truth probe and every tracker).
     pub scene: Arc<WeighScene>,
-    /// The truth: grasp, contact points, and its steps one at a time.
+    /// The truth: grasp, contact points, and its steps one at a time; in the physics
+    /// scenarios, run 0's.
     pub truth: TruthPlan,
+    /// The physics scenarios: the truth of every run (recorded plans; run 0's is also
+    /// `truth`). Empty for the scripted scenarios.
+    pub run_truths: Vec<TruthPlan>,
     /// Metrics model of the object.
     pub error_model: ErrorModel,
     /// The configuration.
@@ -92,16 +105,63 @@ impl SimSetup {
         let hand = Arc::new(Self::with_tactile((*hand).clone(), config.tactile)?);
         let model = config.tracker.model;
         let scene = Arc::new(WeighScene::new(&hand, &object, model)?);
-        let truth = TruthPlan::new(&hand, &object, &scene, &config)?;
+        let (truth, run_truths) = if config.scenario.is_physics() {
+            let truths = physics_truths(&hand, &object, &scene, &config)?;
+            (truths[0].clone(), truths)
+        } else {
+            (TruthPlan::new(&hand, &object, &scene, &config)?, Vec::new())
+        };
         Ok(SimSetup {
             error_model: ErrorModel::new(&object, Arc::new(scene.field.clone())),
             hand,
             object,
             scene,
             truth,
+            run_truths,
             config,
         })
     }
+
+    /// The truth of run `index`.
+    pub fn truth_of(&self, index: usize) -> &TruthPlan {
+        self.run_truths.get(index).unwrap_or(&self.truth)
+    }
+
+    /// Every distinct truth (one per run in the physics scenarios, else one).
+    pub fn truths(&self) -> Vec<&TruthPlan> {
+        if self.run_truths.is_empty() {
+            vec![&self.truth]
+        } else {
+            self.run_truths.iter().collect()
+        }
+    }
+}
+
+/// The physics truth of every run of `config`, simulated in parallel (or read from the
+/// process's cache), each as a recorded plan.
+fn physics_truths(
+    hand: &Arc<HandModel>,
+    object: &ObjectModel,
+    scene: &Arc<WeighScene>,
+    config: &SimConfig,
+) -> Result<Vec<TruthPlan>> {
+    let shared = PhysicsScene::new(hand, object, scene, config)?;
+    (0..config.runs.max(1))
+        .into_par_iter()
+        .map(|index| {
+            let seed = run_seed(config.seed, index);
+            physics_trajectory(
+                hand,
+                object,
+                scene,
+                &shared,
+                config,
+                seed,
+                TruthCache::global(),
+            )
+            .map(|t| TruthPlan::recorded(t, hand, scene))
+        })
+        .collect()
 }
 
 impl SimSetup {
@@ -116,11 +176,22 @@ impl SimSetup {
                 "the configuration has another true trajectory than the shared one",
             ));
         }
+        if !self.run_truths.is_empty() && config.runs > self.run_truths.len() {
+            return Err(crate::Error::invalid(
+                "--runs",
+                format!(
+                    "{} runs, but the shared physics truth has {}",
+                    config.runs,
+                    self.run_truths.len()
+                ),
+            ));
+        }
         Ok(SimSetup {
             hand: self.hand.clone(),
             object: self.object.clone(),
             scene: self.scene.clone(),
             truth: self.truth.clone(),
+            run_truths: self.run_truths.clone(),
             error_model: self.error_model.clone(),
             config,
         })
@@ -166,8 +237,14 @@ pub struct TrackedStep {
     pub acquired: bool,
     /// Errors of the estimate.
     pub error: StepError,
+    /// Errors of the "no filter" baseline (the initial guess held in the world).
+    pub baseline_static: StepError,
+    /// Errors of the "attached to the palm" baseline.
+    pub baseline_palm: StepError,
     /// The true object pose in the world.
     pub truth: Pose,
+    /// The palm pose in the world.
+    pub palm: Pose,
 }
 
 /// Facts about the truth of a run, gathered as its steps pass.
@@ -210,6 +287,9 @@ pub struct RunResult {
     pub steps_per_second: f32,
     /// Joint bias drawn for this run, degrees.
     pub joint_bias_deg: Vec<f32>,
+    /// The tracker's figures over the phases of a physics scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physics: Option<PhaseFigures>,
     /// Facts about the truth (the same for every run of a simulation).
     #[serde(skip)]
     pub truth: TruthSummary,
@@ -234,9 +314,10 @@ pub fn run_seed(master: u64, index: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The tracker configuration of run `index` and its initial guess (from the first true step).
+/// The tracker configuration of run `index` and its initial guess (vision's guess in the
+/// physics scenarios, else drawn around the first true step).
 pub fn run_tracker_config(setup: &SimSetup, index: usize) -> Result<(TrackerConfig, Pose)> {
-    let first = setup.truth.steps().next().transpose()?;
+    let first = setup.truth_of(index).steps().next().transpose()?;
     let first = first.ok_or_else(|| crate::Error::invalid("--seconds", "no true step"))?;
     Ok(run_tracker_config_at(setup, index, &first))
 }
@@ -249,7 +330,10 @@ fn run_tracker_config_at(
 ) -> (TrackerConfig, Pose) {
     let config = &setup.config;
     let seed = run_seed(config.seed, index);
-    let guess = initial_guess(&first.object_world, setup.object.centroid, config, seed);
+    let guess = setup
+        .truth_of(index)
+        .vision_guess
+        .unwrap_or_else(|| initial_guess(&first.object_world, setup.object.centroid, config, seed));
     (tracker_config(config, guess, seed), guess)
 }
 
@@ -323,7 +407,7 @@ impl RunSensors {
 pub fn run_measurements(setup: &SimSetup, index: usize) -> Result<Vec<SimMeasurement>> {
     let mut sensors = RunSensors::new(setup, index)?;
     setup
-        .truth
+        .truth_of(index)
         .steps()
         .map(|s| s.map(|s| sensors.measure(&s)))
         .collect()
@@ -369,8 +453,13 @@ pub fn run_with(
     mut observe: impl FnMut(usize, &TrueStep, &TrackedStep) -> Result<()>,
 ) -> Result<Vec<RunResult>> {
     let runs = setup.config.runs;
-    let total = runs * setup.truth.len;
-    let group = group_size(setup, backend);
+    let total = (0..runs).map(|r| setup.truth_of(r).len).sum();
+    // Runs with truths of their own (physics) cannot share a pass of the truth.
+    let group = if setup.run_truths.is_empty() {
+        group_size(setup, backend)
+    } else {
+        1
+    };
     let mut done = 0;
     let mut results = Vec::with_capacity(runs);
     let indices: Vec<usize> = (0..runs).collect();
@@ -412,7 +501,8 @@ struct RunState {
     steps: Vec<TrackedStep>,
 }
 
-/// Runs the runs `indices` in lockstep over one pass of the truth.
+/// Runs the runs `indices` in lockstep over one pass of their truth (which they share: the
+/// truth of `indices[0]`).
 fn run_group(
     setup: &SimSetup,
     indices: &[usize],
@@ -422,11 +512,16 @@ fn run_group(
 ) -> Result<Vec<RunResult>> {
     let config = &setup.config;
     let threshold_mm = config.convergence_threshold_m * 1e3;
-    let mut truth_steps = setup.truth.steps();
+    let Some(&lead) = indices.first() else {
+        return Ok(Vec::new());
+    };
+    let plan = setup.truth_of(lead);
+    let mut truth_steps = plan.steps();
     let Some(first) = truth_steps.next().transpose()? else {
         return Ok(Vec::new());
     };
-    let palm_at_start = first.palm_world;
+    // The phase figures of a physics run need its steps (its truth is in memory anyway).
+    let keep_steps = options.keep_steps || plan.physics.is_some();
     let mut states = Vec::with_capacity(indices.len());
     for &index in indices {
         let seed = run_seed(config.seed, index);
@@ -446,48 +541,70 @@ fn run_group(
             tracker_errors: ErrorAccumulator::new(threshold_mm),
             static_errors: ErrorAccumulator::new(threshold_mm),
             palm_errors: ErrorAccumulator::new(threshold_mm),
-            anomalies: AnomalyAccumulator::new(setup.truth.removal_step),
+            anomalies: AnomalyAccumulator::new(plan.removal_step),
             step_seconds: 0.0,
             steps: Vec::new(),
         });
     }
     let mut truth_summary = TruthSummary::default();
+    let mut palm_at_attach = None;
     let mut true_step = Some(first);
+    let mut k = 0;
     while let Some(truth) = true_step.take() {
         truth_summary.push(&truth);
+        if k == plan.attach_step {
+            palm_at_attach = Some(truth.palm_world);
+        }
         for state in &mut states {
-            let step = track_step(setup, state, &truth, palm_at_start)?;
-            if options.keep_steps {
+            let step = track_step(setup, state, &truth, palm_at_attach)?;
+            if keep_steps {
                 state.steps.push(step);
             }
             on_step(state.index, &truth, &step)?;
         }
         true_step = truth_steps.next().transpose()?;
+        k += 1;
     }
-    let len = setup.truth.len;
+    let len = plan.len;
     Ok(states
         .into_iter()
-        .map(|s| RunResult {
-            run: s.index,
-            seed: s.seed,
-            tracker: s.tracker_errors.summary(),
-            baseline_static: s.static_errors.summary(),
-            baseline_palm: s.palm_errors.summary(),
-            anomalies: s.anomalies.summary(),
-            steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
-            joint_bias_deg: s.sensors.joint_bias().iter().map(|b| b.to_degrees()).collect(),
-            truth: truth_summary,
-            steps: s.steps,
+        .map(|mut s| {
+            let physics = plan
+                .physics
+                .as_ref()
+                .map(|facts| phase_figures(plan.removal_step, facts, &s.steps));
+            if !options.keep_steps {
+                s.steps = Vec::new();
+            }
+            RunResult {
+                run: s.index,
+                seed: s.seed,
+                tracker: s.tracker_errors.summary(),
+                baseline_static: s.static_errors.summary(),
+                baseline_palm: s.palm_errors.summary(),
+                anomalies: s.anomalies.summary(),
+                steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
+                joint_bias_deg: s
+                    .sensors
+                    .joint_bias()
+                    .iter()
+                    .map(|b| b.to_degrees())
+                    .collect(),
+                physics,
+                truth: truth_summary,
+                steps: s.steps,
+            }
         })
         .collect())
 }
 
-/// One tracker step of one run: measurement, estimate, errors and baselines.
+/// One tracker step of one run: measurement, estimate, errors and baselines
+/// (`palm_at_attach`: the palm at the attach step, once it has passed).
 fn track_step(
     setup: &SimSetup,
     state: &mut RunState,
     truth: &TrueStep,
-    palm_at_start: Pose,
+    palm_at_attach: Option<Pose>,
 ) -> Result<TrackedStep> {
     let measurement = state.sensors.measure(truth);
     let start = Instant::now();
@@ -495,16 +612,17 @@ fn track_step(
     state.step_seconds += start.elapsed().as_secs_f64();
     let model = &setup.error_model;
     let error = model.error(&truth.object_world, &estimate.pose);
+    let guess = state.guess;
+    let attached = match palm_at_attach {
+        Some(palm) => truth.palm_world * palm.inverse() * guess,
+        None => guess,
+    };
+    let baseline_static = model.error(&truth.object_world, &guess);
+    let baseline_palm = model.error(&truth.object_world, &attached);
     if truth.evaluate {
         state.tracker_errors.push(truth.t, &error);
-        let guess = state.guess;
-        state
-            .static_errors
-            .push(truth.t, &model.error(&truth.object_world, &guess));
-        let attached = truth.palm_world * palm_at_start.inverse() * guess;
-        state
-            .palm_errors
-            .push(truth.t, &model.error(&truth.object_world, &attached));
+        state.static_errors.push(truth.t, &baseline_static);
+        state.palm_errors.push(truth.t, &baseline_palm);
     }
     state
         .anomalies
@@ -515,6 +633,9 @@ fn track_step(
         plausible: estimate.plausible,
         acquired: estimate.acquired,
         error,
+        baseline_static,
+        baseline_palm,
         truth: truth.object_world,
+        palm: truth.palm_world,
     })
 }

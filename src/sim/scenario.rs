@@ -8,6 +8,8 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
+use super::physics::plan::Timeline;
+use super::physics::PhysicsConfig;
 use crate::filter::TrackerConfig;
 use crate::{Error, Result};
 
@@ -26,6 +28,20 @@ pub enum Scenario {
     /// A power grasp whose object is taken out of the hand at a known time; the fingers keep
     /// closing on nothing, which the tracker must flag.
     GraspFailure,
+    /// Physics truth ([`crate::sim::physics`]): the object stands on the table where vision
+    /// got it wrong (`--vision-error-mm`, `--vision-error-deg`); the open hand approaches the
+    /// guess, closes with a grasp planned for it, the object tilts and slides until the
+    /// grasp settles, and the arm lifts it 10 cm.
+    Acquire,
+    /// Physics truth: acquire, carry 20 cm, lower onto the table, open, retreat; the object
+    /// stays where it was put.
+    PickPlacePhysics,
+    /// Physics truth: acquire and carry; mid-carry the grip force drops until the object
+    /// slides down in the hand, then the grip holds it again.
+    Slip,
+    /// Physics truth: acquire and carry; mid-carry the fingers open, the object falls out of
+    /// the hand, and the fingers close again on nothing, which the tracker must flag.
+    Drop,
 }
 
 impl Scenario {
@@ -36,7 +52,20 @@ impl Scenario {
             Scenario::PrecisionGrasp => "precision-grasp",
             Scenario::PickPlace => "pick-place",
             Scenario::GraspFailure => "grasp-failure",
+            Scenario::Acquire => "acquire",
+            Scenario::PickPlacePhysics => "pick-place-physics",
+            Scenario::Slip => "slip",
+            Scenario::Drop => "drop",
         }
+    }
+
+    /// Whether the truth of this scenario is simulated by physics ([`crate::sim::physics`]),
+    /// one truth per run (each run's vision error points its own way), rather than scripted.
+    pub fn is_physics(&self) -> bool {
+        matches!(
+            self,
+            Scenario::Acquire | Scenario::PickPlacePhysics | Scenario::Slip | Scenario::Drop
+        )
     }
 
     /// Whether the object is held in the hand for the whole run (the nominal scenarios, in
@@ -170,6 +199,8 @@ pub struct SimConfig {
     /// Whether the tracker is told the simulated joint noise σ (`joint_noise.sigma` =
     /// `joint_noise_deg`, unless `tracker.joint_noise` is set). Default true.
     pub tell_joint_noise: bool,
+    /// The physics truth's settings (physics scenarios only).
+    pub physics: PhysicsConfig,
 }
 
 impl Default for SimConfig {
@@ -195,6 +226,7 @@ impl Default for SimConfig {
             self_calibrate: true,
             faults: MeasurementFaults::default(),
             tell_joint_noise: true,
+            physics: PhysicsConfig::default(),
         }
     }
 }
@@ -249,6 +281,17 @@ impl SimConfig {
         1.0 / self.rate_hz
     }
 
+    /// The error of the tracker's initial guess, (millimetres, degrees): the vision error in
+    /// the physics scenarios, `--init-error-*` in the scripted ones. The tracker's initial
+    /// cloud is spread by it ([`crate::sim::track::tracker_config`]).
+    pub fn guess_error(&self) -> (f32, f32) {
+        if self.scenario.is_physics() {
+            (self.physics.vision_error_mm, self.physics.vision_error_deg)
+        } else {
+            (self.init_error_mm, self.init_error_deg)
+        }
+    }
+
     /// The times (seconds) at which measurements arrive: `k / rate` for the [`Self::steps`]
     /// nominal steps, less the dropped ones and moved by the timing jitter
     /// ([`MeasurementFaults`]); deterministic from `seed`. Without faults exactly
@@ -292,6 +335,8 @@ impl SimConfig {
             removal_fraction: f32,
             times: Vec<f32>,
             model: &'a crate::model::ModelParams,
+            /// Physics: the settings and the seed (each run's truth from the run seed).
+            physics: Option<(&'a PhysicsConfig, u64)>,
         }
         let key = TruthKey {
             scenario: self.scenario,
@@ -304,6 +349,10 @@ impl SimConfig {
             removal_fraction: self.removal_fraction,
             times: self.measurement_times(),
             model: &self.tracker.model,
+            physics: self
+                .scenario
+                .is_physics()
+                .then_some((&self.physics, self.seed)),
         };
         serde_json::to_string(&key).unwrap_or_default()
     }
@@ -450,6 +499,65 @@ impl SimConfig {
             }
         }
         self.tracker.validate()?;
+        if self.scenario.is_physics() {
+            self.validate_physics()?;
+        }
+        Ok(())
+    }
+
+    /// The least run length that holds every phase of a physics scenario, seconds (0 for a
+    /// scripted one).
+    pub fn physics_seconds(&self) -> f32 {
+        if self.scenario.is_physics() {
+            Timeline::new(self.scenario, &self.physics.phases).end
+        } else {
+            0.0
+        }
+    }
+
+    fn validate_physics(&self) -> Result<()> {
+        self.physics.validate()?;
+        for (flag, v) in [
+            ("--init-error-mm", self.init_error_mm),
+            ("--init-error-deg", self.init_error_deg),
+        ] {
+            if v != 0.0 {
+                return Err(Error::invalid(
+                    flag,
+                    format!(
+                        "{v}: scenario {} starts the tracker from vision's guess of the object on the table; set its error with --vision-error-mm / --vision-error-deg",
+                        self.scenario.name()
+                    ),
+                ));
+            }
+        }
+        // The physics record is taken at the nominal instants and its events are step
+        // indices: dropped or moved measurements are not simulated for it (tactile flips are).
+        for (flag, v) in [
+            ("--dropouts", self.faults.dropout_fraction),
+            ("--timing-jitter", self.faults.timing_jitter),
+        ] {
+            if v != 0.0 {
+                return Err(Error::invalid(
+                    flag,
+                    format!(
+                        "{v}: not simulated with the physics truth of scenario {}",
+                        self.scenario.name()
+                    ),
+                ));
+            }
+        }
+        let needed = self.physics_seconds();
+        if self.seconds < needed {
+            return Err(Error::invalid(
+                "--seconds",
+                format!(
+                    "scenario {} needs at least {needed:.1} s for its phases, got {} s",
+                    self.scenario.name(),
+                    self.seconds
+                ),
+            ));
+        }
         Ok(())
     }
 }

@@ -48,16 +48,17 @@ pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64
 }
 
 /// The tracker configuration of a run: the config's particles, a seed of its own, a cloud
-/// around the guess with per-axis σ = 0.6 × the initial error (the norm of a 3-D Gaussian
-/// with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
+/// around the guess with per-axis σ = 0.6 × the initial error ([`SimConfig::guess_error`];
+/// the norm of a 3-D Gaussian with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
 /// with a joint bias and `config.self_calibrate`, joint-offset estimation with the bias σ as
 /// its prior (the hand's known calibration accuracy, as the initial spread is vision's
 /// known accuracy) unless `config.tracker` sets its own; with `config.tell_joint_noise`, the
 /// simulated joint noise σ as the tracker's `joint_noise.sigma` unless `config.tracker`
 /// names a σ of its own; everything else from `config.tracker`.
 pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
-    let sigma_m = (0.6e-3 * config.init_error_mm).max(MIN_INIT_SIGMA_M);
-    let sigma_rad = (0.6 * config.init_error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
+    let (error_mm, error_deg) = config.guess_error();
+    let sigma_m = (0.6e-3 * error_mm).max(MIN_INIT_SIGMA_M);
+    let sigma_rad = (0.6 * error_deg.to_radians()).max(MIN_INIT_SIGMA_RAD);
     let joint_offsets = match config.tracker.joint_offsets {
         Some(own) => Some(own),
         None if config.self_calibrate && config.joint_bias_deg > 0.0 => Some(JointOffsetConfig {

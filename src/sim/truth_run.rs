@@ -4,6 +4,9 @@
 //! (runs differ in their joint bias, noise and tracker seed). A [`TruthPlan`] is computed once
 //! (grasp, contact points, script); its steps are then produced one at a time, so a long run
 //! never holds its whole trajectory ([`true_trajectory`] collects it for those who want it).
+//! The physics scenarios ([`super::physics`]) simulate one truth per run, whole (rapier steps
+//! far finer than the measurements, and the record is cached per configuration); it is then
+//! streamed from memory by a recorded plan ([`TruthPlan::recorded`]).
 
 use std::sync::Arc;
 
@@ -58,8 +61,16 @@ pub struct TrueTrajectory {
     pub contacts: Vec<ContactPoint>,
     /// Every step.
     pub steps: Vec<TrueStep>,
-    /// First step without the object (grasp-failure).
+    /// First step without the object (grasp-failure; drop: the object has left the hand).
     pub removal_step: Option<usize>,
+    /// The pose vision reported, the tracker's initial guess (physics scenarios; the scripted
+    /// ones draw theirs per run from `--init-error-*`).
+    pub vision_guess: Option<Pose>,
+    /// The step from which the "attached to the palm" baseline moves the guess with the palm
+    /// (physics scenarios: the closure of the grasp; scripted ones: 0).
+    pub attach_step: usize,
+    /// What the physics truth did and how well it was simulated (physics scenarios).
+    pub physics: Option<super::physics::PhysicsFacts>,
 }
 
 /// Everything the truth of a scenario is computed from, once: the grasp, the contact points,
@@ -76,15 +87,30 @@ pub struct TruthPlan {
     pub removal_step: Option<usize>,
     /// Steps of one run.
     pub len: usize,
+    /// The pose vision reported, the tracker's initial guess (physics scenarios; the scripted
+    /// ones draw theirs per run from `--init-error-*`).
+    pub vision_guess: Option<Pose>,
+    /// The step from which the "attached to the palm" baseline moves the guess with the palm
+    /// (physics scenarios: the closure of the grasp; scripted ones: 0).
+    pub attach_step: usize,
+    /// What the physics truth did and how well it was simulated (physics scenarios).
+    pub physics: Option<Arc<super::physics::PhysicsFacts>>,
     hand: Arc<HandModel>,
     scene: Arc<WeighScene>,
+    /// What the steps are computed from (None: a recorded truth, always cached).
+    scripted: Option<Arc<Scripted>>,
+    /// The steps, when [`TruthPlan::cache`] kept them (always, for a recorded truth).
+    cached: Option<Arc<Vec<TrueStep>>>,
+}
+
+/// What a scripted truth computes its steps from.
+#[derive(Debug)]
+struct Scripted {
     grips: Vec<DigitGrip>,
     script: Script,
     /// The measurement times ([`SimConfig::measurement_times`]).
     times: Vec<f32>,
     tactile_threshold_m: f32,
-    /// The steps, when [`TruthPlan::cache`] kept them.
-    cached: Option<Arc<Vec<TrueStep>>>,
 }
 
 /// Computes the true trajectory of `config.scenario`, every step in memory
@@ -96,12 +122,7 @@ pub fn true_trajectory(
     config: &SimConfig,
 ) -> Result<TrueTrajectory> {
     let plan = TruthPlan::new(hand, object, scene, config)?;
-    Ok(TrueTrajectory {
-        steps: plan.collect()?,
-        grasp: plan.grasp,
-        contacts: plan.contacts,
-        removal_step: plan.removal_step,
-    })
+    plan.trajectory()
 }
 
 impl TruthPlan {
@@ -161,21 +182,68 @@ impl TruthPlan {
         let times = config.measurement_times();
         let len = times.len();
         let removal_step = (0..len).find(|&k| {
-            matches!(script.state(times[k]).fingers, FingerMode::CloseOnNothing(_))
+            matches!(
+                script.state(times[k]).fingers,
+                FingerMode::CloseOnNothing(_)
+            )
         });
         Ok(TruthPlan {
             grasp,
             contacts,
             removal_step,
             len,
+            vision_guess: None,
+            attach_step: 0,
+            physics: None,
             hand: hand.clone(),
             scene: scene.clone(),
-            grips,
-            script,
-            times,
-            tactile_threshold_m: config.tactile_threshold_m,
+            scripted: Some(Arc::new(Scripted {
+                grips,
+                script,
+                times,
+                tactile_threshold_m: config.tactile_threshold_m,
+            })),
             cached: None,
         })
+    }
+
+    /// A truth computed whole (a physics simulation), streamed from memory.
+    pub fn recorded(
+        trajectory: TrueTrajectory,
+        hand: &Arc<HandModel>,
+        scene: &Arc<WeighScene>,
+    ) -> TruthPlan {
+        TruthPlan {
+            grasp: trajectory.grasp,
+            contacts: trajectory.contacts,
+            removal_step: trajectory.removal_step,
+            len: trajectory.steps.len(),
+            vision_guess: trajectory.vision_guess,
+            attach_step: trajectory.attach_step,
+            physics: trajectory.physics.map(Arc::new),
+            hand: hand.clone(),
+            scene: scene.clone(),
+            scripted: None,
+            cached: Some(Arc::new(trajectory.steps)),
+        }
+    }
+
+    /// The whole trajectory in memory.
+    pub fn trajectory(&self) -> Result<TrueTrajectory> {
+        Ok(TrueTrajectory {
+            grasp: self.grasp.clone(),
+            contacts: self.contacts.clone(),
+            steps: self.collect()?,
+            removal_step: self.removal_step,
+            vision_guess: self.vision_guess,
+            attach_step: self.attach_step,
+            physics: self.physics.as_deref().cloned(),
+        })
+    }
+
+    /// The steps held in memory ([`TruthPlan::cache`], or a recorded truth), if they are.
+    pub fn cached_steps(&self) -> Option<&[TrueStep]> {
+        self.cached.as_deref().map(|v| v.as_slice())
     }
 
     /// The steps, computed one at a time (or read from the cache).
@@ -240,19 +308,26 @@ impl TruthSteps<'_> {
     /// Step `k`, from the IK state the previous steps left.
     fn compute(&mut self, k: usize) -> Result<TrueStep> {
         let plan = self.plan;
+        let Some(scripted) = plan.scripted.as_deref() else {
+            // A recorded plan is always cached; its steps are never computed.
+            return Err(crate::Error::invalid(
+                "truth",
+                format!("a recorded truth has no step {k}"),
+            ));
+        };
         let (hand, scene) = (&*plan.hand, &*plan.scene);
         let ik = IkOptions {
             iterations: 10,
             damping: 1e-3,
             ..IkOptions::default()
         };
-        let t = plan.times[k];
-        let state = plan.script.state(t);
+        let t = scripted.times[k];
+        let state = scripted.script.state(t);
         let mut ik_residual = 0.0;
         let mut touch_error = 0.0;
         match state.fingers {
             FingerMode::FollowContacts => {
-                for grip in &plan.grips {
+                for grip in &scripted.grips {
                     let followed = follow_object(
                         hand,
                         &mut self.probe,
@@ -286,7 +361,7 @@ impl TruthSteps<'_> {
         }
         let poses = hand.link_poses_world(&state.palm_world, &self.q)?;
         let pairs = self.probe.pairs(&state.object_world, &poses)?;
-        let tactile = tactile_readings(scene, pairs, plan.tactile_threshold_m);
+        let tactile = tactile_readings(scene, pairs, scripted.tactile_threshold_m);
         let min_link_distance = scene
             .sets
             .iter()

@@ -49,9 +49,27 @@ fn conditions_are_presets_of_simulate_flags_and_compose() {
     ] {
         assert!(names.contains(&name), "{name} missing");
     }
-    assert_eq!(Condition::all().len(), PRESETS.len());
+    // The default matrix: every scripted condition; the physics scenarios are named.
+    let defaults: Vec<String> = Condition::all().into_iter().map(|c| c.name).collect();
+    assert_eq!(defaults.len(), 11, "{defaults:?}");
+    for name in ["acquire", "pick-place-physics", "slip", "drop"] {
+        assert!(names.contains(&name), "{name} missing");
+        assert!(
+            !defaults.iter().any(|d| d == name),
+            "{name} in the default matrix"
+        );
+    }
+    let physics = parse_conditions("acquire+joint-noise").unwrap().remove(0);
+    let config = physics.apply(&base);
+    assert_eq!(config.scenario, inhand::sim::Scenario::Acquire);
+    assert_eq!(config.joint_noise_deg, 0.5);
+    assert!(config.seconds >= config.physics_seconds() && config.physics_seconds() > 0.0);
+    config.validate().unwrap();
     let err = parse_conditions("perfect,no-such").unwrap_err().to_string();
-    assert!(err.contains("no-such") && err.contains("wide-init"), "{err}");
+    assert!(
+        err.contains("no-such") && err.contains("wide-init"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -89,7 +107,10 @@ fn measurement_times_drop_and_jitter_as_asked() {
     };
     let times = faulty.measurement_times();
     let kept = times.len() as f32 / clean.steps() as f32;
-    assert!((0.85..0.95).contains(&kept), "kept {kept} of the measurements");
+    assert!(
+        (0.85..0.95).contains(&kept),
+        "kept {kept} of the measurements"
+    );
     assert_eq!(times[0], 0.0);
     assert!(times.windows(2).all(|w| w[1] > w[0]), "times must increase");
     let off_grid = times.iter().filter(|t| {
@@ -98,7 +119,10 @@ fn measurement_times_drop_and_jitter_as_asked() {
         assert!(u <= 0.2 + 1e-4, "jitter {u} beyond ±20 %");
         u > 0.01
     });
-    assert!(off_grid.count() > times.len() / 2, "most times are jittered");
+    assert!(
+        off_grid.count() > times.len() / 2,
+        "most times are jittered"
+    );
     assert_eq!(times, faulty.measurement_times(), "deterministic");
 }
 
@@ -133,9 +157,15 @@ fn a_small_matrix_reports_every_cell_with_its_baselines() {
     // The initial error shows in the no-filter baseline (a guess 10 mm / 10° off).
     let perfect = &report.cells[0];
     let init = &report.cells[1];
-    assert!(init.no_filter_add_s_mm > perfect.no_filter_add_s_mm + 2.0, "{init:?}");
+    assert!(
+        init.no_filter_add_s_mm > perfect.no_filter_add_s_mm + 2.0,
+        "{init:?}"
+    );
     let table = report.table();
-    assert!(table.contains("init-error") && table.contains("wall time"), "{table}");
+    assert!(
+        table.contains("init-error") && table.contains("wall time"),
+        "{table}"
+    );
     let csv = report.csv();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(csv.starts_with("hand,object,condition,runs"));

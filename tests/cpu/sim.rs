@@ -592,6 +592,9 @@ fn cli_json_and_trajectory_file() {
     assert!((last["t"].as_f64().unwrap() - 1.0).abs() < 1e-4);
     assert_eq!(last["truth"]["q"].as_array().unwrap().len(), 4);
     assert_eq!(last["estimate"]["p"].as_array().unwrap().len(), 3);
+    // Every line carries the palm pose (the object in the palm is palm⁻¹ · truth).
+    assert_eq!(last["palm"]["p"].as_array().unwrap().len(), 3);
+    assert_eq!(last["palm"]["q"].as_array().unwrap().len(), 4);
     assert!(last["plausible"].is_boolean());
     std::fs::remove_dir_all(&dir).ok();
 }

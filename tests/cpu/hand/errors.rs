@@ -136,3 +136,36 @@ fn bad_options_are_refused() {
     let msg = error_text(HandModel::load_urdf(Path::new(ALLEGRO), &options));
     assert!(msg.contains("sample_spacing"), "{msg}");
 }
+
+#[test]
+fn limit_effort_is_kept_and_a_negative_effort_refused() {
+    let (_, hand) = load_text(
+        "effort",
+        &robot(
+            r#"<link name="a"/><link name="b"/><link name="c"/>
+<joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+  <limit lower="-1" upper="1" effort="2.5"/></joint>
+<joint name="j2" type="continuous"><parent link="b"/><child link="c"/></joint>"#,
+        ),
+    );
+    let hand = hand.unwrap();
+    let effort = |name: &str| hand.joints[hand.joint_index(name).unwrap()].effort;
+    assert_eq!(effort("j1"), Some(2.5));
+    assert_eq!(effort("j2"), None);
+    let allegro = HandModel::load_urdf(Path::new(ALLEGRO), &HandOptions::default()).unwrap();
+    assert!(allegro
+        .actuated_joints()
+        .iter()
+        .all(|&j| allegro.joints[j].effort == Some(10.0)));
+    let msg = urdf_error(
+        "negative_effort",
+        r#"<link name="a"/><link name="b"/>
+<joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+  <limit lower="-1" upper="1" effort="-3"/></joint>"#,
+        5,
+    );
+    assert!(
+        msg.contains("joint 'j'") && msg.contains("effort -3"),
+        "{msg}"
+    );
+}

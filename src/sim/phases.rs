@@ -1,0 +1,95 @@
+//! The tracker's figures over the phases of a physics scenario (issue 13's targets), from one
+//! tracked run and its truth's events ([`super::physics::Events`]):
+//!
+//! - at lift-off (the first step the table no longer carries the object) and over the carry
+//!   (from lift-off until the carry ends: the end of the run in `acquire`, the start of the
+//!   lowering in `pick-place-physics`, the drop in `drop`), the ADD-S of the tracker and of
+//!   both baselines;
+//! - `pick-place-physics`: after the release, the ADD-S against the object where it was put;
+//! - `slip`: the ADD-S once the slide has settled;
+//! - `drop`: flags raised before the object left the hand (the detection latency after it is
+//!   in [`super::metrics::AnomalySummary`]).
+
+use serde::Serialize;
+
+use super::metrics::StepError;
+use super::physics::PhysicsFacts;
+use super::run::TrackedStep;
+
+/// ADD-S of the tracker and both baselines, mm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Triple {
+    /// The tracker.
+    pub tracker_mm: f32,
+    /// "No filter": the guess held in the world.
+    pub static_mm: f32,
+    /// "Attached to the palm" from the closure of the grasp.
+    pub palm_mm: f32,
+}
+
+/// The tracker's figures of one physics run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PhaseFigures {
+    /// ADD-S at lift-off.
+    pub lift_off: Option<Triple>,
+    /// Mean ADD-S over the carry.
+    pub carry: Option<Triple>,
+    /// pick-place-physics: mean ADD-S after the release (the object at rest where it was put).
+    pub after_release: Option<Triple>,
+    /// pick-place-physics: largest tracker ADD-S after the release, mm.
+    pub after_release_max_mm: Option<f32>,
+    /// slip: mean ADD-S from the step the slide settled on.
+    pub after_slide: Option<Triple>,
+    /// drop: steps flagged implausible before the object left the hand.
+    pub flags_before_removal: Option<usize>,
+}
+
+fn triple(step: &TrackedStep) -> Triple {
+    Triple {
+        tracker_mm: step.error.add_s_mm,
+        static_mm: step.baseline_static.add_s_mm,
+        palm_mm: step.baseline_palm.add_s_mm,
+    }
+}
+
+fn mean(steps: &[TrackedStep]) -> Option<Triple> {
+    if steps.is_empty() {
+        return None;
+    }
+    let n = steps.len() as f32;
+    let sum = |f: &dyn Fn(&TrackedStep) -> &StepError| {
+        steps.iter().map(|s| f(s).add_s_mm).sum::<f32>() / n
+    };
+    Some(Triple {
+        tracker_mm: sum(&|s| &s.error),
+        static_mm: sum(&|s| &s.baseline_static),
+        palm_mm: sum(&|s| &s.baseline_palm),
+    })
+}
+
+/// The figures of one tracked run (`steps`, one per truth step) against its truth's facts
+/// (`removal_step`: the first step without the object).
+pub fn phase_figures(
+    removal_step: Option<usize>,
+    facts: &PhysicsFacts,
+    steps: &[TrackedStep],
+) -> PhaseFigures {
+    let e = &facts.events;
+    let end = e.carry_end.min(steps.len());
+    let after = |k: Option<usize>| k.map(|k| &steps[k.min(steps.len())..]);
+    PhaseFigures {
+        lift_off: e.lift_off.map(|k| triple(&steps[k])),
+        carry: e.lift_off.and_then(|k| mean(&steps[k.min(end)..end])),
+        after_release: after(e.release).and_then(mean),
+        after_release_max_mm: after(e.release)
+            .filter(|s| !s.is_empty())
+            .map(|s| s.iter().map(|s| s.error.add_s_mm).fold(0.0, f32::max)),
+        after_slide: after(e.slide_settled).and_then(mean),
+        flags_before_removal: removal_step.map(|r| {
+            steps[..r.min(steps.len())]
+                .iter()
+                .filter(|s| !s.plausible && s.acquired)
+                .count()
+        }),
+    }
+}

@@ -1,0 +1,149 @@
+//! Runs one physics scenario and records, at every measurement instant, what the world is:
+//! the palm and object poses, the simulated joints, the object's contacts. The record
+//! depends on the scenario, the physics settings, the measurement rate and the guess only,
+//! not on the tactile sensors or the tracker, so one record serves every tracker run and
+//! every sensor layout (see [`super::cache`]).
+
+use std::time::Instant;
+
+use super::config::PhysicsConfig;
+use super::plan::Plan;
+use super::slip::SlipControl;
+use super::world::{LinkContact, SimWorld};
+use crate::hand::HandModel;
+use crate::pose::Pose;
+use crate::sim::scenario::Scenario;
+use crate::Result;
+
+/// The world at one measurement instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedStep {
+    /// Time, seconds.
+    pub t: f32,
+    /// Palm pose, world.
+    pub palm_world: Pose,
+    /// Object pose, world.
+    pub object_world: Pose,
+    /// Simulated actuated joints (documented order).
+    pub q: Vec<f32>,
+    /// The joint targets commanded (documented order).
+    pub targets: Vec<f32>,
+    /// The object's contact points with the hand that carry force.
+    pub contacts: Vec<LinkContact>,
+    /// Normal force of the table on the object, N.
+    pub table_force: f32,
+    /// Object linear speed, m/s.
+    pub speed: f32,
+    /// Object angular speed, rad/s.
+    pub angular_speed: f32,
+    /// Deepest hand-object collider penetration, metres ([`SimWorld::penetrations`]).
+    pub hand_penetration: f32,
+    /// Deepest object-table penetration, metres.
+    pub table_penetration: f32,
+    /// Largest distance between a link's origin as simulated and as forward kinematics puts
+    /// it from the palm pose and the joints of this step, metres (the joints are read right;
+    /// a mimic joint's coupling is loose by this much).
+    pub kinematic_error: f32,
+}
+
+/// One physics run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicsRecord {
+    /// Every measurement instant.
+    pub steps: Vec<RecordedStep>,
+    /// slip: when the object started to slide in the hand, seconds.
+    pub slide_start: Option<f32>,
+    /// slip: when the grip closed again, seconds.
+    pub regrip_start: Option<f32>,
+    /// slip: how far the object slid in the hand, metres.
+    pub slid_m: f32,
+    /// Wall-clock seconds the physics took.
+    pub wall_s: f64,
+}
+
+/// Simulates `plan` for `seconds` with measurements every `dt_measure` seconds, the object
+/// starting at rest at `object_start`.
+pub fn simulate(
+    hand: &HandModel,
+    world: &mut SimWorld,
+    plan: &Plan,
+    scenario: Scenario,
+    config: &PhysicsConfig,
+    steps: usize,
+    dt_measure: f32,
+) -> Result<PhysicsRecord> {
+    let started = Instant::now();
+    let dt = world.dt;
+    let mut slip = (scenario == Scenario::Slip)
+        .then(|| SlipControl::new(plan.timeline.event, &config.phases, plan.grip_torque()));
+    let mut physics_steps = 0u64;
+    let mut out = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t_measure = k as f32 * dt_measure;
+        // Step the physics up to the measurement instant.
+        while (physics_steps as f32) * dt < t_measure - 0.5 * dt {
+            let t = physics_steps as f32 * dt;
+            let command = plan.command(t);
+            let caps = match slip.as_mut() {
+                Some(control) => {
+                    let palm = world.hand.palm_world(&world.world);
+                    let in_palm = palm
+                        .inverse()
+                        .transform_point(world.object_world().translation);
+                    plan.caps(control.cap(t, in_palm))
+                }
+                None => command.caps,
+            };
+            world
+                .hand
+                .set_targets(&mut world.world, &command.targets, &caps);
+            let next = plan.palm_world(t + dt);
+            world.hand.drive_palm(&mut world.world, &next, dt);
+            world.step();
+            physics_steps += 1;
+        }
+        let contacts = world.contacts();
+        let (hand_penetration, table_penetration) = world.penetrations();
+        let palm_world = world.hand.palm_world(&world.world);
+        let q = clamp_to(hand, world.hand.joints(&world.world));
+        let simulated = world.hand.link_poses_world(&world.world);
+        let kinematic_error = hand
+            .link_poses_world(&palm_world, &q)?
+            .iter()
+            .zip(&simulated)
+            .map(|(a, b)| a.translation.distance(b.translation))
+            .fold(0.0, f32::max);
+        let (speed, angular_speed) = world.object_speed();
+        out.push(RecordedStep {
+            t: t_measure,
+            palm_world,
+            object_world: world.object_world(),
+            q,
+            targets: plan.targets(t_measure),
+            contacts: contacts
+                .hand
+                .into_iter()
+                .filter(|c| c.force > 0.0)
+                .collect(),
+            table_force: contacts.table_force,
+            speed,
+            angular_speed,
+            hand_penetration,
+            table_penetration,
+            kinematic_error,
+        });
+    }
+    Ok(PhysicsRecord {
+        steps: out,
+        slide_start: slip.as_ref().and_then(|s| s.slide_start),
+        regrip_start: slip.as_ref().and_then(|s| s.regrip_start),
+        slid_m: slip.as_ref().map_or(0.0, |s| s.slid_m),
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The simulated joints within their limits: the solver lets a joint press past its limit by
+/// a hair, and a hand's encoder reports within its range.
+fn clamp_to(hand: &HandModel, q: Vec<f32>) -> Vec<f32> {
+    hand.clamp_to_limits(&q)
+}

@@ -1,0 +1,202 @@
+//! The physics part of `inhand simulate`'s report: each run's truth facts
+//! ([`super::physics::PhysicsFacts`]) and tracker phase figures ([`super::phases`]), their
+//! aggregates over the runs, and the lines of the readable summary.
+
+use serde::Serialize;
+
+use super::phases::{PhaseFigures, Triple};
+use super::physics::PhysicsFacts;
+use super::run::{RunResult, SimSetup};
+
+/// One run's physics figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhysicsRunFigures {
+    /// Run index.
+    pub run: usize,
+    /// What its truth did.
+    pub truth: PhysicsFacts,
+    /// How the tracker did over its phases.
+    pub tracker: PhaseFigures,
+}
+
+/// Aggregates over the runs (means unless named otherwise) and the per-run figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhysicsReport {
+    /// Object mass, kg.
+    pub object_mass_kg: f32,
+    /// Convex parts of the object's collider.
+    pub object_parts: usize,
+    /// Smallest tilt relative to the palm between first contact and lift-off over the runs,
+    /// degrees (issue 13: at least 5 in every run).
+    pub min_acquisition_tilt_deg: Option<f32>,
+    /// Mean of that tilt, degrees.
+    pub acquisition_tilt_deg: Option<f32>,
+    /// Smallest translation relative to the palm over the same span, mm (at least 5).
+    pub min_acquisition_translation_mm: Option<f32>,
+    /// Mean of that translation, mm.
+    pub acquisition_translation_mm: Option<f32>,
+    /// Largest speed of the object alone on the table at the end of the settle phase, mm/s.
+    pub max_settled_speed_mm_s: f32,
+    /// Largest speed of the object in the palm when the grasp has settled, mm/s.
+    pub max_grasp_settled_speed_mm_s: f32,
+    /// Deepest hand-object collider penetration, mm (see
+    /// [`super::physics::PhysicsFacts::max_hand_penetration_mm`]).
+    pub max_hand_penetration_mm: f32,
+    /// Largest over the runs of the 99th percentile of the collider penetration, mm.
+    pub p99_hand_penetration_mm: f32,
+    /// Deepest object-table collider penetration, mm.
+    pub max_table_penetration_mm: f32,
+    /// RMS joint tracking error in free motion, degrees (mean over runs).
+    pub free_joint_error_rms_deg: f32,
+    /// Largest free-motion joint error, degrees.
+    pub free_joint_error_max_deg: f32,
+    /// Slowest physics run, simulated seconds per wall-clock second.
+    pub min_real_time_factor: f32,
+    /// Tracker and baselines at lift-off.
+    pub lift_off: Option<Triple>,
+    /// Over the carry.
+    pub carry: Option<Triple>,
+    /// After the release (pick-place-physics).
+    pub after_release: Option<Triple>,
+    /// Largest tracker ADD-S after the release over the runs, mm.
+    pub after_release_max_mm: Option<f32>,
+    /// After the slide settled (slip).
+    pub after_slide: Option<Triple>,
+    /// Mean slide in the hand, mm (slip).
+    pub slid_mm: Option<f32>,
+    /// Flags before the object left the hand, summed over the runs (drop).
+    pub flags_before_removal: Option<usize>,
+    /// Runs whose truth never lifted the object off the table.
+    pub runs_without_lift_off: usize,
+    /// Per run.
+    pub per_run: Vec<PhysicsRunFigures>,
+}
+
+fn mean_of(values: impl IntoIterator<Item = f32>) -> Option<f32> {
+    let v: Vec<f32> = values.into_iter().collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+}
+
+fn mean_triple<'a>(triples: impl IntoIterator<Item = &'a Triple>) -> Option<Triple> {
+    let v: Vec<&Triple> = triples.into_iter().collect();
+    Some(Triple {
+        tracker_mm: mean_of(v.iter().map(|t| t.tracker_mm))?,
+        static_mm: mean_of(v.iter().map(|t| t.static_mm))?,
+        palm_mm: mean_of(v.iter().map(|t| t.palm_mm))?,
+    })
+}
+
+impl PhysicsReport {
+    /// The report of a physics simulation's runs; `None` for a scripted one.
+    pub fn new(setup: &SimSetup, results: &[RunResult]) -> Option<PhysicsReport> {
+        let per_run: Vec<PhysicsRunFigures> = results
+            .iter()
+            .filter_map(|r| {
+                Some(PhysicsRunFigures {
+                    run: r.run,
+                    truth: setup.truth_of(r.run).physics.as_deref()?.clone(),
+                    tracker: r.physics.clone()?,
+                })
+            })
+            .collect();
+        let first = per_run.first()?;
+        let facts = || per_run.iter().map(|r| &r.truth);
+        let tracker = || per_run.iter().map(|r| &r.tracker);
+        let fmax = |f: &dyn Fn(&PhysicsFacts) -> f32| facts().map(f).fold(0.0, f32::max);
+        Some(PhysicsReport {
+            object_mass_kg: first.truth.object_mass_kg,
+            object_parts: first.truth.object_parts,
+            min_acquisition_tilt_deg: facts()
+                .filter_map(|f| f.acquisition_tilt_deg)
+                .reduce(f32::min),
+            acquisition_tilt_deg: mean_of(facts().filter_map(|f| f.acquisition_tilt_deg)),
+            min_acquisition_translation_mm: facts()
+                .filter_map(|f| f.acquisition_translation_mm)
+                .reduce(f32::min),
+            acquisition_translation_mm: mean_of(
+                facts().filter_map(|f| f.acquisition_translation_mm),
+            ),
+            max_settled_speed_mm_s: fmax(&|f| f.settled_speed_mm_s),
+            max_grasp_settled_speed_mm_s: fmax(&|f| f.grasp_settled_speed_mm_s),
+            max_hand_penetration_mm: fmax(&|f| f.max_hand_penetration_mm),
+            p99_hand_penetration_mm: fmax(&|f| f.p99_hand_penetration_mm),
+            max_table_penetration_mm: fmax(&|f| f.max_table_penetration_mm),
+            free_joint_error_rms_deg: mean_of(facts().map(|f| f.free_joint_error_rms_deg))
+                .unwrap_or(0.0),
+            free_joint_error_max_deg: fmax(&|f| f.free_joint_error_max_deg),
+            min_real_time_factor: facts()
+                .map(|f| f.real_time_factor)
+                .fold(f32::INFINITY, f32::min),
+            lift_off: mean_triple(tracker().filter_map(|t| t.lift_off.as_ref())),
+            carry: mean_triple(tracker().filter_map(|t| t.carry.as_ref())),
+            after_release: mean_triple(tracker().filter_map(|t| t.after_release.as_ref())),
+            after_release_max_mm: tracker()
+                .filter_map(|t| t.after_release_max_mm)
+                .reduce(f32::max),
+            after_slide: mean_triple(tracker().filter_map(|t| t.after_slide.as_ref())),
+            slid_mm: mean_of(facts().filter_map(|f| f.slid_mm)),
+            flags_before_removal: tracker()
+                .filter_map(|t| t.flags_before_removal)
+                .reduce(|a, b| a + b),
+            runs_without_lift_off: facts().filter(|f| f.lift_off_s.is_none()).count(),
+            per_run,
+        })
+    }
+
+    /// The summary's physics lines.
+    pub fn summary(&self) -> String {
+        let opt =
+            |v: Option<f32>, unit: &str| v.map_or("n/a".to_string(), |v| format!("{v:.1} {unit}"));
+        let triple = |t: &Option<Triple>| {
+            t.map_or("n/a".to_string(), |t| {
+                format!(
+                    "{:.2} mm (no filter {:.2} mm, attached to the palm {:.2} mm)",
+                    t.tracker_mm, t.static_mm, t.palm_mm
+                )
+            })
+        };
+        let mut s = format!(
+            "  physics truth: object {:.3} kg ({} convex part{}); alone on the table {:.2} mm/s; grasp settled {:.2} mm/s in the palm; \
+             colliders' penetration hand {:.2} mm (99th percentile; max {:.2} mm), table {:.2} mm; free joints track {:.2}° RMS (max {:.2}°); {:.1}x real time (slowest run)\n",
+            self.object_mass_kg,
+            self.object_parts,
+            if self.object_parts == 1 { "" } else { "s" },
+            self.max_settled_speed_mm_s,
+            self.max_grasp_settled_speed_mm_s,
+            self.p99_hand_penetration_mm,
+            self.max_hand_penetration_mm,
+            self.max_table_penetration_mm,
+            self.free_joint_error_rms_deg,
+            self.free_joint_error_max_deg,
+            self.min_real_time_factor,
+        );
+        s += &format!(
+            "  acquisition, first contact to lift-off, relative to the palm: tilt {} (min {}), translation {} (min {}); {} run(s) never lifted off\n",
+            opt(self.acquisition_tilt_deg, "°"),
+            opt(self.min_acquisition_tilt_deg, "°"),
+            opt(self.acquisition_translation_mm, "mm"),
+            opt(self.min_acquisition_translation_mm, "mm"),
+            self.runs_without_lift_off
+        );
+        s += &format!("  ADD-S at lift-off: tracker {}\n", triple(&self.lift_off));
+        s += &format!("  ADD-S over the carry: tracker {}\n", triple(&self.carry));
+        if self.after_release.is_some() {
+            s += &format!(
+                "  ADD-S after the release: tracker {}; largest {}\n",
+                triple(&self.after_release),
+                opt(self.after_release_max_mm, "mm")
+            );
+        }
+        if self.slid_mm.is_some() {
+            s += &format!(
+                "  slide in the hand {}; ADD-S after it settled: tracker {}\n",
+                opt(self.slid_mm, "mm"),
+                triple(&self.after_slide)
+            );
+        }
+        if let Some(flags) = self.flags_before_removal {
+            s += &format!("  drop: {flags} flagged step(s) before the object left the hand\n");
+        }
+        s
+    }
+}
