@@ -100,10 +100,8 @@ impl CellResult {
             rms_rotation_deg: mean(ok.iter().map(|r| r.tracker.rms_rotation_deg)).unwrap_or(0.0),
             no_filter_rms_position_mm: mean(ok.iter().map(|r| r.baseline_static.rms_position_mm))
                 .unwrap_or(0.0),
-            no_filter_rms_rotation_deg: mean(
-                ok.iter().map(|r| r.baseline_static.rms_rotation_deg),
-            )
-            .unwrap_or(0.0),
+            no_filter_rms_rotation_deg: mean(ok.iter().map(|r| r.baseline_static.rms_rotation_deg))
+                .unwrap_or(0.0),
             flagged_steps: ok.iter().map(|r| r.anomalies.anomaly_steps).sum(),
             false_alarm_steps: ok.iter().map(|r| r.anomalies.false_alarm_steps).sum(),
             acquiring_steps: ok.iter().map(|r| r.anomalies.acquiring_steps).sum(),

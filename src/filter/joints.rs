@@ -96,7 +96,10 @@ impl JointNoiseConfig {
         if !(self.maneuver_gate.is_finite() && self.maneuver_gate >= 1.0) {
             return Err(Error::invalid(
                 "joint_noise.maneuver_gate",
-                format!("{} must be finite and >= 1 (innovation σ)", self.maneuver_gate),
+                format!(
+                    "{} must be finite and >= 1 (innovation σ)",
+                    self.maneuver_gate
+                ),
             ));
         }
         if !(self.maneuver_decay.is_finite() && (0.0..1.0).contains(&self.maneuver_decay)) {

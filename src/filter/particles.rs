@@ -360,7 +360,11 @@ pub fn sample_initial(
     for ((pose, _), count) in guess.hypotheses.iter().zip(guess.shares(n)) {
         // Centred: each hypothesis's particles have it as their mean.
         sampler.draw_centred(count, rng, &mut deltas);
-        out.extend(deltas.iter().map(|d| perturb_about(pose, centroid_object, *d)));
+        out.extend(
+            deltas
+                .iter()
+                .map(|d| perturb_about(pose, centroid_object, *d)),
+        );
     }
     Ok(())
 }
@@ -405,8 +409,8 @@ pub fn pull_towards(pose: &Pose, reference: &Pose, centroid_object: Vec3, fracti
     let centre = pose.transform_point(centroid_object);
     let turn = (reference.rotation.conjugate() * pose.rotation).normalize();
     let turn = if turn.w < 0.0 { -turn } else { turn };
-    let rotation = (reference.rotation * Quat::from_scaled_axis(turn.to_scaled_axis() * keep))
-        .normalize();
+    let rotation =
+        (reference.rotation * Quat::from_scaled_axis(turn.to_scaled_axis() * keep)).normalize();
     let centre_new = centre_ref + (centre - centre_ref) * keep;
     Pose::new(rotation, centre_new - rotation * centroid_object)
 }

@@ -30,16 +30,14 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use super::backend::BackendChoice;
-use super::config::TrackerConfig;
 use super::config::EstimateMode;
+use super::config::TrackerConfig;
 use super::estimate::{
-    best_index, mode_mean, reportable, should_switch, tangent_covariance, weighted_mean,
-    Estimate,
+    best_index, mode_mean, reportable, should_switch, tangent_covariance, weighted_mean, Estimate,
 };
+use super::joints::JointFilter;
 use super::measurement::Measurement;
 use super::memory::{try_reserve, MemoryEstimate};
-use super::joints::JointFilter;
-use super::uncertainty::set_position_sigmas;
 use super::offsets::{spread_covariance, JointOffsetEstimator, OffsetEvidence};
 use super::particles::{
     check_world_pose, perturb_about, pull_towards, sample_initial, ParticleCloud, SpreadSampler,
@@ -48,6 +46,7 @@ use super::predict::{GraspMatrixPredictor, PredictContext, Predictor};
 use super::resample::{
     effective_sample_size, normalize_log_weights, resample_systematic, ResamplePolicy,
 };
+use super::uncertainty::set_position_sigmas;
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
@@ -536,11 +535,9 @@ impl Tracker {
         // The measured vector is checked (count, NaN, limits) before it is filtered.
         self.hand.check_joint_vector(&measured)?;
         let mut filter = self.joint_filter.clone();
-        let q = self.hand.clamp_to_limits(&filter.filter(
-            m.t,
-            &measured,
-            &mut self.joint_sigmas,
-        ));
+        let q = self
+            .hand
+            .clamp_to_limits(&filter.filter(m.t, &measured, &mut self.joint_sigmas));
         let corrected = match &self.offsets {
             Some(offsets) => offsets.corrected(&self.hand, &q),
             None => q.clone(),
@@ -615,8 +612,11 @@ impl Tracker {
         self.poses.clear();
         sampler.draw_centred(n, &mut self.rng, &mut self.noise_deltas);
         let (kept, centroid) = (self.kept, self.object.centroid);
-        self.poses
-            .extend(self.noise_deltas.iter().map(|d| perturb_about(&kept, centroid, *d)));
+        self.poses.extend(
+            self.noise_deltas
+                .iter()
+                .map(|d| perturb_about(&kept, centroid, *d)),
+        );
         self.poses.push(self.kept);
         let s = self.scene.sets.len();
         weigh_checked(

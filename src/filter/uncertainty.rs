@@ -65,8 +65,8 @@ pub fn set_position_sigmas(
 
 /// How far the set's bounding sphere moves at most between two poses of its link.
 fn lever_arm(before: &Pose, after: &Pose, set: &SampleSet) -> f32 {
-    let centre_shift = (after.transform_point(set.centre) - before.transform_point(set.centre))
-        .length();
+    let centre_shift =
+        (after.transform_point(set.centre) - before.transform_point(set.centre)).length();
     let turn = (after.rotation * before.rotation.conjugate()).normalize();
     // From the vector part: `acos(w)` of a 1 mrad turn is off by tens of percent in f32.
     let angle = 2.0 * turn.xyz().length().atan2(turn.w.abs());

@@ -80,7 +80,11 @@ pub(super) fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
             corners.clear();
             for &i in indices {
                 if i as usize >= mesh.positions.len() / 3 {
-                    return Err(format_error(path, line, "tobj returned an index out of range"));
+                    return Err(format_error(
+                        path,
+                        line,
+                        "tobj returned an index out of range",
+                    ));
                 }
                 corners.push(i + offset);
             }

@@ -64,7 +64,8 @@ pub fn plot_heatmap(path: &Path, report: &MatrixReport) -> Result<()> {
         root.draw(&Text::new(name.clone(), (x - 7, top - 6), header.clone()))
             .map_err(|e| plot_error(path, e))?;
     }
-    let centred = TextStyle::from((FONT_FAMILY, 15).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+    let centred =
+        TextStyle::from((FONT_FAMILY, 15).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
     for (r, (hand, object)) in rows.iter().enumerate() {
         let y = top + r as i32 * cell_h;
         root.draw(&Text::new(

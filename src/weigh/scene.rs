@@ -8,9 +8,7 @@ use glam::Vec3;
 use super::{PairDistance, WeighInput};
 use crate::distance::DistanceField;
 use crate::hand::HandModel;
-use crate::model::{
-    link_term_sigma, sensor_term_sigma, widened_sigma, ModelParams, SensorMixture,
-};
+use crate::model::{link_term_sigma, sensor_term_sigma, widened_sigma, ModelParams, SensorMixture};
 use crate::object::ObjectModel;
 use crate::{Error, Result};
 

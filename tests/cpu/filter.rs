@@ -734,7 +734,10 @@ fn mode_mean_holds_the_estimate_unless_the_best_particle_clearly_beats_it() {
     let e1 = tracker.step(&still_measurement(0.05)).unwrap();
     assert!(e1.best_log_likelihood > e1.log_likelihood + 0.3, "{e1:?}");
     assert!(!e1.switched);
-    assert_eq!(e1.pose, guess, "a marginally better particle moved the estimate");
+    assert_eq!(
+        e1.pose, guess,
+        "a marginally better particle moved the estimate"
+    );
     shared.lock().unwrap().target_x = 0.004;
     let e2 = tracker.step(&still_measurement(0.1)).unwrap();
     assert!(e2.switched, "{e2:?}");

@@ -50,7 +50,11 @@ fn filter_one_joint(
         .map(|k| {
             let t = k as f64 * 0.05;
             let q = truth(t);
-            let z = if sigma_zero { q } else { q + noise.sample(&mut rng) };
+            let z = if sigma_zero {
+                q
+            } else {
+                q + noise.sample(&mut rng)
+            };
             let out = filter.filter(t, &[z as f32], &mut sigmas);
             (q, f64::from(out[0]))
         })
@@ -204,12 +208,19 @@ fn set_sigmas_bound_every_sample_motion_of_a_joint() {
         );
         if largest > 0.0 {
             moved_sets += 1;
-            assert!(lever < largest * 2.0 + 0.01, "set {}: {lever} vs {largest}", set.name);
+            assert!(
+                lever < largest * 2.0 + 0.01,
+                "set {}: {lever} vs {largest}",
+                set.name
+            );
         } else {
             assert_eq!(sigma, 0.0, "set {} does not move with index_mcp", set.name);
         }
     }
-    assert!(moved_sets >= 3, "index_mcp moves the index's three phalanges");
+    assert!(
+        moved_sets >= 3,
+        "index_mcp moves the index's three phalanges"
+    );
 }
 
 #[test]
@@ -276,13 +287,20 @@ fn mode_mean_is_the_mean_of_the_best_particles_mode_only() {
         "mode mean {} must stay in the first mode",
         mode.translation.x
     );
-    assert!(plain.translation.x > 0.010, "the plain mean lies between: {plain:?}");
+    assert!(
+        plain.translation.x > 0.010,
+        "the plain mean lies between: {plain:?}"
+    );
     // Inside the mode it is the weighted mean: ≈ 0.2·0.6 + (0.3/9)·Σ others.
     let expected: f32 = (0..10)
         .map(|k| k as f32 * 0.2e-3 * if k == 3 { 0.2 } else { 0.3 / 9.0 })
         .sum::<f32>()
         / 0.5;
-    assert!((mode.translation.x - expected).abs() < 1e-6, "{} vs {expected}", mode.translation.x);
+    assert!(
+        (mode.translation.x - expected).abs() < 1e-6,
+        "{} vs {expected}",
+        mode.translation.x
+    );
 }
 
 #[test]
@@ -307,8 +325,7 @@ fn mean_reversion_pulls_a_particle_by_its_fraction_about_the_centroid() {
 
 #[test]
 fn centred_process_noise_keeps_the_cloud_mean_and_its_spread() {
-    let sampler =
-        SpreadSampler::new(&Spread::isotropic(0.002, 0.02), "process_noise").unwrap();
+    let sampler = SpreadSampler::new(&Spread::isotropic(0.002, 0.02), "process_noise").unwrap();
     let mut rng = StdRng::seed_from_u64(7);
     let mut deltas = Vec::new();
     sampler.draw_centred(4000, &mut rng, &mut deltas);

@@ -378,7 +378,10 @@ fn metrics_on_a_synthetic_trajectory_with_known_errors() {
     // The final window holds the 1 mm error alone: its ADD-S, which a 1 mm shift bounds
     // (points on the sides it slides along stay on the surface: well below 1 mm).
     let one_mm = errors.last().unwrap().add_s_mm;
-    assert!((summary.final_add_s_mm - one_mm).abs() < 1e-4, "{summary:?}");
+    assert!(
+        (summary.final_add_s_mm - one_mm).abs() < 1e-4,
+        "{summary:?}"
+    );
     assert!(one_mm > 0.2 && one_mm <= 1.0 + 1e-3, "{one_mm}");
 
     // Anomalies: implausible at step 0 (not found yet), found at step 1, flagged from step 7;
