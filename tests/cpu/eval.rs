@@ -49,7 +49,22 @@ fn conditions_are_presets_of_simulate_flags_and_compose() {
     ] {
         assert!(names.contains(&name), "{name} missing");
     }
-    assert_eq!(Condition::all().len(), PRESETS.len());
+    // The default matrix: every scripted condition; the physics scenarios are named.
+    let defaults: Vec<String> = Condition::all().into_iter().map(|c| c.name).collect();
+    assert_eq!(defaults.len(), 11, "{defaults:?}");
+    for name in ["acquire", "pick-place-physics", "slip", "drop"] {
+        assert!(names.contains(&name), "{name} missing");
+        assert!(
+            !defaults.iter().any(|d| d == name),
+            "{name} in the default matrix"
+        );
+    }
+    let physics = parse_conditions("acquire+joint-noise").unwrap().remove(0);
+    let config = physics.apply(&base);
+    assert_eq!(config.scenario, inhand::sim::Scenario::Acquire);
+    assert_eq!(config.joint_noise_deg, 0.5);
+    assert!(config.seconds >= config.physics_seconds() && config.physics_seconds() > 0.0);
+    config.validate().unwrap();
     let err = parse_conditions("perfect,no-such").unwrap_err().to_string();
     assert!(
         err.contains("no-such") && err.contains("wide-init"),
