@@ -635,7 +635,10 @@ impl Tracker {
         }
         let limit = MISFIT_SENSOR_SIGMAS * params.sigma_sensor;
         let (mut active, mut misfits) = (0usize, 0usize);
-        for (pair, _) in self.kept_pairs.iter().zip(&self.active).filter(|(_, &a)| a) {
+        // The sensor sets are the scene's last ones (`WeighScene::sensor_sets`).
+        let first_sensor = self.scene.sets.len() - self.scene.sensor_count();
+        let sensor_pairs = self.kept_pairs.get(first_sensor..).unwrap_or(&[]);
+        for (pair, _) in sensor_pairs.iter().zip(&self.active).filter(|(_, &a)| a) {
             active += 1;
             if pair.distance.abs() > limit {
                 misfits += 1;
