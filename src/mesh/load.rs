@@ -24,9 +24,10 @@ impl TriMesh {
     /// component-wise by `scale` (the explicit unit scale, e.g. `Vec3::splat(0.001)` for a file
     /// in millimetres).
     ///
-    /// The format is chosen by extension, case-insensitively: `.obj` (our own parser of `v`
-    /// and `f`, all objects merged, faces of more than three vertices triangulated by ear
-    /// clipping in their plane, materials ignored so a missing `.mtl` is fine) or `.stl`
+    /// The format is chosen by extension, case-insensitively: `.obj` (read by tobj after our
+    /// own check of its `v` and `f` lines, which names the line of an error; all objects
+    /// merged, faces of more than three vertices triangulated by ear clipping in their plane,
+    /// materials ignored so a missing `.mtl` is fine) or `.stl`
     /// (binary or ASCII). A scale with an odd number of negative components mirrors the mesh;
     /// the winding is then reversed so that outward stays outward. Only a regular file of at
     /// most [`MAX_MESH_FILE_BYTES`] is read ([`crate::limits`]).
