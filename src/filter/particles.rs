@@ -13,10 +13,8 @@
 
 use glam::{Quat, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_distr::StandardNormal;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::limits::MAX_WORLD_COORDINATE_M;
@@ -215,36 +213,6 @@ impl SpreadSampler {
         let d = self.draw(rng);
         perturb_about(pose, centroid_object, d)
     }
-
-    /// Perturbs every pose of `poses` by its own draw (as [`SpreadSampler::perturb`]), in
-    /// parallel: the poses are cut into fixed runs of [`NOISE_RUN`], and run `k` draws from a
-    /// generator seeded with `seed` and `k`, so the result depends on `seed` only, not on the
-    /// thread count. Draw `seed` from the filter's generator.
-    pub fn perturb_all(&self, poses: &mut [Pose], centroid_object: Vec3, seed: u64) {
-        if self.zero {
-            return;
-        }
-        poses
-            .par_chunks_mut(NOISE_RUN)
-            .enumerate()
-            .for_each(|(k, run)| {
-                let mut rng = StdRng::seed_from_u64(run_seed(seed, k as u64));
-                for pose in run {
-                    *pose = perturb_about(pose, centroid_object, self.draw(&mut rng));
-                }
-            });
-    }
-}
-
-/// Poses per generator in [`SpreadSampler::perturb_all`].
-pub const NOISE_RUN: usize = 1024;
-
-/// The seed of run `k` of [`SpreadSampler::perturb_all`] (SplitMix64 of both).
-fn run_seed(seed: u64, k: u64) -> u64 {
-    let mut z = seed ^ k.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// `T · translate(c + δp) · rot(δθ) · translate(−c)` for `delta = [δp, δθ]` (object frame).
