@@ -76,6 +76,7 @@ pub mod output;
 pub mod plot;
 pub mod pose;
 pub mod sim;
+pub mod time;
 pub mod weigh;
 
 pub use error::{Error, Result};

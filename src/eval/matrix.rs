@@ -9,34 +9,19 @@
 //! number of cores, only the steps/s do (they are measured under the matrix's own load).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::conditions::Condition;
+use super::spec::MatrixSpec;
 use super::table::{CellResult, MatrixReport};
 use crate::hand::{HandModel, HandOptions};
 use crate::object::ObjectModel;
 use crate::sim::run::{run_once, RunResult, SimBackend, SimSetup};
 use crate::sim::SimConfig;
 use crate::Result;
-
-/// What to evaluate.
-#[derive(Clone, Debug)]
-pub struct MatrixSpec {
-    /// URDF hands.
-    pub hands: Vec<PathBuf>,
-    /// Object meshes (OBJ or STL, metres).
-    pub objects: Vec<PathBuf>,
-    /// Conditions (columns).
-    pub conditions: Vec<Condition>,
-    /// The configuration every condition starts from (runs, seconds, particles, seed, the
-    /// tracker's parameters).
-    pub base: SimConfig,
-}
 
 /// An object's name in the table: its file stem (`bottle`, `mustard_bottle`).
 fn display_name(path: &std::path::Path) -> String {

@@ -2,6 +2,7 @@
 //! against doing nothing (the initial guess held) and against the palm-attached guess.
 //!
 //! - [`conditions`]: the named conditions, each a preset of `inhand simulate`'s flags;
+//! - [`spec`]: what a matrix covers (hands, objects, conditions, the base configuration);
 //! - [`matrix`]: runs the matrix in parallel, one truth per distinct trajectory;
 //! - [`table`]: per-cell figures, the summary, the table and CSV forms.
 //!
@@ -9,8 +10,10 @@
 
 pub mod conditions;
 pub mod matrix;
+pub mod spec;
 pub mod table;
 
 pub use conditions::{parse_conditions, Condition, PRESETS};
-pub use matrix::{run_matrix, MatrixSpec};
+pub use matrix::run_matrix;
+pub use spec::MatrixSpec;
 pub use table::{CellResult, MatrixReport, CELL_TARGET_RATIO, MEDIAN_TARGET_RATIO};

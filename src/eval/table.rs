@@ -1,12 +1,16 @@
 //! The figures of an evaluation matrix: one [`CellResult`] per hand x object x condition
-//! (means over its runs), the whole [`MatrixReport`] with its summary, and its text table
-//! and CSV forms.
+//! (the [`Aggregate`] of its runs' [`crate::sim::figures::RunFigures`]), the whole
+//! [`MatrixReport`] with its summary, and its text table and CSV forms.
+//!
+//! The JSON and CSV keys stay those of before the figures were one struct (an interface):
+//! [`CellResult`]'s `Serialize` and [`MatrixReport::csv`] name them (`no_filter_add_s_mm`
+//! for the "no filter" baseline's ADD-S, `flagged_steps` for the flags, ...).
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 use super::conditions::Condition;
-use super::matrix::MatrixSpec;
-use crate::sim::report::{spread, Spread};
+use super::spec::MatrixSpec;
+use crate::sim::figures::{spread, Aggregate, RunFigures, Spread};
 use crate::sim::run::RunResult;
 
 /// A cell is "better than doing nothing" by this much at least (filter ADD-S over the
@@ -16,8 +20,8 @@ pub const CELL_TARGET_RATIO: f32 = 0.5;
 /// The median cell's target ratio.
 pub const MEDIAN_TARGET_RATIO: f32 = 0.25;
 
-/// One cell: means over its runs.
-#[derive(Clone, Debug, Serialize)]
+/// One cell: the figures over its runs.
+#[derive(Clone, Debug)]
 pub struct CellResult {
     /// Hand name.
     pub hand: String,
@@ -33,38 +37,81 @@ pub struct CellResult {
     pub steps: Option<usize>,
     /// Why the cell (or some of its runs) could not run; `None` when every run finished.
     pub error: Option<String>,
-    /// Tracker mean ADD-S, mm (mean and std over runs).
-    pub add_s_mm: Spread,
-    /// "No filter" (the initial guess held) mean ADD-S, mm.
-    pub no_filter_add_s_mm: f32,
-    /// "Attached to the palm" mean ADD-S, mm.
-    pub palm_add_s_mm: f32,
-    /// `add_s_mm.mean / no_filter_add_s_mm` (`None` without runs).
+    /// The figures over the runs that finished: accuracy and speed their means (steps/s
+    /// under the matrix's load), the flags totalled, the tracker's spread.
+    pub figures: Aggregate,
+    /// `figures.mean.tracker.add_s_mm / figures.mean.baseline_static.add_s_mm` (`None`
+    /// without runs).
     pub ratio: Option<f32>,
-    /// Tracker RMS of the observable position error, mm.
-    pub rms_position_mm: f32,
-    /// Tracker RMS of the observable rotation error, degrees.
-    pub rms_rotation_deg: f32,
-    /// "No filter" RMS of the observable position error, mm.
-    pub no_filter_rms_position_mm: f32,
-    /// "No filter" RMS of the observable rotation error, degrees.
-    pub no_filter_rms_rotation_deg: f32,
-    /// Steps flagged implausible (all runs).
-    pub flagged_steps: usize,
-    /// Of those, while the object was held (false alarms).
-    pub false_alarm_steps: usize,
-    /// Implausible steps before the object was first found (all runs).
-    pub acquiring_steps: usize,
-    /// Runs whose ADD-S settled below the convergence threshold.
-    pub converged_runs: usize,
-    /// Mean convergence time of the converged runs, s.
-    pub convergence_s: Option<f32>,
-    /// Mean tracker steps per second (under the matrix's load).
-    pub steps_per_second: f32,
-    /// Mean detection latency of a removal, steps (grasp-failure cells).
-    pub detection_latency_steps: Option<f32>,
+    /// Mean detection latency of a removal over the runs that detected it, steps
+    /// (grasp-failure cells).
+    pub mean_detection_latency_steps: Option<f32>,
 }
 
+impl Serialize for CellResult {
+    /// The cell under the keys of `evaluate --json`, in their old order (the "no filter"
+    /// baseline is `no_filter_*`, the palm baseline `palm_*`, the flags `flagged_steps`).
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Keys<'a> {
+            hand: &'a str,
+            object: &'a str,
+            condition: &'a str,
+            condition_flags: &'a str,
+            runs: usize,
+            steps: Option<usize>,
+            error: Option<&'a str>,
+            add_s_mm: Spread,
+            no_filter_add_s_mm: f32,
+            palm_add_s_mm: f32,
+            ratio: Option<f32>,
+            rms_position_mm: f32,
+            rms_rotation_deg: f32,
+            no_filter_rms_position_mm: f32,
+            no_filter_rms_rotation_deg: f32,
+            flagged_steps: usize,
+            false_alarm_steps: usize,
+            acquiring_steps: usize,
+            converged_runs: usize,
+            convergence_s: Option<f32>,
+            steps_per_second: f32,
+            detection_latency_steps: Option<f32>,
+        }
+        let mean = &self.figures.mean;
+        let (tracker, no_filter, flags) = (&mean.tracker, &mean.baseline_static, &mean.flags);
+        Keys {
+            hand: &self.hand,
+            object: &self.object,
+            condition: &self.condition,
+            condition_flags: &self.condition_flags,
+            runs: self.runs,
+            steps: self.steps,
+            error: self.error.as_deref(),
+            add_s_mm: Spread {
+                mean: tracker.add_s_mm,
+                std: self.figures.std.add_s_mm,
+            },
+            no_filter_add_s_mm: no_filter.add_s_mm,
+            palm_add_s_mm: mean.baseline_palm.add_s_mm,
+            ratio: self.ratio,
+            rms_position_mm: tracker.rms_position_mm,
+            rms_rotation_deg: tracker.rms_rotation_deg,
+            no_filter_rms_position_mm: no_filter.rms_position_mm,
+            no_filter_rms_rotation_deg: no_filter.rms_rotation_deg,
+            flagged_steps: flags.anomaly_steps,
+            false_alarm_steps: flags.false_alarm_steps,
+            acquiring_steps: flags.acquiring_steps,
+            converged_runs: self.figures.converged_runs,
+            convergence_s: tracker.convergence_s,
+            steps_per_second: mean.steps_per_second,
+            detection_latency_steps: self.mean_detection_latency_steps,
+        }
+        .serialize(serializer)
+    }
+}
+
+/// The mean of a cell's figure: an f64 sum rounded to f32, then divided (evaluate's
+/// arithmetic, kept so that no figure moves by a last bit); `None` without values.
 fn mean(values: impl IntoIterator<Item = f32>) -> Option<f32> {
     let v: Vec<f32> = values.into_iter().collect();
     (!v.is_empty()).then(|| v.iter().map(|&x| f64::from(x)).sum::<f64>() as f32 / v.len() as f32)
@@ -81,9 +128,14 @@ impl CellResult {
     ) -> CellResult {
         let ok: Vec<&RunResult> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
         let error = runs.iter().find_map(|r| r.as_ref().err()).cloned();
-        let add_s = spread(ok.iter().map(|r| r.tracker.add_s_mm));
-        let no_filter = mean(ok.iter().map(|r| r.baseline_static.add_s_mm)).unwrap_or(0.0);
-        let converged: Vec<f32> = ok.iter().filter_map(|r| r.tracker.convergence_s).collect();
+        let figures: Vec<&RunFigures> = ok.iter().map(|r| &r.figures).collect();
+        let mut aggregate = Aggregate::of(&figures, &|v| mean(v).unwrap_or(0.0));
+        // The tracker's ADD-S has always been averaged as a spread (f64 mean, one rounding).
+        aggregate.mean.tracker.add_s_mm = spread(figures.iter().map(|f| f.tracker.add_s_mm)).mean;
+        let (add_s, no_filter) = (
+            aggregate.mean.tracker.add_s_mm,
+            aggregate.mean.baseline_static.add_s_mm,
+        );
         CellResult {
             hand: hand.to_string(),
             object: object.to_string(),
@@ -92,27 +144,14 @@ impl CellResult {
             runs: ok.len(),
             steps,
             error,
-            add_s_mm: add_s,
-            no_filter_add_s_mm: no_filter,
-            palm_add_s_mm: mean(ok.iter().map(|r| r.baseline_palm.add_s_mm)).unwrap_or(0.0),
-            ratio: (!ok.is_empty()).then(|| add_s.mean / no_filter.max(1e-6)),
-            rms_position_mm: mean(ok.iter().map(|r| r.tracker.rms_position_mm)).unwrap_or(0.0),
-            rms_rotation_deg: mean(ok.iter().map(|r| r.tracker.rms_rotation_deg)).unwrap_or(0.0),
-            no_filter_rms_position_mm: mean(ok.iter().map(|r| r.baseline_static.rms_position_mm))
-                .unwrap_or(0.0),
-            no_filter_rms_rotation_deg: mean(ok.iter().map(|r| r.baseline_static.rms_rotation_deg))
-                .unwrap_or(0.0),
-            flagged_steps: ok.iter().map(|r| r.anomalies.anomaly_steps).sum(),
-            false_alarm_steps: ok.iter().map(|r| r.anomalies.false_alarm_steps).sum(),
-            acquiring_steps: ok.iter().map(|r| r.anomalies.acquiring_steps).sum(),
-            converged_runs: converged.len(),
-            convergence_s: mean(converged),
-            steps_per_second: mean(ok.iter().map(|r| r.steps_per_second)).unwrap_or(0.0),
-            detection_latency_steps: mean(
-                ok.iter()
-                    .filter_map(|r| r.anomalies.detection_latency_steps)
+            ratio: (!ok.is_empty()).then(|| add_s / no_filter.max(1e-6)),
+            mean_detection_latency_steps: mean(
+                figures
+                    .iter()
+                    .filter_map(|f| f.flags.detection_latency_steps)
                     .map(|s| s as f32),
             ),
+            figures: aggregate,
         }
     }
 
@@ -231,9 +270,11 @@ impl MatrixReport {
                 ));
                 continue;
             }
-            let conv = match c.convergence_s {
-                Some(t) => format!("{}/{} {:.1}s", c.converged_runs, c.runs, t),
-                None => format!("{}/{}", c.converged_runs, c.runs),
+            let f = &c.figures.mean;
+            let converged = c.figures.converged_runs;
+            let conv = match f.tracker.convergence_s {
+                Some(t) => format!("{converged}/{} {t:.1}s", c.runs),
+                None => format!("{converged}/{}", c.runs),
             };
             let mark = if c.passes() { ' ' } else { '*' };
             out.push_str(&format!(
@@ -241,18 +282,18 @@ impl MatrixReport {
                 c.hand,
                 c.object,
                 c.condition,
-                c.add_s_mm.mean,
-                c.add_s_mm.std,
-                c.no_filter_add_s_mm,
-                c.palm_add_s_mm,
+                f.tracker.add_s_mm,
+                c.figures.std.add_s_mm,
+                f.baseline_static.add_s_mm,
+                f.baseline_palm.add_s_mm,
                 c.ratio.unwrap_or(f32::NAN),
                 mark,
-                c.rms_position_mm,
-                c.rms_rotation_deg,
-                c.flagged_steps,
-                c.false_alarm_steps,
+                f.tracker.rms_position_mm,
+                f.tracker.rms_rotation_deg,
+                f.flags.anomaly_steps,
+                f.flags.false_alarm_steps,
                 conv,
-                c.steps_per_second,
+                f.steps_per_second,
             ));
             if let Some(e) = &c.error {
                 out.push_str(&format!("    (some runs failed: {e})\n"));
@@ -295,7 +336,11 @@ impl MatrixReport {
                 c.condition
             )),
         ));
-        let flagged: usize = self.cells.iter().map(|c| c.false_alarm_steps).sum();
+        let flagged: usize = self
+            .cells
+            .iter()
+            .map(|c| c.figures.mean.flags.false_alarm_steps)
+            .sum();
         out.push_str(&format!(
             "false alarms: {flagged} steps; truths: {} simulated in {:.1} s; wall time {:.1} s\n",
             self.truths, self.truth_seconds, self.wall_seconds
@@ -310,6 +355,7 @@ impl MatrixReport {
         );
         let opt = |v: Option<f32>| v.map_or(String::new(), |x| format!("{x}"));
         for c in &self.cells {
+            let f = &c.figures.mean;
             out.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
                 c.hand,
@@ -317,21 +363,21 @@ impl MatrixReport {
                 c.condition,
                 c.runs,
                 c.steps.map_or(String::new(), |s| s.to_string()),
-                c.add_s_mm.mean,
-                c.add_s_mm.std,
-                c.no_filter_add_s_mm,
-                c.palm_add_s_mm,
+                f.tracker.add_s_mm,
+                c.figures.std.add_s_mm,
+                f.baseline_static.add_s_mm,
+                f.baseline_palm.add_s_mm,
                 opt(c.ratio),
-                c.rms_position_mm,
-                c.rms_rotation_deg,
-                c.no_filter_rms_position_mm,
-                c.no_filter_rms_rotation_deg,
-                c.flagged_steps,
-                c.false_alarm_steps,
-                c.acquiring_steps,
-                c.converged_runs,
-                opt(c.convergence_s),
-                c.steps_per_second,
+                f.tracker.rms_position_mm,
+                f.tracker.rms_rotation_deg,
+                f.baseline_static.rms_position_mm,
+                f.baseline_static.rms_rotation_deg,
+                f.flags.anomaly_steps,
+                f.flags.false_alarm_steps,
+                f.flags.acquiring_steps,
+                c.figures.converged_runs,
+                opt(f.tracker.convergence_s),
+                f.steps_per_second,
                 c.error.as_deref().unwrap_or("").replace('"', "'"),
             ));
         }

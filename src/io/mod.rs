@@ -2,7 +2,8 @@
 //! recording of a tracked run in Foxglove's schemas. The tracker never sees a file format:
 //! every input becomes [`Reading`]s, whose [`Reading::measurement`] the tracker steps on.
 //!
-//! - [`time`]: nanosecond stamps <-> the tracker's seconds, exact both ways;
+//! - [`time`]: nanosecond stamps <-> the tracker's seconds, exact both ways (the crate's
+//!   [`crate::time`], a floor below both `io` and `sim`, re-exported here);
 //! - [`cdr`], [`ros`]: the CDR codec and the ROS 2 messages;
 //! - [`tf`]: the TF buffer (static and dynamic transforms, chains, slerp);
 //! - [`reading`]: the common input form, joints matched by name;
@@ -24,7 +25,7 @@ pub mod ros;
 pub mod scene;
 pub mod sink;
 pub mod tf;
-pub mod time;
+pub use crate::time;
 
 pub use bag::{read_bag, BagOptions, BagReport};
 pub use jsonl::{JsonLinesDecoder, JsonLinesOptions};

@@ -4,7 +4,7 @@
 //!
 //! Each point is one short tracked run of the simulation (same truth for every point): the
 //! time per step is the wall clock of `Tracker::step` only, averaged over the run (see
-//! [`crate::sim::run::RunResult::steps_per_second`]).
+//! [`crate::sim::figures::RunFigures::steps_per_second`]).
 
 use std::path::Path;
 
@@ -108,7 +108,7 @@ pub fn measure_step_times(
                     experiment: experiment.name.clone(),
                     backend: label.clone(),
                     particles,
-                    seconds_per_step: 1.0 / f64::from(result.steps_per_second),
+                    seconds_per_step: 1.0 / f64::from(result.figures.steps_per_second),
                 });
                 progress(points.len(), total);
             }

@@ -126,17 +126,19 @@ impl ErrorModel {
     }
 }
 
-/// Summary of a series of step errors.
+/// Summary of a series of step errors: the accuracy figures of one estimate (the tracker's
+/// or a baseline's) over a run, in the order `inhand simulate --json` writes them per run
+/// ([`super::figures`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ErrorSummary {
-    /// RMS per object axis of the position error, mm.
-    pub rms_position_axes_mm: [f32; 3],
-    /// RMS per object axis of the rotation error, degrees.
-    pub rms_rotation_axes_deg: [f32; 3],
     /// RMS of the observable position error, mm.
     pub rms_position_mm: f32,
     /// RMS of the observable rotation error, degrees.
     pub rms_rotation_deg: f32,
+    /// RMS per object axis of the position error, mm.
+    pub rms_position_axes_mm: [f32; 3],
+    /// RMS per object axis of the rotation error, degrees.
+    pub rms_rotation_axes_deg: [f32; 3],
     /// Mean ADD, mm.
     pub add_mm: f32,
     /// Mean ADD-S, mm.
@@ -299,5 +301,47 @@ impl AnomalyAccumulator {
     /// The summary of the steps pushed so far.
     pub fn summary(&self) -> AnomalySummary {
         self.summary.clone()
+    }
+}
+
+impl ErrorSummary {
+    /// The summaries of several runs combined figure by figure with `rule` (a mean, a
+    /// standard deviation); the convergence time over the runs that converged (`None` if
+    /// none did).
+    pub fn combine(summaries: &[&ErrorSummary], rule: &dyn Fn(Vec<f32>) -> f32) -> ErrorSummary {
+        let of = |f: &dyn Fn(&ErrorSummary) -> f32| rule(summaries.iter().map(|s| f(s)).collect());
+        let converged: Vec<f32> = summaries.iter().filter_map(|s| s.convergence_s).collect();
+        ErrorSummary {
+            rms_position_mm: of(&|s| s.rms_position_mm),
+            rms_rotation_deg: of(&|s| s.rms_rotation_deg),
+            rms_position_axes_mm: [0, 1, 2].map(|k| of(&|s| s.rms_position_axes_mm[k])),
+            rms_rotation_axes_deg: [0, 1, 2].map(|k| of(&|s| s.rms_rotation_axes_deg[k])),
+            add_mm: of(&|s| s.add_mm),
+            add_s_mm: of(&|s| s.add_s_mm),
+            final_add_s_mm: of(&|s| s.final_add_s_mm),
+            convergence_s: (!converged.is_empty()).then(|| rule(converged)),
+        }
+    }
+}
+
+impl AnomalySummary {
+    /// The flags of several runs together: counts summed, the first flag the earliest, the
+    /// detection latency the worst (`None` when some run never detected the removal, or
+    /// there was none).
+    pub fn total(flags: &[&AnomalySummary]) -> AnomalySummary {
+        AnomalySummary {
+            anomaly_steps: flags.iter().map(|f| f.anomaly_steps).sum(),
+            acquiring_steps: flags.iter().map(|f| f.acquiring_steps).sum(),
+            first_anomaly_s: flags
+                .iter()
+                .filter_map(|f| f.first_anomaly_s)
+                .reduce(f32::min),
+            false_alarm_steps: flags.iter().map(|f| f.false_alarm_steps).sum(),
+            detection_latency_steps: flags
+                .iter()
+                .map(|f| f.detection_latency_steps)
+                .collect::<Option<Vec<usize>>>()
+                .and_then(|v| v.into_iter().max()),
+        }
     }
 }

@@ -21,7 +21,9 @@
 //!
 //! Plots of the results live in [`crate::plot`].
 
+pub mod config;
 pub mod digits;
+pub mod figures;
 pub mod grasp;
 pub mod ik;
 pub mod measure;
@@ -33,11 +35,11 @@ pub mod physics_report;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod step;
 pub mod step_bench;
 pub mod track;
 pub mod truth;
 pub mod truth_run;
 
-pub use scenario::{
-    MeasurementFaults, MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode,
-};
+pub use config::SimConfig;
+pub use scenario::{MeasurementFaults, MotionSpec, PlacementOverride, Scenario, TactileMode};

@@ -22,8 +22,9 @@
 
 use glam::{Quat, Vec3};
 
+use super::config::SimConfig;
 use super::grasp::Grasp;
-use super::scenario::{MotionSpec, Scenario, SimConfig};
+use super::scenario::{MotionSpec, Scenario};
 use crate::pose::Pose;
 
 /// What the fingers do at a time.

@@ -14,17 +14,22 @@ use serde::Serialize;
 
 use super::metrics::StepError;
 use super::physics::PhysicsFacts;
-use super::run::TrackedStep;
+use super::step::TrackedStep;
 
-/// ADD-S of the tracker and both baselines, mm.
+/// ADD-S of the tracker and both baselines, mm: the names of [`super::figures::RunFigures`]
+/// (`tracker`, `baseline_static`, `baseline_palm`), serialized under the physics report's keys
+/// (`tracker_mm`, `static_mm`, `palm_mm`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Triple {
     /// The tracker.
-    pub tracker_mm: f32,
+    #[serde(rename = "tracker_mm")]
+    pub tracker: f32,
     /// "No filter": the guess held in the world.
-    pub static_mm: f32,
+    #[serde(rename = "static_mm")]
+    pub baseline_static: f32,
     /// "Attached to the palm" from the closure of the grasp.
-    pub palm_mm: f32,
+    #[serde(rename = "palm_mm")]
+    pub baseline_palm: f32,
 }
 
 /// The tracker's figures of one physics run.
@@ -46,9 +51,9 @@ pub struct PhaseFigures {
 
 fn triple(step: &TrackedStep) -> Triple {
     Triple {
-        tracker_mm: step.error.add_s_mm,
-        static_mm: step.baseline_static.add_s_mm,
-        palm_mm: step.baseline_palm.add_s_mm,
+        tracker: step.error.add_s_mm,
+        baseline_static: step.baseline_static.add_s_mm,
+        baseline_palm: step.baseline_palm.add_s_mm,
     }
 }
 
@@ -61,9 +66,9 @@ fn mean(steps: &[TrackedStep]) -> Option<Triple> {
         steps.iter().map(|s| f(s).add_s_mm).sum::<f32>() / n
     };
     Some(Triple {
-        tracker_mm: sum(&|s| &s.error),
-        static_mm: sum(&|s| &s.baseline_static),
-        palm_mm: sum(&|s| &s.baseline_palm),
+        tracker: sum(&|s| &s.error),
+        baseline_static: sum(&|s| &s.baseline_static),
+        baseline_palm: sum(&|s| &s.baseline_palm),
     })
 }
 

@@ -80,9 +80,9 @@ fn mean_of(values: impl IntoIterator<Item = f32>) -> Option<f32> {
 fn mean_triple<'a>(triples: impl IntoIterator<Item = &'a Triple>) -> Option<Triple> {
     let v: Vec<&Triple> = triples.into_iter().collect();
     Some(Triple {
-        tracker_mm: mean_of(v.iter().map(|t| t.tracker_mm))?,
-        static_mm: mean_of(v.iter().map(|t| t.static_mm))?,
-        palm_mm: mean_of(v.iter().map(|t| t.palm_mm))?,
+        tracker: mean_of(v.iter().map(|t| t.tracker))?,
+        baseline_static: mean_of(v.iter().map(|t| t.baseline_static))?,
+        baseline_palm: mean_of(v.iter().map(|t| t.baseline_palm))?,
     })
 }
 
@@ -95,7 +95,7 @@ impl PhysicsReport {
                 Some(PhysicsRunFigures {
                     run: r.run,
                     truth: setup.truth_of(r.run).physics.as_deref()?.clone(),
-                    tracker: r.physics.clone()?,
+                    tracker: r.figures.phases.clone()?,
                 })
             })
             .collect();
@@ -151,7 +151,7 @@ impl PhysicsReport {
             t.map_or("n/a".to_string(), |t| {
                 format!(
                     "{:.2} mm (no filter {:.2} mm, attached to the palm {:.2} mm)",
-                    t.tracker_mm, t.static_mm, t.palm_mm
+                    t.tracker, t.baseline_static, t.baseline_palm
                 )
             })
         };

@@ -1,120 +1,39 @@
-//! Aggregate figures of a simulation over its runs, the JSON document of
-//! `inhand simulate --json`, the readable summary and the per-step trajectory lines.
+//! The document of `inhand simulate`: the simulation's figures over its runs and each run's
+//! ([`super::figures`]), the JSON of `--json`, the readable summary and the per-step
+//! trajectory lines.
+//!
+//! The JSON keys are an interface and stay those of before the figures were one struct: the
+//! document names them in [`run_keys`] (`per_run`) and [`mean_keys`] (the figures over the
+//! runs), in their old order, from the one [`RunFigures`] / [`Aggregate`].
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
+pub use super::figures::{spread, Spread};
+use super::figures::{Aggregate, RunFigures};
+use super::metrics::{AnomalySummary, ErrorSummary};
 use super::physics_report::PhysicsReport;
-use super::run::{RunResult, SimSetup, TrackedStep};
+use super::run::{RunResult, SimSetup, TruthSummary};
+use super::step::TrackedStep;
 use crate::pose::Pose;
 use crate::{Error, Result};
 
-/// Mean and standard deviation (population) of a series.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct Spread {
-    /// Mean.
-    pub mean: f32,
-    /// Standard deviation over runs.
-    pub std: f32,
-}
-
-/// Mean and std of `values`.
-pub fn spread(values: impl IntoIterator<Item = f32>) -> Spread {
-    let v: Vec<f64> = values.into_iter().map(f64::from).collect();
-    if v.is_empty() {
-        return Spread::default();
-    }
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    Spread {
-        mean: mean as f32,
-        std: var.sqrt() as f32,
-    }
-}
-
-/// One run's figures in the JSON document.
+/// One run's entry in the document (`per_run`): its index, its seed and its figures.
 #[derive(Clone, Debug, Serialize)]
-pub struct RunFigures {
+pub struct PerRun {
     /// Run index.
     pub run: usize,
     /// Seed of the run.
     pub seed: u64,
-    /// RMS observable position error, mm.
-    pub rms_position_mm: f32,
-    /// RMS observable rotation error, degrees.
-    pub rms_rotation_deg: f32,
-    /// RMS position error per object axis, mm.
-    pub rms_position_axes_mm: [f32; 3],
-    /// RMS rotation error per object axis, degrees.
-    pub rms_rotation_axes_deg: [f32; 3],
-    /// Mean ADD, mm.
-    pub add_mm: f32,
-    /// Mean ADD-S, mm.
-    pub add_s_mm: f32,
-    /// Last ADD-S, mm.
-    pub final_add_s_mm: f32,
-    /// Time from which ADD-S stays below the threshold, s.
-    pub convergence_s: Option<f32>,
-    /// "No filter" mean ADD-S, mm.
-    pub baseline_static_add_s_mm: f32,
-    /// "Attached to the palm" mean ADD-S, mm.
-    pub baseline_palm_add_s_mm: f32,
-    /// "No filter" RMS of the observable position error, mm.
-    pub baseline_static_rms_position_mm: f32,
-    /// "No filter" RMS of the observable rotation error, degrees.
-    pub baseline_static_rms_rotation_deg: f32,
-    /// "Attached to the palm" RMS of the observable position error, mm.
-    pub baseline_palm_rms_position_mm: f32,
-    /// "Attached to the palm" RMS of the observable rotation error, degrees.
-    pub baseline_palm_rms_rotation_deg: f32,
-    /// Steps flagged implausible (after the tracker had found the object).
-    pub anomaly_steps: usize,
-    /// Implausible steps before the tracker first found a plausible pose.
-    pub acquiring_steps: usize,
-    /// First flag, s.
-    pub first_anomaly_s: Option<f32>,
-    /// Flags while the object was held.
-    pub false_alarm_steps: usize,
-    /// Steps from removal to the first flag (grasp-failure).
-    pub detection_latency_steps: Option<usize>,
-    /// Tracker steps per second.
-    pub steps_per_second: f32,
+    /// What the run measured (written under the per-run keys: [`run_keys`]).
+    #[serde(flatten, serialize_with = "run_keys")]
+    pub figures: RunFigures,
 }
 
-impl From<&RunResult> for RunFigures {
-    fn from(r: &RunResult) -> Self {
-        Self {
-            run: r.run,
-            seed: r.seed,
-            rms_position_mm: r.tracker.rms_position_mm,
-            rms_rotation_deg: r.tracker.rms_rotation_deg,
-            rms_position_axes_mm: r.tracker.rms_position_axes_mm,
-            rms_rotation_axes_deg: r.tracker.rms_rotation_axes_deg,
-            add_mm: r.tracker.add_mm,
-            add_s_mm: r.tracker.add_s_mm,
-            final_add_s_mm: r.tracker.final_add_s_mm,
-            convergence_s: r.tracker.convergence_s,
-            baseline_static_add_s_mm: r.baseline_static.add_s_mm,
-            baseline_palm_add_s_mm: r.baseline_palm.add_s_mm,
-            baseline_static_rms_position_mm: r.baseline_static.rms_position_mm,
-            baseline_static_rms_rotation_deg: r.baseline_static.rms_rotation_deg,
-            baseline_palm_rms_position_mm: r.baseline_palm.rms_position_mm,
-            baseline_palm_rms_rotation_deg: r.baseline_palm.rms_rotation_deg,
-            anomaly_steps: r.anomalies.anomaly_steps,
-            acquiring_steps: r.anomalies.acquiring_steps,
-            first_anomaly_s: r.anomalies.first_anomaly_s,
-            false_alarm_steps: r.anomalies.false_alarm_steps,
-            detection_latency_steps: r.anomalies.detection_latency_steps,
-            steps_per_second: r.steps_per_second,
-        }
-    }
-}
-
-/// The JSON document: configuration, grasp facts, aggregates (means over runs, with `_std`
-/// companions) and the per-run figures.
+/// The JSON document: configuration, grasp facts, the figures over the runs (means, with
+/// `_std` companions, and flag totals) and the per-run figures.
 #[derive(Clone, Debug, Serialize)]
 pub struct SimReport {
     /// Scenario name.
@@ -159,90 +78,123 @@ pub struct SimReport {
     /// Symmetry axis of the object (object frame), if any: its translation and rotation are
     /// left out of the observable figures.
     pub symmetry_axis: Option<[f32; 3]>,
-    /// Mean over runs of the RMS observable position error, mm.
-    pub rms_position_mm: f32,
-    /// Std over runs of it.
-    pub rms_position_mm_std: f32,
-    /// Mean over runs of the RMS observable rotation error, degrees.
-    pub rms_rotation_deg: f32,
-    /// Std over runs of it.
-    pub rms_rotation_deg_std: f32,
-    /// Mean ADD, mm.
-    pub add_mm: f32,
-    /// Mean ADD-S, mm.
-    pub add_s_mm: f32,
-    /// Std over runs of the mean ADD-S.
-    pub add_s_mm_std: f32,
-    /// Mean final ADD-S, mm.
-    pub final_add_s_mm: f32,
-    /// Std over runs of the final ADD-S, mm.
-    pub final_add_s_mm_std: f32,
-    /// Mean convergence time over the runs that converged, s.
-    pub convergence_s: Option<f32>,
-    /// Runs that converged.
-    pub converged_runs: usize,
-    /// "No filter" baseline mean ADD-S, mm.
-    pub baseline_static_add_s_mm: f32,
-    /// "Attached to the palm" baseline mean ADD-S, mm.
-    pub baseline_palm_add_s_mm: f32,
-    /// "No filter" RMS of the observable position error, mm.
-    pub baseline_static_rms_position_mm: f32,
-    /// "No filter" RMS of the observable rotation error, degrees.
-    pub baseline_static_rms_rotation_deg: f32,
-    /// "Attached to the palm" RMS of the observable position error, mm.
-    pub baseline_palm_rms_position_mm: f32,
-    /// "Attached to the palm" RMS of the observable rotation error, degrees.
-    pub baseline_palm_rms_rotation_deg: f32,
-    /// Flagged steps over all runs (implausible after the tracker had found the object).
-    pub anomaly_steps: usize,
-    /// Implausible steps before the tracker first found a plausible pose, over all runs.
-    pub acquiring_steps: usize,
-    /// Earliest first flag over the runs, s.
-    pub first_anomaly_s: Option<f32>,
-    /// Flags while the object was held, over all runs.
-    pub false_alarm_steps: usize,
-    /// Worst detection latency over the runs (grasp-failure), steps; `None` if not detected
-    /// in some run or not a grasp failure.
-    pub detection_latency_steps: Option<usize>,
-    /// Mean tracker steps per second.
-    pub steps_per_second: f32,
+    /// The figures over the runs: accuracy and speed the means over the runs (the convergence
+    /// time over those that converged), the flags totalled, the first flag the earliest, the
+    /// detection latency the worst (`None` if some run did not detect the removal, or there
+    /// was none). Written under the document's keys: [`mean_keys`].
+    #[serde(flatten, serialize_with = "mean_keys")]
+    pub figures: Aggregate,
     /// Per-run figures.
-    pub per_run: Vec<RunFigures>,
+    pub per_run: Vec<PerRun>,
     /// The physics scenarios: truth facts and the tracker's phase figures.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub physics: Option<PhysicsReport>,
+}
+
+/// The keys of both baselines' figures, in the document's order (the old names: the key is
+/// the baseline's name and the figure's).
+#[derive(Serialize)]
+struct BaselineKeys {
+    baseline_static_add_s_mm: f32,
+    baseline_palm_add_s_mm: f32,
+    baseline_static_rms_position_mm: f32,
+    baseline_static_rms_rotation_deg: f32,
+    baseline_palm_rms_position_mm: f32,
+    baseline_palm_rms_rotation_deg: f32,
+}
+
+impl BaselineKeys {
+    fn of(f: &RunFigures) -> Self {
+        Self {
+            baseline_static_add_s_mm: f.baseline_static.add_s_mm,
+            baseline_palm_add_s_mm: f.baseline_palm.add_s_mm,
+            baseline_static_rms_position_mm: f.baseline_static.rms_position_mm,
+            baseline_static_rms_rotation_deg: f.baseline_static.rms_rotation_deg,
+            baseline_palm_rms_position_mm: f.baseline_palm.rms_position_mm,
+            baseline_palm_rms_rotation_deg: f.baseline_palm.rms_rotation_deg,
+        }
+    }
+}
+
+/// A run's figures under the keys of `per_run`: the tracker's as [`ErrorSummary`] names
+/// them, the baselines', the flags as [`AnomalySummary`] names them, the speed.
+fn run_keys<S: Serializer>(f: &RunFigures, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Keys<'a> {
+        #[serde(flatten)]
+        tracker: &'a ErrorSummary,
+        #[serde(flatten)]
+        baselines: BaselineKeys,
+        #[serde(flatten)]
+        flags: &'a AnomalySummary,
+        steps_per_second: f32,
+    }
+    Keys {
+        tracker: &f.tracker,
+        baselines: BaselineKeys::of(f),
+        flags: &f.flags,
+        steps_per_second: f.steps_per_second,
+    }
+    .serialize(serializer)
+}
+
+/// The figures over the runs under the document's keys: the tracker's means with the `_std`
+/// of four of them, the converged runs, the baselines', the flags, the speed.
+fn mean_keys<S: Serializer>(a: &Aggregate, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Keys<'a> {
+        rms_position_mm: f32,
+        rms_position_mm_std: f32,
+        rms_rotation_deg: f32,
+        rms_rotation_deg_std: f32,
+        add_mm: f32,
+        add_s_mm: f32,
+        add_s_mm_std: f32,
+        final_add_s_mm: f32,
+        final_add_s_mm_std: f32,
+        convergence_s: Option<f32>,
+        converged_runs: usize,
+        #[serde(flatten)]
+        baselines: BaselineKeys,
+        #[serde(flatten)]
+        flags: &'a AnomalySummary,
+        steps_per_second: f32,
+    }
+    let (mean, std) = (&a.mean.tracker, &a.std);
+    Keys {
+        rms_position_mm: mean.rms_position_mm,
+        rms_position_mm_std: std.rms_position_mm,
+        rms_rotation_deg: mean.rms_rotation_deg,
+        rms_rotation_deg_std: std.rms_rotation_deg,
+        add_mm: mean.add_mm,
+        add_s_mm: mean.add_s_mm,
+        add_s_mm_std: std.add_s_mm,
+        final_add_s_mm: mean.final_add_s_mm,
+        final_add_s_mm_std: std.final_add_s_mm,
+        convergence_s: mean.convergence_s,
+        converged_runs: a.converged_runs,
+        baselines: BaselineKeys::of(&a.mean),
+        flags: &a.mean.flags,
+        steps_per_second: a.mean.steps_per_second,
+    }
+    .serialize(serializer)
 }
 
 impl SimReport {
     /// Aggregates the runs of a simulation.
     pub fn new(setup: &SimSetup, backend: String, results: &[RunResult]) -> SimReport {
         let c = &setup.config;
-        let figures: Vec<RunFigures> = results.iter().map(RunFigures::from).collect();
-        let s = |f: &dyn Fn(&RunFigures) -> f32| spread(figures.iter().map(f));
-        let converged: Vec<f32> = figures.iter().filter_map(|f| f.convergence_s).collect();
+        let runs: Vec<&RunFigures> = results.iter().map(|r| &r.figures).collect();
         let truth = &setup.truth;
         // The physics scenarios have one truth per run: the worst of them.
-        let truth_facts =
-            results
-                .iter()
-                .map(|r| r.truth)
-                .fold(super::run::TruthSummary::default(), |a, b| {
-                    super::run::TruthSummary {
-                        max_ik_residual: a.max_ik_residual.max(b.max_ik_residual),
-                        max_touch_error: a.max_touch_error.max(b.max_touch_error),
-                        max_true_penetration: a.max_true_penetration.max(b.max_true_penetration),
-                    }
-                });
-        let removal = setup.truths().iter().any(|t| t.removal_step.is_some());
-        let latency = if removal {
-            figures
-                .iter()
-                .map(|f| f.detection_latency_steps)
-                .collect::<Option<Vec<usize>>>()
-                .and_then(|v| v.into_iter().max())
-        } else {
-            None
-        };
+        let truth_facts = results
+            .iter()
+            .map(|r| r.truth)
+            .fold(TruthSummary::default(), |a, b| TruthSummary {
+                max_ik_residual: a.max_ik_residual.max(b.max_ik_residual),
+                max_touch_error: a.max_touch_error.max(b.max_touch_error),
+                max_true_penetration: a.max_true_penetration.max(b.max_true_penetration),
+            });
         SimReport {
             scenario: c.scenario.name().to_string(),
             hand: setup.hand.name.clone(),
@@ -264,33 +216,15 @@ impl SimReport {
             max_touch_error_mm: truth_facts.max_touch_error * 1e3,
             max_true_penetration_mm: truth_facts.max_true_penetration * 1e3,
             symmetry_axis: setup.error_model.symmetry_axis.map(|a| a.to_array()),
-            rms_position_mm: s(&|f| f.rms_position_mm).mean,
-            rms_position_mm_std: s(&|f| f.rms_position_mm).std,
-            rms_rotation_deg: s(&|f| f.rms_rotation_deg).mean,
-            rms_rotation_deg_std: s(&|f| f.rms_rotation_deg).std,
-            add_mm: s(&|f| f.add_mm).mean,
-            add_s_mm: s(&|f| f.add_s_mm).mean,
-            add_s_mm_std: s(&|f| f.add_s_mm).std,
-            final_add_s_mm: s(&|f| f.final_add_s_mm).mean,
-            final_add_s_mm_std: s(&|f| f.final_add_s_mm).std,
-            convergence_s: (!converged.is_empty()).then(|| spread(converged.clone()).mean),
-            converged_runs: converged.len(),
-            baseline_static_add_s_mm: s(&|f| f.baseline_static_add_s_mm).mean,
-            baseline_palm_add_s_mm: s(&|f| f.baseline_palm_add_s_mm).mean,
-            baseline_static_rms_position_mm: s(&|f| f.baseline_static_rms_position_mm).mean,
-            baseline_static_rms_rotation_deg: s(&|f| f.baseline_static_rms_rotation_deg).mean,
-            baseline_palm_rms_position_mm: s(&|f| f.baseline_palm_rms_position_mm).mean,
-            baseline_palm_rms_rotation_deg: s(&|f| f.baseline_palm_rms_rotation_deg).mean,
-            anomaly_steps: figures.iter().map(|f| f.anomaly_steps).sum(),
-            acquiring_steps: figures.iter().map(|f| f.acquiring_steps).sum(),
-            first_anomaly_s: figures
+            figures: Aggregate::of(&runs, &|v| spread(v).mean),
+            per_run: results
                 .iter()
-                .filter_map(|f| f.first_anomaly_s)
-                .reduce(f32::min),
-            false_alarm_steps: figures.iter().map(|f| f.false_alarm_steps).sum(),
-            detection_latency_steps: latency,
-            steps_per_second: s(&|f| f.steps_per_second).mean,
-            per_run: figures,
+                .map(|r| PerRun {
+                    run: r.run,
+                    seed: r.seed,
+                    figures: r.figures.clone(),
+                })
+                .collect(),
             physics: PhysicsReport::new(setup, results),
         }
     }
@@ -308,34 +242,30 @@ impl SimReport {
                 "max_true_penetration_mm".into(),
                 self.max_true_penetration_mm,
             ),
-            ("steps_per_second".into(), self.steps_per_second),
+            (
+                "steps_per_second".into(),
+                self.figures.mean.steps_per_second,
+            ),
         ];
-        for r in &self.per_run {
-            let named = |name: &str, v: f32| (format!("run {}: {name}", r.run), v);
+        for entry in &self.per_run {
+            let named = |name: &str, v: f32| (format!("run {}: {name}", entry.run), v);
+            let (r, s, p) = (
+                &entry.figures.tracker,
+                &entry.figures.baseline_static,
+                &entry.figures.baseline_palm,
+            );
             figures.extend([
                 named("rms_position_mm", r.rms_position_mm),
                 named("rms_rotation_deg", r.rms_rotation_deg),
                 named("add_mm", r.add_mm),
                 named("add_s_mm", r.add_s_mm),
                 named("final_add_s_mm", r.final_add_s_mm),
-                named("baseline_static_add_s_mm", r.baseline_static_add_s_mm),
-                named("baseline_palm_add_s_mm", r.baseline_palm_add_s_mm),
-                named(
-                    "baseline_static_rms_position_mm",
-                    r.baseline_static_rms_position_mm,
-                ),
-                named(
-                    "baseline_static_rms_rotation_deg",
-                    r.baseline_static_rms_rotation_deg,
-                ),
-                named(
-                    "baseline_palm_rms_position_mm",
-                    r.baseline_palm_rms_position_mm,
-                ),
-                named(
-                    "baseline_palm_rms_rotation_deg",
-                    r.baseline_palm_rms_rotation_deg,
-                ),
+                named("baseline_static_add_s_mm", s.add_s_mm),
+                named("baseline_palm_add_s_mm", p.add_s_mm),
+                named("baseline_static_rms_position_mm", s.rms_position_mm),
+                named("baseline_static_rms_rotation_deg", s.rms_rotation_deg),
+                named("baseline_palm_rms_position_mm", p.rms_position_mm),
+                named("baseline_palm_rms_rotation_deg", p.rms_rotation_deg),
             ]);
             for k in 0..3 {
                 figures.push(named("rms_position_axes_mm", r.rms_position_axes_mm[k]));
@@ -356,6 +286,12 @@ impl SimReport {
         let opt = |v: Option<f32>, unit: &str| {
             v.map_or("never".to_string(), |x| format!("{x:.2} {unit}"))
         };
+        let (tracker, std) = (&self.figures.mean.tracker, &self.figures.std);
+        let (no_filter, palm) = (
+            &self.figures.mean.baseline_static,
+            &self.figures.mean.baseline_palm,
+        );
+        let flags = &self.figures.mean.flags;
         let mut s = String::new();
         s += &format!(
             "simulate {}: hand '{}', object '{}', {} run(s) x {} steps ({} s at {} Hz), {} particles, backend {}\n",
@@ -383,30 +319,34 @@ impl SimReport {
         s += &format!("  observable coordinates: symmetry axis {axis}\n");
         s += &format!(
             "  tracker:  RMS {:.2} ± {:.2} mm, {:.2} ± {:.2}°; ADD {:.2} mm; ADD-S {:.2} ± {:.2} mm, final {:.2} mm; converged ({} runs) at {}\n",
-            self.rms_position_mm, self.rms_position_mm_std, self.rms_rotation_deg,
-            self.rms_rotation_deg_std, self.add_mm, self.add_s_mm, self.add_s_mm_std,
-            self.final_add_s_mm, self.converged_runs, opt(self.convergence_s, "s")
+            tracker.rms_position_mm, std.rms_position_mm, tracker.rms_rotation_deg,
+            std.rms_rotation_deg, tracker.add_mm, tracker.add_s_mm, std.add_s_mm,
+            tracker.final_add_s_mm, self.figures.converged_runs, opt(tracker.convergence_s, "s")
         );
         s += &format!(
             "  baselines: no filter RMS {:.2} mm, {:.2}°, ADD-S {:.2} mm; attached to the palm RMS {:.2} mm, {:.2}°, ADD-S {:.2} mm\n",
-            self.baseline_static_rms_position_mm,
-            self.baseline_static_rms_rotation_deg,
-            self.baseline_static_add_s_mm,
-            self.baseline_palm_rms_position_mm,
-            self.baseline_palm_rms_rotation_deg,
-            self.baseline_palm_add_s_mm
+            no_filter.rms_position_mm,
+            no_filter.rms_rotation_deg,
+            no_filter.add_s_mm,
+            palm.rms_position_mm,
+            palm.rms_rotation_deg,
+            palm.add_s_mm
         );
         s += &format!(
             "  anomalies: {} flagged steps ({} while held), first at {}, detection latency {}; \
              {} implausible steps before the object was first found\n",
-            self.anomaly_steps,
-            self.false_alarm_steps,
-            opt(self.first_anomaly_s, "s"),
-            self.detection_latency_steps
+            flags.anomaly_steps,
+            flags.false_alarm_steps,
+            opt(flags.first_anomaly_s, "s"),
+            flags
+                .detection_latency_steps
                 .map_or("n/a".to_string(), |l| format!("{l} steps")),
-            self.acquiring_steps
+            flags.acquiring_steps
         );
-        s += &format!("  speed: {:.1} steps/s\n", self.steps_per_second);
+        s += &format!(
+            "  speed: {:.1} steps/s\n",
+            self.figures.mean.steps_per_second
+        );
         if let Some(physics) = &self.physics {
             s += &physics.summary();
         }

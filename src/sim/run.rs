@@ -26,14 +26,15 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
+use super::config::SimConfig;
 use super::digits::HandLayout;
+use super::figures::RunFigures;
 use super::measure::{JointSensor, SimMeasurement};
-use super::metrics::{
-    AnomalyAccumulator, AnomalySummary, ErrorAccumulator, ErrorModel, ErrorSummary, StepError,
-};
-use super::phases::{phase_figures, PhaseFigures};
+use super::metrics::{AnomalyAccumulator, ErrorAccumulator, ErrorModel};
+use super::phases::phase_figures;
 use super::physics::{physics_trajectory, PhysicsScene, TruthCache};
-use super::scenario::{SimConfig, TactileMode};
+use super::scenario::TactileMode;
+pub use super::step::TrackedStep;
 use super::track::{initial_guess, to_measurement, tracker_config};
 use super::truth_run::{TrueStep, TruthPlan};
 use crate::filter::memory::{available_memory, MemoryEstimate};
@@ -225,29 +226,6 @@ impl SimBackend {
     }
 }
 
-/// One step of a tracked run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct TrackedStep {
-    /// Time, seconds.
-    pub t: f32,
-    /// The tracker's estimate (object pose in the world).
-    pub estimate: Pose,
-    /// The tracker's plausibility flag.
-    pub plausible: bool,
-    /// Whether the tracker had found the object by then ([`crate::filter::Estimate::acquired`]).
-    pub acquired: bool,
-    /// Errors of the estimate.
-    pub error: StepError,
-    /// Errors of the "no filter" baseline (the initial guess held in the world).
-    pub baseline_static: StepError,
-    /// Errors of the "attached to the palm" baseline.
-    pub baseline_palm: StepError,
-    /// The true object pose in the world.
-    pub truth: Pose,
-    /// The palm pose in the world.
-    pub palm: Pose,
-}
-
 /// Facts about the truth of a run, gathered as its steps pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct TruthSummary {
@@ -276,21 +254,11 @@ pub struct RunResult {
     pub run: usize,
     /// Seed of this run (bias, noise, guess direction, tracker).
     pub seed: u64,
-    /// Tracker errors over the evaluated steps.
-    pub tracker: ErrorSummary,
-    /// "No filter" baseline.
-    pub baseline_static: ErrorSummary,
-    /// "Attached to the palm" baseline.
-    pub baseline_palm: ErrorSummary,
-    /// Anomaly flags.
-    pub anomalies: AnomalySummary,
-    /// Tracker steps per second (wall clock of `Tracker::step` only).
-    pub steps_per_second: f32,
+    /// What the run measured: tracker and baselines, flags, speed, physics phases.
+    #[serde(flatten)]
+    pub figures: RunFigures,
     /// Joint bias drawn for this run, degrees.
     pub joint_bias_deg: Vec<f32>,
-    /// The tracker's figures over the phases of a physics scenario.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub physics: Option<PhaseFigures>,
     /// Facts about the truth (the same for every run of a simulation).
     #[serde(skip)]
     pub truth: TruthSummary,
@@ -570,7 +538,7 @@ fn run_group(
     Ok(states
         .into_iter()
         .map(|mut s| {
-            let physics = plan
+            let phases = plan
                 .physics
                 .as_ref()
                 .map(|facts| phase_figures(plan.removal_step, facts, &s.steps));
@@ -580,18 +548,20 @@ fn run_group(
             RunResult {
                 run: s.index,
                 seed: s.seed,
-                tracker: s.tracker_errors.summary(),
-                baseline_static: s.static_errors.summary(),
-                baseline_palm: s.palm_errors.summary(),
-                anomalies: s.anomalies.summary(),
-                steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
+                figures: RunFigures {
+                    tracker: s.tracker_errors.summary(),
+                    baseline_static: s.static_errors.summary(),
+                    baseline_palm: s.palm_errors.summary(),
+                    flags: s.anomalies.summary(),
+                    steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
+                    phases,
+                },
                 joint_bias_deg: s
                     .sensors
                     .joint_bias()
                     .iter()
                     .map(|b| b.to_degrees())
                     .collect(),
-                physics,
                 truth: truth_summary,
                 steps: s.steps,
             }

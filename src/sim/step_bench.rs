@@ -17,9 +17,9 @@ use std::time::Duration;
 
 use serde::Serialize;
 
+use super::config::SimConfig;
 use super::measure::{JointSensor, SimMeasurement};
 use super::run::{SimBackend, SimSetup};
-use super::scenario::SimConfig;
 use super::track::{initial_guess, to_measurement, tracker_config};
 use crate::filter::{Measurement, Phase, StepTimes, Tracker};
 use crate::{Error, Result};

@@ -7,8 +7,8 @@ use glam::{Quat, Vec3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
+use super::config::SimConfig;
 use super::measure::SimMeasurement;
-use super::scenario::SimConfig;
 use crate::filter::{
     InitialGuess, JointOffsetConfig, JointReading, Measurement, Spread, TrackerConfig,
 };
@@ -52,9 +52,9 @@ pub fn initial_guess(truth: &Pose, centroid: Vec3, config: &SimConfig, seed: u64
 /// the norm of a 3-D Gaussian with that σ is about the error), at least [`MIN_INIT_SIGMA_M`] / [`MIN_INIT_SIGMA_RAD`];
 /// with a joint bias and `config.self_calibrate`, joint-offset estimation with the bias σ as
 /// its prior (the hand's known calibration accuracy, as the initial spread is vision's
-/// known accuracy) unless `config.tracker` sets its own; with `config.tell_joint_noise`, the
-/// simulated joint noise σ as the tracker's `joint_noise.sigma` unless `config.tracker`
-/// names a σ of its own; everything else from `config.tracker`.
+/// known accuracy) unless `config.tracker` sets its own; the simulated joint noise σ as the
+/// tracker's `joint_noise.sigma` unless `config.tracker` names a σ of its own; everything
+/// else from `config.tracker`.
 pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConfig {
     let (error_mm, error_deg) = config.guess_error();
     let sigma_m = (0.6e-3 * error_mm).max(MIN_INIT_SIGMA_M);
@@ -69,7 +69,7 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
     };
     // Told the simulated σ unless the tracker's config names its own.
     let mut joint_noise = config.tracker.joint_noise.clone();
-    if config.tell_joint_noise && joint_noise.sigma == 0.0 && joint_noise.per_joint.is_empty() {
+    if joint_noise.sigma == 0.0 && joint_noise.per_joint.is_empty() {
         joint_noise.sigma = config.joint_noise_deg.to_radians();
     }
     TrackerConfig {
@@ -83,13 +83,13 @@ pub fn tracker_config(config: &SimConfig, guess: Pose, seed: u64) -> TrackerConf
 }
 
 /// The tracker's form of a simulated measurement. Its time is the simulated `f32` time on a
-/// nanosecond clock ([`crate::io::time::quantize_seconds`]), the time a recording of the run
+/// nanosecond clock ([`crate::time::quantize_seconds`]), the time a recording of the run
 /// carries, so that replaying the recording gives the tracker the very same `f64`.
 pub fn to_measurement(m: &SimMeasurement) -> Measurement {
     let t = f64::from(m.t);
     Measurement {
         // Beyond the clock's 13 days the time stays as it is (and a recording refuses it).
-        t: crate::io::time::quantize_seconds(t).unwrap_or(t),
+        t: crate::time::quantize_seconds(t).unwrap_or(t),
         joints: JointReading::Ordered(m.joints.clone()),
         palm_world: m.palm_world,
         tactile: m

@@ -10,11 +10,11 @@
 
 use std::sync::Arc;
 
+use super::config::SimConfig;
 use super::grasp::{auto_grasp, Grasp, TOUCH_DISTANCE};
 use super::ik::{contacts_from_pairs, follow_object, ContactPoint, DigitGrip, IkOptions};
 use super::measure::tactile_readings;
 use super::motion::{FingerMode, Script};
-use super::scenario::SimConfig;
 use super::truth::TruthProbe;
 use crate::hand::HandModel;
 use crate::object::ObjectModel;

@@ -19,7 +19,7 @@ use super::object_body::ObjectBody;
 use super::record::PhysicsRecord;
 use crate::hand::HandModel;
 use crate::object::ObjectModel;
-use crate::sim::scenario::SimConfig;
+use crate::sim::config::SimConfig;
 use crate::Result;
 
 /// A digest of a byte stream.

@@ -1,6 +1,11 @@
 //! Time stamps: integer nanoseconds (ROS `builtin_interfaces/Time`, MCAP log times) and the
 //! tracker's `f64` seconds, converted so that the round trip is exact.
 //!
+//! A floor below both of its users: [`crate::io`] reads and writes stamps (and re-exports
+//! this module as `io::time`), [`crate::sim`] gives its tracker the times a recording of the
+//! run will carry ([`crate::sim::track::to_measurement`]), so that `sim` needs nothing of
+//! `io`.
+//!
 //! The tracker takes differences of its times (process noise, slip budgets), so a recording
 //! must give it back exactly the `f64` it would have been given in process. The conversion:
 //!
