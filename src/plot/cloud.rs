@@ -1,6 +1,5 @@
-//! A Fig. 14-like picture: the particle cloud narrowing as the fingers close. One tracked
-//! run is replayed step by step (the same steps as [`crate::sim::run::run_once`]) and the
-//! particles are read after each step.
+//! A Fig. 14-like picture: the particle cloud narrowing as the fingers close, drawn from
+//! the steps [`crate::sim::cloud::record_cloud`] recorded (the run loop of `inhand simulate`).
 //!
 //! Each particle is shown by its object centroid, relative to the TRUE centroid at that
 //! instant, in world axes (mm). Top row: the cloud on the x-y and x-z planes at a few
@@ -9,85 +8,11 @@
 
 use std::path::Path;
 
-use glam::Vec3;
 use plotters::prelude::*;
 
 use super::font::{ensure_font, FONT_FAMILY};
-use crate::filter::{BackendChoice, Tracker};
-use crate::sim::measure::{JointSensor, SimMeasurement};
-use crate::sim::run::{run_seed, run_tracker_config, SimSetup};
-use crate::sim::track::to_measurement;
+use crate::sim::cloud::CloudStep;
 use crate::{Error, Result};
-
-/// The cloud of one step.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CloudStep {
-    /// Time, seconds.
-    pub t: f32,
-    /// Particle centroids minus the true centroid, world axes, millimetres.
-    pub offsets_mm: Vec<Vec3>,
-    /// Standard deviation of `offsets_mm` per axis, millimetres.
-    pub spread_mm: Vec3,
-    /// Any tactile sensor reports contact at this step.
-    pub touching: bool,
-}
-
-/// Runs run 0 of `setup` on the fast CPU backend and records the cloud after every step.
-pub fn record_cloud(setup: &SimSetup) -> Result<Vec<CloudStep>> {
-    let config = &setup.config;
-    let seed = run_seed(config.seed, 0);
-    let plan = setup.truth_of(0);
-    let mut truth = plan.steps();
-    let centroid = setup.object.centroid;
-    let Some(first) = truth.next().transpose()? else {
-        return Ok(Vec::new());
-    };
-    let (tracker_settings, _) = run_tracker_config(setup, 0)?;
-    let mut tracker = Tracker::with_scene(
-        setup.hand.clone(),
-        setup.object.clone(),
-        setup.scene.clone(),
-        tracker_settings,
-        BackendChoice::Cpu,
-    )?;
-    let mut sensor = JointSensor::new(
-        &setup.hand,
-        config.joint_bias_deg.to_radians(),
-        config.joint_noise_deg.to_radians(),
-        seed.wrapping_add(1),
-    )?;
-    let mut steps = Vec::with_capacity(plan.len);
-    for true_step in std::iter::once(Ok(first)).chain(truth) {
-        let true_step = true_step?;
-        let measurement = SimMeasurement {
-            t: true_step.t,
-            joints: sensor.read(&true_step.q),
-            palm_world: true_step.palm_world,
-            tactile: true_step.tactile.clone(),
-        };
-        tracker.step(&to_measurement(&measurement))?;
-        let true_centroid = true_step.object_world.transform_point(centroid);
-        let offsets_mm: Vec<Vec3> = tracker
-            .particles()
-            .iter()
-            .map(|p| (p.transform_point(centroid) - true_centroid) * 1e3)
-            .collect();
-        let n = offsets_mm.len().max(1) as f32;
-        let mean = offsets_mm.iter().copied().sum::<Vec3>() / n;
-        let var = offsets_mm
-            .iter()
-            .map(|o| (*o - mean) * (*o - mean))
-            .sum::<Vec3>()
-            / n;
-        steps.push(CloudStep {
-            t: true_step.t,
-            offsets_mm,
-            spread_mm: Vec3::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt()),
-            touching: true_step.tactile.iter().any(|(_, on)| *on),
-        });
-    }
-    Ok(steps)
-}
 
 fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::invalid("--out", format!("{}: {e}", path.display()))

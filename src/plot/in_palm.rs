@@ -11,9 +11,9 @@
 
 use std::path::Path;
 
-use glam::Vec3;
 use plotters::prelude::*;
 
+use super::coords::coordinates;
 use super::font::{ensure_font, FONT_FAMILY};
 use crate::pose::Pose;
 use crate::sim::run::{RunResult, SimSetup};
@@ -25,24 +25,6 @@ struct Series {
     colour: RGBColor,
     dashed: bool,
     values: Vec<[f32; 7]>,
-}
-
-fn coordinates(reference: &Pose, pose: &Pose, centroid: Vec3) -> [f32; 6] {
-    let to_ref = reference.rotation.conjugate();
-    let p = to_ref * (pose.transform_point(centroid) - reference.transform_point(centroid));
-    let mut q = (to_ref * pose.rotation).normalize();
-    if q.w < 0.0 {
-        q = -q;
-    }
-    let r = q.to_scaled_axis();
-    [
-        p.x * 1e3,
-        p.y * 1e3,
-        p.z * 1e3,
-        r.x.to_degrees(),
-        r.y.to_degrees(),
-        r.z.to_degrees(),
-    ]
 }
 
 fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {

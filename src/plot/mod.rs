@@ -5,13 +5,14 @@
 //! the palm, truth, estimate, baselines).
 
 mod cloud;
+mod coords;
 mod font;
 mod heatmap;
 mod in_palm;
 mod step_time;
 mod trajectory;
 
-pub use cloud::{plot_cloud, record_cloud, CloudStep};
+pub use cloud::plot_cloud;
 pub use font::ensure_font;
 pub use heatmap::{plot_heatmap, ratio_colour};
 pub use in_palm::plot_in_palm;

@@ -9,11 +9,10 @@
 
 use std::path::Path;
 
-use glam::Vec3;
 use plotters::prelude::*;
 
+use super::coords::coordinates;
 use super::font::{ensure_font, FONT_FAMILY};
-use crate::pose::Pose;
 use crate::sim::run::{RunResult, SimSetup};
 use crate::{Error, Result};
 
@@ -31,24 +30,6 @@ pub struct AxisSeries {
     pub truth: Vec<f32>,
     /// Estimated values, one vector per run.
     pub runs: Vec<Vec<f32>>,
-}
-
-fn coordinates(reference: &Pose, pose: &Pose, centroid: Vec3) -> [f32; 6] {
-    let to_ref = reference.rotation.conjugate();
-    let p = to_ref * (pose.transform_point(centroid) - reference.transform_point(centroid));
-    let mut q = (to_ref * pose.rotation).normalize();
-    if q.w < 0.0 {
-        q = -q;
-    }
-    let r = q.to_scaled_axis();
-    [
-        p.x * 1e3,
-        p.y * 1e3,
-        p.z * 1e3,
-        r.x.to_degrees(),
-        r.y.to_degrees(),
-        r.z.to_degrees(),
-    ]
 }
 
 /// The six panels of a simulation's results (whose steps were kept:

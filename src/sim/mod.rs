@@ -1,7 +1,8 @@
 //! Simulated grasps (paper IV.A): scenarios, measurements, metrics and baselines.
 //!
 //! The pieces, in the order a run uses them:
-//! - [`scenario`]: the experiment and its configuration (the flags of `inhand simulate`);
+//! - [`scenario`]: the experiment in words (scenario, tactile mode, placement, motion,
+//!   faults); [`config`]: its configuration (the flags of `inhand simulate`);
 //! - [`digits`]: palm frame and digits inferred from any URDF hand;
 //! - [`grasp`]: auto-grasp — place the object against the palm, close every digit on it;
 //! - [`motion`]: the true object and palm motion of each scenario;
@@ -12,7 +13,10 @@
 //! - [`measure`]: biased, noisy joints, palm pose, tactile readings;
 //! - [`track`]: feeds the measurements to the [`crate::filter`] tracker;
 //! - [`metrics`]: errors, ADD / ADD-S, convergence, anomaly flags;
-//! - [`run`]: runs R runs with baselines;
+//! - [`run`]: runs R runs with baselines (an observer sees each step and the tracker);
+//! - [`step`]: one tracked step as the run loop hands it on;
+//! - [`figures`]: a run's figures, one struct for every report;
+//! - [`cloud`]: the particle cloud of a run, step by step (the Fig. 14-like picture);
 //! - [`phases`]: the tracker's figures over a physics scenario's phases (lift-off, carry,
 //!   release, slide, drop);
 //! - [`report`], [`physics_report`]: aggregates, the JSON document, the summary, the
@@ -21,6 +25,7 @@
 //!
 //! Plots of the results live in [`crate::plot`].
 
+pub mod cloud;
 pub mod config;
 pub mod digits;
 pub mod figures;

@@ -390,12 +390,40 @@ pub fn run_once(
     backend: &SimBackend,
     on_step: &mut dyn FnMut(),
 ) -> Result<RunResult> {
-    let options = RunOptions { keep_steps: true };
-    let mut results = run_group(setup, &[index], backend, &options, &mut |_, _, _| {
+    run_observed(setup, index, backend, &mut |_| {
         on_step();
         Ok(())
-    })?;
-    Ok(results.remove(0))
+    })
+}
+
+/// What the run loop shows an observer after each step of a run: the true step, the tracked
+/// step and the tracker itself (its particles, for the cloud figure:
+/// [`super::cloud::record_cloud`]).
+pub struct StepView<'a> {
+    /// Run index.
+    pub run: usize,
+    /// The true step.
+    pub truth: &'a TrueStep,
+    /// The tracked step (estimate, errors, baselines).
+    pub step: &'a TrackedStep,
+    /// The run's tracker after the step.
+    pub tracker: &'a Tracker,
+}
+
+/// [`run_once`] with an observer: `observe` is called after every tracker step, in step
+/// order, and an error it returns stops the run.
+pub fn run_observed(
+    setup: &SimSetup,
+    index: usize,
+    backend: &SimBackend,
+    observe: &mut dyn FnMut(&StepView) -> Result<()>,
+) -> Result<RunResult> {
+    let options = RunOptions { keep_steps: true };
+    let results = run_group(setup, &[index], backend, &options, observe)?;
+    results
+        .into_iter()
+        .next()
+        .ok_or_else(|| crate::Error::invalid("--seconds", "no true step"))
 }
 
 /// Runs every run of the configuration, keeping their steps; `progress(done_steps,
@@ -433,10 +461,10 @@ pub fn run_with(
     let mut results = Vec::with_capacity(runs);
     let indices: Vec<usize> = (0..runs).collect();
     for chunk in indices.chunks(group) {
-        let mut on_step = |run: usize, truth: &TrueStep, step: &TrackedStep| {
+        let mut on_step = |view: &StepView| {
             done += 1;
             progress(done, total);
-            observe(run, truth, step)
+            observe(view.run, view.truth, view.step)
         };
         results.extend(run_group(setup, chunk, backend, options, &mut on_step)?);
     }
@@ -477,7 +505,7 @@ fn run_group(
     indices: &[usize],
     backend: &SimBackend,
     options: &RunOptions,
-    on_step: &mut dyn FnMut(usize, &TrueStep, &TrackedStep) -> Result<()>,
+    on_step: &mut dyn FnMut(&StepView) -> Result<()>,
 ) -> Result<Vec<RunResult>> {
     let config = &setup.config;
     let threshold_mm = config.convergence_threshold_m * 1e3;
@@ -529,7 +557,12 @@ fn run_group(
             if keep_steps {
                 state.steps.push(step);
             }
-            on_step(state.index, &truth, &step)?;
+            on_step(&StepView {
+                run: state.index,
+                truth: &truth,
+                step: &step,
+                tracker: &state.tracker,
+            })?;
         }
         true_step = truth_steps.next().transpose()?;
         k += 1;

@@ -149,16 +149,20 @@ fn a_small_matrix_reports_every_cell_with_its_baselines() {
         assert_eq!(cell.object, "bottle");
         let ratio = cell.ratio.unwrap();
         assert!(
-            (ratio - cell.add_s_mm.mean / cell.no_filter_add_s_mm).abs() < 1e-5,
+            (ratio
+                - cell.figures.mean.tracker.add_s_mm / cell.figures.mean.baseline_static.add_s_mm)
+                .abs()
+                < 1e-5,
             "ratio of the means"
         );
-        assert!(cell.steps_per_second > 0.0);
+        assert!(cell.figures.mean.steps_per_second > 0.0);
     }
     // The initial error shows in the no-filter baseline (a guess 10 mm / 10° off).
     let perfect = &report.cells[0];
     let init = &report.cells[1];
     assert!(
-        init.no_filter_add_s_mm > perfect.no_filter_add_s_mm + 2.0,
+        init.figures.mean.baseline_static.add_s_mm
+            > perfect.figures.mean.baseline_static.add_s_mm + 2.0,
         "{init:?}"
     );
     let table = report.table();

@@ -471,7 +471,7 @@ fn each_physics_run_streams_its_own_truth_and_attaches_the_palm_baseline_at_clos
     let result = run_once(&setup, 1, &SimBackend::Cpu, &mut || {}).unwrap();
     let plan = setup.truth_of(1);
     assert_eq!(result.steps.len(), plan.len);
-    assert!(result.physics.is_some());
+    assert!(result.figures.phases.is_some());
     let attach = plan.attach_step;
     assert!(attach > 0 && attach < plan.len);
     // Before the closure the palm baseline is the guess held in the world; after the lift

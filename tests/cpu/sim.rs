@@ -447,15 +447,15 @@ fn short_power_grasp_runs_deterministically_and_beats_nothing_by_construction() 
     assert_eq!(without_timing(&a), without_timing(&b));
     assert_ne!(a.per_run[0].seed, a.per_run[1].seed);
     for f in [
-        a.rms_position_mm,
-        a.add_s_mm,
-        a.final_add_s_mm,
-        a.steps_per_second,
+        a.figures.mean.tracker.rms_position_mm,
+        a.figures.mean.tracker.add_s_mm,
+        a.figures.mean.tracker.final_add_s_mm,
+        a.figures.mean.steps_per_second,
     ] {
         assert!(f.is_finite() && f >= 0.0, "{a:?}");
     }
     // A 2 s run cannot lose the bottle by centimetres.
-    assert!(a.add_s_mm < 10.0, "{a:?}");
+    assert!(a.figures.mean.tracker.add_s_mm < 10.0, "{a:?}");
 }
 
 fn simulate(args: &[&str]) -> std::process::Output {
@@ -744,13 +744,17 @@ fn self_calibration_keeps_a_biased_grasp_at_the_pose_vision_gave() {
     // Without the offsets the filter settles on the pose that fits the biased fingers
     // (degrees away); with them it stays near the (exact) initial guess.
     assert!(
-        on.rms_rotation_deg < 0.5 * off.rms_rotation_deg,
+        on.figures.mean.tracker.rms_rotation_deg < 0.5 * off.figures.mean.tracker.rms_rotation_deg,
         "with {} deg, without {} deg",
-        on.rms_rotation_deg,
-        off.rms_rotation_deg
+        on.figures.mean.tracker.rms_rotation_deg,
+        off.figures.mean.tracker.rms_rotation_deg
     );
-    assert!(on.rms_rotation_deg < 0.3, "{}", on.rms_rotation_deg);
-    assert_eq!(on.anomaly_steps, 0);
+    assert!(
+        on.figures.mean.tracker.rms_rotation_deg < 0.3,
+        "{}",
+        on.figures.mean.tracker.rms_rotation_deg
+    );
+    assert_eq!(on.figures.mean.flags.anomaly_steps, 0);
 }
 
 #[test]
@@ -840,11 +844,15 @@ fn sliding_contacts_track_the_allegro_thumb_creeping_along_a_box() {
     // Sticking contacts drag the estimate with the thumb (measured 0.34 mm ADD-S); sliding,
     // robustly weighted contacts let the fingertips decide (0.06 mm).
     assert!(
-        sliding.add_s_mm < 0.5 * sticking.add_s_mm,
+        sliding.figures.mean.tracker.add_s_mm < 0.5 * sticking.figures.mean.tracker.add_s_mm,
         "sliding {} mm, sticking {} mm",
-        sliding.add_s_mm,
-        sticking.add_s_mm
+        sliding.figures.mean.tracker.add_s_mm,
+        sticking.figures.mean.tracker.add_s_mm
     );
-    assert!(sliding.add_s_mm < 0.15, "{} mm", sliding.add_s_mm);
-    assert_eq!(sliding.anomaly_steps, 0);
+    assert!(
+        sliding.figures.mean.tracker.add_s_mm < 0.15,
+        "{} mm",
+        sliding.figures.mean.tracker.add_s_mm
+    );
+    assert_eq!(sliding.figures.mean.flags.anomaly_steps, 0);
 }

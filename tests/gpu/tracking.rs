@@ -141,11 +141,11 @@ fn gpu_self_calibrated_biased_grasp_matches_the_cpu() {
     }
     println!(
         "gpu rms {} mm / {} deg, cpu {} mm / {} deg",
-        on_gpu.tracker.rms_position_mm,
-        on_gpu.tracker.rms_rotation_deg,
-        on_cpu.tracker.rms_position_mm,
-        on_cpu.tracker.rms_rotation_deg
+        on_gpu.figures.tracker.rms_position_mm,
+        on_gpu.figures.tracker.rms_rotation_deg,
+        on_cpu.figures.tracker.rms_position_mm,
+        on_cpu.figures.tracker.rms_rotation_deg
     );
-    assert!(on_gpu.tracker.rms_rotation_deg < 0.3);
-    assert_eq!(on_gpu.anomalies.anomaly_steps, 0);
+    assert!(on_gpu.figures.tracker.rms_rotation_deg < 0.3);
+    assert_eq!(on_gpu.figures.flags.anomaly_steps, 0);
 }
