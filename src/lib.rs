@@ -60,6 +60,14 @@
 //! queue.submit([encoder.finish()]);
 //! # Ok(()) }
 //! ```
+//!
+//! # Further reading
+//!
+//! The repository's `README.md` (what it is, the quick start, the headline figures) and its
+//! `docs/` folder: `RESULTS.md` (every measured figure), `track.md` (the formats of
+//! `inhand track`), `physics.md` (the physics truth), `evaluate.md` (`inhand evaluate`),
+//! `gpu-proof.md` (which CPU code mirrors each shader, the tolerances), `embedding.md`,
+//! `library.md`, `bad-input.md` and `fuzzing.md`.
 
 pub mod assets_gen;
 pub mod distance;
@@ -80,3 +88,9 @@ pub mod weigh;
 
 pub use error::{Error, Result};
 pub use pose::Pose;
+
+/// The README, compiled by `cargo test --doc`: its Rust snippet (a host that hands its wgpu
+/// device to the tracker, `no_run`) must keep up with the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme_doctest {}

@@ -5,6 +5,7 @@ mod cpu {
     pub mod cli_commands;
     pub mod common;
     pub mod distance;
+    pub mod docs;
     pub mod eval;
     pub mod filter;
     pub mod hand;

@@ -421,6 +421,13 @@ fn no_source_test_bench_example_or_readme_names_the_shared_folder() {
     let mut checked = 0;
     let mut offenders = Vec::new();
     let mut candidates = vec![PathBuf::from("README.md")];
+    // The README's pages (results, formats, guides) are read by a newcomer just the same.
+    let pages = files_under(Path::new("docs"));
+    assert!(
+        pages.iter().any(|p| p.ends_with("RESULTS.md")),
+        "docs/RESULTS.md is missing: the walk over docs/ is broken"
+    );
+    candidates.extend(pages);
     for dir in ["src", "tests", "benches", "examples"] {
         candidates.extend(files_under(Path::new(dir)));
     }
