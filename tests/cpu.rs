@@ -15,4 +15,5 @@ mod cpu {
     pub mod physics;
     pub mod robust;
     pub mod sim;
+    pub mod unchanged;
 }
