@@ -3,6 +3,7 @@
 mod cpu {
     pub mod assets;
     pub mod cli_commands;
+    pub mod cli_help;
     pub mod common;
     pub mod distance;
     pub mod eval;

@@ -14,7 +14,6 @@
 //! particle-weight pass is printed beside the wall time. Without the feature the report says
 //! so (`gpu_timing` in the JSON) and the GPU columns stay empty.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -26,52 +25,8 @@ use inhand::weigh::parry_ref::ParryWeigher;
 use inhand::weigh::{Weigh, WeighInput, WeighOutput};
 use inhand::{Error, Result};
 
-use super::crosscheck::load_models;
-
-/// Arguments of `inhand bench`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// URDF file of the hand.
-    #[arg(long, default_value = "assets/hands/inhand_hand/inhand_hand.urdf")]
-    pub hand: PathBuf,
-    /// Object mesh (.obj or .stl, metres).
-    #[arg(long, default_value = "assets/objects/bottle.obj")]
-    pub object: PathBuf,
-    /// Particle counts, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
-    pub particles: Vec<usize>,
-    /// Backends, comma separated: gpu, cpu (the fast CPU backend), parry (the reference).
-    /// Default: gpu,cpu,parry; with --step: cpu.
-    #[arg(long, value_delimiter = ',')]
-    pub backends: Option<Vec<String>>,
-    /// Timed weighings per (backend, N) after one warm-up.
-    #[arg(long, default_value_t = 5)]
-    pub repetitions: usize,
-    /// Time the whole tracker step per phase on the simulated power grasp instead of one
-    /// weighing (FK, prediction, process noise, weighing, estimate, resampling).
-    #[arg(long)]
-    pub step: bool,
-    /// With --step: the clouds, comma separated: converged (a held grasp), wide (a guess
-    /// 20 mm / 20° off).
-    #[arg(long, value_delimiter = ',', default_value = "converged,wide")]
-    pub cases: Vec<String>,
-    /// With --step: timed steps per (case, backend, N); the median is reported.
-    #[arg(long, default_value_t = 10)]
-    pub steps: usize,
-    /// With --step: untimed steps of the converged case before the timed ones (the wide case
-    /// always skips only its first step).
-    #[arg(long, default_value_t = 3)]
-    pub warmup: usize,
-    /// Also read back the pair distances (what the prediction step needs).
-    #[arg(long)]
-    pub with_pairs: bool,
-    /// Seed of the random inputs.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
+pub use super::bench_args::Args;
+use super::common::{load_models, Models};
 
 #[derive(serde::Serialize)]
 struct Row {
@@ -142,25 +97,69 @@ fn gpu_pass_times(
     })
 }
 
-/// Runs the subcommand.
-pub fn run(args: Args) -> Result<ExitCode> {
-    if let Some(n) = args.particles.iter().find(|&&n| n == 0) {
-        return Err(Error::invalid(
-            "--particles",
-            format!("{n}: need at least 1"),
-        ));
+/// The GPU device of the bench, when a GPU backend is asked for, with its pass timer where
+/// the adapter offers timestamp queries.
+struct Gpu {
+    ctx: Option<GpuContext>,
+    timer: Option<PassTimer>,
+    /// The adapter's description, "none" without a GPU backend.
+    adapter: String,
+    /// "timestamp queries", or why there are no GPU pass times.
+    timing: String,
+}
+
+impl Gpu {
+    /// Opens the device if `wanted`, asking for timestamp queries where the adapter offers
+    /// them (the device works without).
+    fn open(wanted: bool) -> Result<Gpu> {
+        let ctx = if wanted {
+            Some(GpuContext::with_optional_features(
+                wgpu::Features::TIMESTAMP_QUERY,
+            )?)
+        } else {
+            None
+        };
+        let adapter = ctx
+            .as_ref()
+            .map_or("none".to_owned(), GpuContext::adapter_description);
+        let timer = match &ctx {
+            Some(ctx)
+                if ctx
+                    .device
+                    .features()
+                    .contains(wgpu::Features::TIMESTAMP_QUERY) =>
+            {
+                Some(PassTimer::new(&ctx.device, &ctx.queue)?)
+            }
+            _ => None,
+        };
+        let timing = match (&ctx, &timer) {
+            (None, _) => "no gpu backend".to_owned(),
+            (Some(_), Some(_)) => "timestamp queries".to_owned(),
+            (Some(_), None) => {
+                "unavailable: the adapter does not offer TIMESTAMP_QUERY (wall time only)"
+                    .to_owned()
+            }
+        };
+        Ok(Gpu {
+            ctx,
+            timer,
+            adapter,
+            timing,
+        })
     }
-    if args.step {
-        return super::bench_step::run(&args);
-    }
-    let backend_names = args
+}
+
+/// The backends named by `--backends` (default gpu, cpu, parry), each checked.
+fn backend_names(args: &Args) -> Result<Vec<String>> {
+    let names = args
         .backends
         .clone()
         .unwrap_or_else(|| ["gpu", "cpu", "parry"].map(String::from).to_vec());
     if args.repetitions == 0 {
         return Err(Error::invalid("--repetitions", "must be at least 1"));
     }
-    if let Some(b) = backend_names
+    if let Some(b) = names
         .iter()
         .find(|b| !matches!(b.as_str(), "gpu" | "cpu" | "parry"))
     {
@@ -169,10 +168,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
             format!("unknown backend '{b}' (gpu, cpu, parry)"),
         ));
     }
-    let models = load_models(&args.hand, &args.object)?;
-    let links = models.scene.sets.len();
-    // Every count checked before the first weighing: 32-bit pair indices, host memory.
-    for &n in &args.particles {
+    Ok(names)
+}
+
+/// Every particle count checked before the first weighing: 32-bit pair indices, host memory.
+fn check_counts(particles: &[usize], links: usize) -> Result<()> {
+    for &n in particles {
         if n.checked_mul(links).is_none_or(|p| p > u32::MAX as usize) {
             return Err(Error::invalid(
                 "--particles",
@@ -185,43 +186,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
             None,
         )?;
     }
-    let wants_gpu = backend_names.iter().any(|b| b == "gpu");
-    // Timestamp queries where the adapter offers them; the device works without.
-    let ctx = if wants_gpu {
-        Some(GpuContext::with_optional_features(
-            wgpu::Features::TIMESTAMP_QUERY,
-        )?)
-    } else {
-        None
-    };
-    let adapter = ctx
-        .as_ref()
-        .map_or("none".to_owned(), GpuContext::adapter_description);
-    let timer = match &ctx {
-        Some(ctx)
-            if ctx
-                .device
-                .features()
-                .contains(wgpu::Features::TIMESTAMP_QUERY) =>
-        {
-            Some(PassTimer::new(&ctx.device, &ctx.queue)?)
-        }
-        _ => None,
-    };
-    let gpu_timing = match (&ctx, &timer) {
-        (None, _) => "no gpu backend".to_owned(),
-        (Some(_), Some(_)) => "timestamp queries".to_owned(),
-        (Some(_), None) => {
-            "unavailable: the adapter does not offer TIMESTAMP_QUERY (wall time only)".to_owned()
-        }
-    };
-    let mut backends: Vec<(String, Backend)> = Vec::new();
-    for name in &backend_names {
+    Ok(())
+}
+
+/// The weighers of `names` on the scene of `models`, in that order.
+fn make_backends(names: &[String], gpu: &Gpu, models: &Models) -> Result<Vec<(String, Backend)>> {
+    let mut backends = Vec::new();
+    for name in names {
         let backend = match name.as_str() {
             "gpu" => {
-                let ctx = ctx.as_ref().expect("created above");
+                let ctx = gpu.ctx.as_ref().expect("opened for a gpu backend");
                 let options = GpuWeigherOptions {
-                    label: adapter.clone(),
+                    label: gpu.adapter.clone(),
                     ..Default::default()
                 };
                 Backend::Gpu(Box::new(GpuWeigher::with_options(
@@ -239,10 +215,98 @@ pub fn run(args: Args) -> Result<ExitCode> {
         };
         backends.push((name.clone(), backend));
     }
+    Ok(backends)
+}
+
+/// One backend on one input of `particles` particles x `links` sets: a warm-up weighing,
+/// then the median of `--repetitions` timed ones, and the GPU pass times where there are.
+fn time_backend(
+    name: &str,
+    backend: &mut Backend,
+    input: &WeighInput<'_>,
+    gpu: &Gpu,
+    args: &Args,
+    (particles, links): (usize, usize),
+    out: &mut WeighOutput,
+) -> Result<Row> {
+    backend.weigh().weigh(input, args.with_pairs, out)?;
+    let mut times = Vec::with_capacity(args.repetitions);
+    for _ in 0..args.repetitions {
+        let start = Instant::now();
+        backend.weigh().weigh(input, args.with_pairs, out)?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let passes = match (backend, &gpu.timer, &gpu.ctx) {
+        (Backend::Gpu(weigher), Some(timer), Some(ctx)) => Some(gpu_pass_times(
+            weigher,
+            timer,
+            ctx,
+            input,
+            args.repetitions,
+        )?),
+        _ => None,
+    };
+    Ok(Row {
+        backend: name.to_owned(),
+        particles,
+        links,
+        median_seconds: median,
+        pairs_per_second: (particles * links) as f64 / median,
+        gpu_pair_distance_seconds: passes.map(|p| p.pair_distance.as_secs_f64()),
+        gpu_particle_weight_seconds: passes.map(|p| p.particle_weight.as_secs_f64()),
+    })
+}
+
+/// One report line of a row.
+fn line(row: &Row) -> String {
+    let gpu = match (
+        row.gpu_pair_distance_seconds,
+        row.gpu_particle_weight_seconds,
+    ) {
+        (Some(pairs), Some(weights)) => format!(
+            "  GPU: pairs {:.3} ms + weights {:.3} ms",
+            pairs * 1e3,
+            weights * 1e3
+        ),
+        _ => String::new(),
+    };
+    let (n, median) = (row.particles, row.median_seconds);
+    format!(
+        "{:<6} N = {:>7}  L = {}  median {:>10.3} ms  {:>12.0} pairs/s  ({:.2} µs/particle){gpu}",
+        row.backend,
+        n,
+        row.links,
+        median * 1e3,
+        row.pairs_per_second,
+        median * 1e6 / n as f64
+    )
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> Result<ExitCode> {
+    if let Some(n) = args.particles.iter().find(|&&n| n == 0) {
+        return Err(Error::invalid(
+            "--particles",
+            format!("{n}: need at least 1"),
+        ));
+    }
+    if args.step {
+        return super::bench_step::run(&args);
+    }
+    let backend_names = backend_names(&args)?;
+    let models = load_models(&args.hand, &args.object)?;
+    let links = models.scene.sets.len();
+    check_counts(&args.particles, links)?;
+    let gpu = Gpu::open(backend_names.iter().any(|b| b == "gpu"))?;
+    let mut backends = make_backends(&backend_names, &gpu, &models)?;
     if !args.json {
         println!(
-            "adapter: {adapter}; {links} sets; {} threads; GPU pass times: {gpu_timing}",
-            rayon::current_num_threads()
+            "adapter: {}; {links} sets; {} threads; GPU pass times: {}",
+            gpu.adapter,
+            rayon::current_num_threads(),
+            gpu.timing
         );
     }
     let mut results = Vec::new();
@@ -251,59 +315,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let scenario = random_scenario(&models.hand, &models.object, &models.scene, n, args.seed)?;
         let input = scenario.input();
         for (name, backend) in backends.iter_mut() {
-            backend.weigh().weigh(&input, args.with_pairs, &mut out)?;
-            let mut times = Vec::with_capacity(args.repetitions);
-            for _ in 0..args.repetitions {
-                let start = Instant::now();
-                backend.weigh().weigh(&input, args.with_pairs, &mut out)?;
-                times.push(start.elapsed().as_secs_f64());
-            }
-            times.sort_by(f64::total_cmp);
-            let median = times[times.len() / 2];
-            let passes = match (backend, &timer, &ctx) {
-                (Backend::Gpu(weigher), Some(timer), Some(ctx)) => Some(gpu_pass_times(
-                    weigher,
-                    timer,
-                    ctx,
-                    &input,
-                    args.repetitions,
-                )?),
-                _ => None,
-            };
-            let row = Row {
-                backend: name.clone(),
-                particles: n,
-                links,
-                median_seconds: median,
-                pairs_per_second: (n * links) as f64 / median,
-                gpu_pair_distance_seconds: passes.map(|p| p.pair_distance.as_secs_f64()),
-                gpu_particle_weight_seconds: passes.map(|p| p.particle_weight.as_secs_f64()),
-            };
+            let row = time_backend(name, backend, &input, &gpu, &args, (n, links), &mut out)?;
             if !args.json {
-                let gpu = match passes {
-                    Some(p) => format!(
-                        "  GPU: pairs {:.3} ms + weights {:.3} ms",
-                        p.pair_distance.as_secs_f64() * 1e3,
-                        p.particle_weight.as_secs_f64() * 1e3
-                    ),
-                    None => String::new(),
-                };
-                println!(
-                    "{:<6} N = {:>7}  L = {links}  median {:>10.3} ms  {:>12.0} pairs/s  ({:.2} µs/particle){gpu}",
-                    row.backend,
-                    n,
-                    median * 1e3,
-                    row.pairs_per_second,
-                    median * 1e6 / n as f64
-                );
+                println!("{}", line(&row));
             }
             results.push(row);
         }
     }
     if args.json {
         let text = serde_json::to_string_pretty(&Report {
-            adapter,
-            gpu_timing,
+            adapter: gpu.adapter,
+            gpu_timing: gpu.timing,
             results,
         })
         .map_err(|e| Error::invalid("--json", e.to_string()))?;

@@ -10,7 +10,7 @@ use inhand::sim::step_bench::{bench_setup, measurements, run_case, StepCase, Ste
 use inhand::weigh::gpu::GpuContext;
 use inhand::{Error, Result};
 
-use super::bench::Args;
+use super::bench_args::Args;
 
 #[derive(serde::Serialize)]
 struct Row {

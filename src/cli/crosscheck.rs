@@ -10,21 +10,18 @@ use std::fs::File;
 use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::time::Instant;
 
-use glam::Vec3;
 use inhand::filter::MemoryEstimate;
-use inhand::hand::{HandModel, HandOptions};
-use inhand::model::ModelParams;
-use inhand::object::ObjectModel;
 use inhand::weigh::compare::{compare_pairs, Comparison, Tolerance};
 use inhand::weigh::fast_cpu::FastCpuWeigher;
 use inhand::weigh::gpu::scenario::{random_scenario, Scenario};
 use inhand::weigh::gpu::{GpuContext, GpuWeigher, GpuWeigherOptions};
 use inhand::weigh::parry_ref::ParryWeigher;
-use inhand::weigh::{PairDistance, Weigh, WeighOutput, WeighScene};
+use inhand::weigh::{PairDistance, Weigh, WeighOutput};
 use inhand::{Error, Result};
+
+use super::common::{load_models, Models};
 
 /// Arguments of `inhand crosscheck`.
 #[derive(clap::Args)]
@@ -49,28 +46,6 @@ pub struct Args {
     pub dump: Option<PathBuf>,
 }
 
-/// The hand, object and scene every weighing subcommand starts from.
-pub struct Models {
-    /// The hand.
-    pub hand: HandModel,
-    /// The object.
-    pub object: ObjectModel,
-    /// Sample sets and the object's distance field with default model parameters.
-    pub scene: Arc<WeighScene>,
-}
-
-/// Loads the hand (default options) and the object (unit scale) and builds the scene.
-pub fn load_models(hand: &Path, object: &Path) -> Result<Models> {
-    let hand = HandModel::load_urdf(hand, &HandOptions::default())?;
-    let object = ObjectModel::load(object, Vec3::ONE)?;
-    let scene = Arc::new(WeighScene::new(&hand, &object, ModelParams::default())?);
-    Ok(Models {
-        hand,
-        object,
-        scene,
-    })
-}
-
 /// Weighs `scenario` (pairs included) and returns the output and the seconds it took.
 pub fn timed_weigh(backend: &mut dyn Weigh, scenario: &Scenario) -> Result<(WeighOutput, f64)> {
     let mut out = WeighOutput::default();
@@ -91,6 +66,36 @@ struct Report {
     gpu_seconds: f64,
 }
 
+/// The particles that give at least `pairs` pairs over `sets` sets, refused when their pairs
+/// exceed 32-bit pair indices (every backend's) or the three backends' outputs held at once
+/// exceed the host's memory.
+fn particles_for(pairs: usize, sets: usize) -> Result<usize> {
+    let particles = pairs.div_ceil(sets);
+    if particles
+        .checked_mul(sets)
+        .is_none_or(|p| p > u32::MAX as usize)
+    {
+        return Err(Error::invalid(
+            "--pairs",
+            format!(
+                "{pairs} pairs exceed the {} that 32-bit pair indices address",
+                u32::MAX
+            ),
+        ));
+    }
+    let estimate = MemoryEstimate::tracker(particles, sets, true);
+    MemoryEstimate {
+        host_bytes: estimate.host_bytes.saturating_mul(3),
+        ..estimate
+    }
+    .check(
+        &format!("--pairs {pairs}: {particles} particles x {sets} sets on three backends"),
+        None,
+        None,
+    )?;
+    Ok(particles)
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<ExitCode> {
     if args.pairs == 0 {
@@ -104,34 +109,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .transpose()?;
     let models = load_models(&args.hand, &args.object)?;
     let sets = models.scene.sets.len();
-    let particles = args.pairs.div_ceil(sets);
-    // Pair indices are 32-bit on every backend, and three backends' outputs are held at once.
-    if particles
-        .checked_mul(sets)
-        .is_none_or(|p| p > u32::MAX as usize)
-    {
-        return Err(Error::invalid(
-            "--pairs",
-            format!(
-                "{} pairs exceed the {} that 32-bit pair indices address",
-                args.pairs,
-                u32::MAX
-            ),
-        ));
-    }
-    let estimate = MemoryEstimate::tracker(particles, sets, true);
-    MemoryEstimate {
-        host_bytes: estimate.host_bytes.saturating_mul(3),
-        ..estimate
-    }
-    .check(
-        &format!(
-            "--pairs {}: {particles} particles x {sets} sets on three backends",
-            args.pairs
-        ),
-        None,
-        None,
-    )?;
+    let particles = particles_for(args.pairs, sets)?;
     let scenario = random_scenario(
         &models.hand,
         &models.object,

@@ -1,7 +1,6 @@
 //! `inhand evaluate`: the tracker over a matrix of hands x objects x conditions x runs,
 //! against the no-filter and palm-attached baselines (see `inhand::eval`).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -10,7 +9,7 @@ use inhand::filter::TrackerConfig;
 use inhand::sim::SimConfig;
 use inhand::Error;
 
-use super::simulate::{bundled, read_tracker_config};
+use super::common::{advance, bundled, progress_bar, read_tracker_config};
 
 /// The default hands: the bundled hand and the Allegro.
 const DEFAULT_HANDS: &[&str] = &[
@@ -108,15 +107,9 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
             source,
         })?;
     }
-    let show_progress = std::io::stderr().is_terminal();
-    let report = run_matrix(&spec, &|done, total| {
-        if show_progress && (done % 5 == 0 || done == total) {
-            eprint!("\r{done}/{total} runs");
-            if done == total {
-                eprintln!();
-            }
-        }
-    })?;
+    // A bar on stderr, drawn only for a person watching (not in pipes or tests).
+    let bar = progress_bar(0, "runs");
+    let report = run_matrix(&spec, &|done, total| advance(&bar, done, total))?;
     if let Some(path) = &args.csv {
         std::fs::write(path, report.csv()).map_err(|source| Error::Io {
             path: path.clone(),

@@ -1,8 +1,13 @@
 //! One module per subcommand; each holds its clap `Args` and a `run` returning the exit code.
+//! Beside them: `common` (what every subcommand shares: bundled assets, JSON configuration
+//! files, the backend flag, the progress bar), `bench_args` (the flags of both `bench` modes)
+//! and `record` (`simulate --record`).
 
 pub mod adapter;
 pub mod bench;
+pub mod bench_args;
 pub mod bench_step;
+pub mod common;
 pub mod crosscheck;
 pub mod evaluate;
 pub mod figures;

@@ -1,7 +1,6 @@
 //! `inhand simulate`: the paper's section IV on any URDF hand — auto-grasp, object motion,
 //! biased measurements, the tracker, metrics and baselines (see `inhand::sim`).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,21 +14,33 @@ use inhand::sim::{
 };
 use inhand::Error;
 
-/// Bundled hand, relative to the crate root.
-pub(crate) const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
+use super::common::{
+    advance, bundled, bundled_object, progress_bar, read_json, read_tracker_config, BackendArg,
+    BUNDLED_HAND,
+};
 
-/// Weighing backend of the tracker.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum BackendArg {
-    /// WGSL compute on the first wgpu adapter.
-    Gpu,
-    /// The fast CPU backend.
-    Cpu,
-}
-
-/// Arguments of `inhand simulate`.
+/// Arguments of `inhand simulate`, grouped by concern (each group under its own heading in
+/// `--help`).
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    #[command(flatten)]
+    faults: FaultArgs,
+    #[command(flatten)]
+    tactile: TactileArgs,
+    #[command(flatten)]
+    physics: PhysicsArgs,
+    #[command(flatten)]
+    tracker: TrackerArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+/// `inhand simulate` flags: the experiment: hand, object, scenario, duration, runs and the object's motion and placement in the grasp.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Scenario and motion")]
+struct ScenarioArgs {
     /// URDF hand (default: the bundled hand).
     #[arg(long)]
     hand: Option<PathBuf>,
@@ -40,55 +51,18 @@ pub struct Args {
     /// Experiment.
     #[arg(long, value_enum, default_value = "power-grasp")]
     scenario: Scenario,
-    /// Particles of the tracker.
-    #[arg(long, default_value_t = 200)]
-    particles: usize,
     /// Simulated seconds.
     #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     seconds: f32,
     /// Measurement rate, Hz.
     #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     rate: f32,
-    /// σ of the constant per-joint bias, degrees (drawn per run).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    joint_bias_deg: f32,
-    /// σ of the white joint noise, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    joint_noise_deg: f32,
-    /// Initial guess position error, millimetres.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    init_error_mm: f32,
-    /// Initial guess rotation error, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    init_error_deg: f32,
     /// Number of runs (each with its own bias, noise and tracker seed).
     #[arg(long, default_value_t = 1)]
     runs: usize,
     /// Master seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Weighing backend. `cpu` by default: a 30 s run is 601 steps, which the fast CPU
-    /// backend does in seconds; on a machine whose only Vulkan device is lavapipe the GPU
-    /// path runs about 2 steps/s (measured, 100 particles).
-    #[arg(long, value_enum, default_value = "cpu")]
-    backend: BackendArg,
-    /// Print one JSON object instead of the summary.
-    #[arg(long)]
-    json: bool,
-    /// Write one JSON line per step of the first run to this file.
-    #[arg(long)]
-    trajectory: Option<PathBuf>,
-    /// Plot the estimated vs true trajectory per axis (PNG; shaded: spread over the runs).
-    /// Physics scenarios: run 0 in the palm frame with both baselines and the ADD-S (the
-    /// paper's Fig. 12 situation).
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Tactile sensors of the simulated hand: a skin on every phalanx, or the hand's own.
-    #[arg(long, value_enum, default_value = "skin")]
-    tactile: TactileMode,
-    /// Tactile contact threshold, millimetres.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    tactile_threshold_mm: f32,
     /// Peak tilt of the object in the grasp, degrees.
     #[arg(long, default_value_t = MotionSpec::default().tilt_deg, allow_negative_numbers = true)]
     tilt_deg: f32,
@@ -116,19 +90,18 @@ pub struct Args {
     /// grasp-failure: when the object is taken out, as a fraction of the run.
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     removal_at: f32,
-    /// Tracker parameters as JSON (any subset of `inhand::filter::TrackerConfig`'s fields;
-    /// the rest keep their defaults). Particles, seed and initial cloud come from the flags.
-    #[arg(long)]
-    tracker_config: Option<PathBuf>,
-    /// Do not estimate joint offsets in runs with a joint bias (by default the tracker is
-    /// told the bias σ as the hand's calibration accuracy and estimates the offsets).
-    #[arg(long)]
-    no_self_calibration: bool,
-    /// Write the first run's measurements and truth as a ROS 2 bag (F.mcap) or JSON lines
-    /// (any other name), with its tracker configuration beside it (F without extension +
-    /// .tracker.json), for `inhand track` (see `inhand::io::record`).
-    #[arg(long)]
-    record: Option<PathBuf>,
+}
+
+/// `inhand simulate` flags: what the measurements get wrong: joint bias and noise, misfiring tactile sensors, dropped and late messages.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Measurement faults")]
+struct FaultArgs {
+    /// σ of the constant per-joint bias, degrees (drawn per run).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    joint_bias_deg: f32,
+    /// σ of the white joint noise, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    joint_noise_deg: f32,
     /// Misfiring tactile sensors: each reading is flipped with this probability per sensor
     /// and step.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -139,6 +112,24 @@ pub struct Args {
     /// Timing jitter of the measurements, as a fraction of the period (0.2: ±20 %).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     timing_jitter: f32,
+}
+
+/// `inhand simulate` flags: the simulated hand's tactile sensors.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Tactile")]
+struct TactileArgs {
+    /// Tactile sensors of the simulated hand: a skin on every phalanx, or the hand's own.
+    #[arg(long, value_enum, default_value = "skin")]
+    tactile: TactileMode,
+    /// Tactile contact threshold, millimetres.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    tactile_threshold_mm: f32,
+}
+
+/// `inhand simulate` flags: the physics scenarios' settings (rapier); each flag overrides `--physics-config`.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Physics")]
+struct PhysicsArgs {
     /// Physics scenarios: vision's position error of the object on the table, millimetres
     /// (a horizontal shift, its direction drawn per run). Default 15.
     #[arg(long, allow_negative_numbers = true)]
@@ -178,57 +169,109 @@ pub struct Args {
     physics_config: Option<PathBuf>,
 }
 
+/// `inhand simulate` flags: the tracker: particles, initial guess, weighing backend, configuration and self-calibration.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Tracker")]
+struct TrackerArgs {
+    /// Particles of the tracker.
+    #[arg(long, default_value_t = 200)]
+    particles: usize,
+    /// Initial guess position error, millimetres.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_error_mm: f32,
+    /// Initial guess rotation error, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    init_error_deg: f32,
+    /// Weighing backend. `cpu` by default: a 30 s run is 601 steps, which the fast CPU
+    /// backend does in seconds; on a machine whose only Vulkan device is lavapipe the GPU
+    /// path runs about 2 steps/s (measured, 100 particles).
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: BackendArg,
+    /// Tracker parameters as JSON (any subset of `inhand::filter::TrackerConfig`'s fields;
+    /// the rest keep their defaults). Particles, seed and initial cloud come from the flags.
+    #[arg(long)]
+    tracker_config: Option<PathBuf>,
+    /// Do not estimate joint offsets in runs with a joint bias (by default the tracker is
+    /// told the bias σ as the hand's calibration accuracy and estimates the offsets).
+    #[arg(long)]
+    no_self_calibration: bool,
+}
+
+/// `inhand simulate` flags: what is written: the summary or JSON, the trajectory, the plot, the recording.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Output")]
+struct OutputArgs {
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// Write one JSON line per step of the first run to this file.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Plot the estimated vs true trajectory per axis (PNG; shaded: spread over the runs).
+    /// Physics scenarios: run 0 in the palm frame with both baselines and the ADD-S (the
+    /// paper's Fig. 12 situation).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Write the first run's measurements and truth as a ROS 2 bag (F.mcap) or JSON lines
+    /// (any other name), with its tracker configuration beside it (F without extension +
+    /// .tracker.json), for `inhand track` (see `inhand::io::record`).
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
 impl Args {
     fn config(&self) -> inhand::Result<SimConfig> {
-        let tracker = match &self.tracker_config {
+        let tracker = match &self.tracker.tracker_config {
             Some(path) => read_tracker_config(path)?,
             None => TrackerConfig::default(),
         };
-        let physics = self.physics(match &self.physics_config {
+        let physics = self.physics.apply(match &self.physics.physics_config {
             Some(path) => read_json(path, "--physics-config")?,
             None => PhysicsConfig::default(),
         });
         Ok(SimConfig {
-            scenario: self.scenario,
-            particles: self.particles,
-            seconds: self.seconds,
-            rate_hz: self.rate,
-            joint_bias_deg: self.joint_bias_deg,
-            joint_noise_deg: self.joint_noise_deg,
-            init_error_mm: self.init_error_mm,
-            init_error_deg: self.init_error_deg,
-            runs: self.runs,
-            seed: self.seed,
-            tactile_threshold_m: self.tactile_threshold_mm * 1e-3,
+            scenario: self.scenario.scenario,
+            particles: self.tracker.particles,
+            seconds: self.scenario.seconds,
+            rate_hz: self.scenario.rate,
+            joint_bias_deg: self.faults.joint_bias_deg,
+            joint_noise_deg: self.faults.joint_noise_deg,
+            init_error_mm: self.tracker.init_error_mm,
+            init_error_deg: self.tracker.init_error_deg,
+            runs: self.scenario.runs,
+            seed: self.scenario.seed,
+            tactile_threshold_m: self.tactile.tactile_threshold_mm * 1e-3,
             motion: MotionSpec {
-                tilt_deg: self.tilt_deg,
-                slide_mm: self.slide_mm,
-                lift_mm: self.lift_mm,
-                period_s: self.motion_period,
+                tilt_deg: self.scenario.tilt_deg,
+                slide_mm: self.scenario.slide_mm,
+                lift_mm: self.scenario.lift_mm,
+                period_s: self.scenario.motion_period,
             },
             placement: PlacementOverride {
-                normal_offset_m: self.normal_offset_mm * 1e-3,
-                finger_offset_m: self.finger_offset_mm * 1e-3,
-                width_offset_m: self.width_offset_mm * 1e-3,
-                yaw_deg: self.yaw_deg,
+                normal_offset_m: self.scenario.normal_offset_mm * 1e-3,
+                finger_offset_m: self.scenario.finger_offset_mm * 1e-3,
+                width_offset_m: self.scenario.width_offset_mm * 1e-3,
+                yaw_deg: self.scenario.yaw_deg,
                 object_in_palm: None,
             },
-            tactile: self.tactile,
-            removal_fraction: self.removal_at,
+            tactile: self.tactile.tactile,
+            removal_fraction: self.scenario.removal_at,
             tracker,
-            self_calibrate: !self.no_self_calibration,
+            self_calibrate: !self.tracker.no_self_calibration,
             faults: MeasurementFaults {
-                tactile_flip_probability: self.tactile_flip,
-                dropout_fraction: self.dropouts,
-                timing_jitter: self.timing_jitter,
+                tactile_flip_probability: self.faults.tactile_flip,
+                dropout_fraction: self.faults.dropouts,
+                timing_jitter: self.faults.timing_jitter,
             },
             physics,
             ..SimConfig::default()
         })
     }
+}
 
+impl PhysicsArgs {
     /// `base` with the physics flags that were given.
-    fn physics(&self, base: PhysicsConfig) -> PhysicsConfig {
+    fn apply(&self, base: PhysicsConfig) -> PhysicsConfig {
         PhysicsConfig {
             vision_error_mm: self.vision_error_mm.unwrap_or(base.vision_error_mm),
             vision_error_deg: self.vision_error_deg.unwrap_or(base.vision_error_deg),
@@ -245,61 +288,19 @@ impl Args {
     }
 }
 
-/// Reads a tracker configuration file; errors name the file, line and column, or the field.
-pub(crate) fn read_tracker_config(path: &std::path::Path) -> inhand::Result<TrackerConfig> {
-    TrackerConfig::from_json_file(path).map_err(|e| match e {
-        Error::InvalidInput { field, reason } => {
-            Error::invalid(format!("--tracker-config {field}"), reason)
-        }
-        other => other,
-    })
-}
-
-/// Reads a JSON configuration file given by `flag`; errors name the file, line and column.
-fn read_json<T: serde::de::DeserializeOwned>(
-    path: &std::path::Path,
-    flag: &str,
-) -> inhand::Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|e| {
-        Error::invalid(
-            flag,
-            format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
-        )
-    })
-}
-
-/// The bundled object of a scenario.
-fn bundled_object(scenario: Scenario) -> &'static str {
-    match scenario {
-        Scenario::PrecisionGrasp => "assets/objects/box.obj",
-        _ => "assets/objects/bottle.obj",
-    }
-}
-
-/// Resolves a bundled asset against the working directory, then the crate root.
-pub(crate) fn bundled(path: &str) -> PathBuf {
-    let here = PathBuf::from(path);
-    if here.exists() {
-        return here;
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
-}
-
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let config = args.config()?;
     config.validate()?;
     // Outputs first: a path that cannot be written fails before the run, not after it.
     let mut trajectory = args
+        .output
         .trajectory
         .as_deref()
         .map(TrajectoryWriter::create)
         .transpose()?;
     let plot = args
+        .output
         .plot
         .as_deref()
         .map(|p| Reserved::new(p, "--plot", &["png"]))
@@ -323,13 +324,18 @@ fn simulate(
     trajectory: Option<&mut TrajectoryWriter>,
     plot: Option<&Reserved>,
 ) -> inhand::Result<ExitCode> {
-    let hand = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
+    let hand = args
+        .scenario
+        .hand
+        .clone()
+        .unwrap_or_else(|| bundled(BUNDLED_HAND));
     let object = args
+        .scenario
         .object
         .clone()
-        .unwrap_or_else(|| bundled(bundled_object(args.scenario)));
+        .unwrap_or_else(|| bundled(bundled_object(args.scenario.scenario)));
     let setup = SimSetup::load(&hand, &object, config)?;
-    let (backend, backend_name) = match args.backend {
+    let (backend, backend_name) = match args.tracker.backend {
         BackendArg::Cpu => (SimBackend::Cpu, "cpu".to_string()),
         BackendArg::Gpu => {
             let context = inhand::weigh::gpu::GpuContext::new_default()?;
@@ -343,23 +349,8 @@ fn simulate(
             )
         }
     };
-    // A plain-text bar on stderr, only for a person watching (not in pipes or tests).
-    let show_progress = std::io::stderr().is_terminal();
-    let runs = setup.config.runs;
-    let progress = |done: usize, total: usize| {
-        if show_progress && (done % 10 == 0 || done == total) {
-            let percent = 100 * done / total;
-            let filled = percent / 5;
-            eprint!(
-                "\r[{}{}] {percent:3}%  {runs} run(s), step {done}/{total}",
-                "#".repeat(filled),
-                " ".repeat(20 - filled),
-            );
-            if done == total {
-                eprintln!();
-            }
-        }
-    };
+    // A bar on stderr, drawn only for a person watching (not in pipes or tests).
+    let bar = progress_bar(0, &format!("{} run(s), step", setup.config.runs));
     // Steps are kept only for the plot; the trajectory is written as the first run goes.
     let options = RunOptions {
         keep_steps: plot.is_some(),
@@ -369,14 +360,14 @@ fn simulate(
         &setup,
         &backend,
         &options,
-        progress,
+        |done, total| advance(&bar, done, total),
         |run, _, step| match trajectory.as_deref_mut() {
             Some(writer) if run == 0 => writer.write(step),
             _ => Ok(()),
         },
     )?;
-    if let Some(path) = &args.record {
-        super::record::write(path, &setup, args.tactile, &object)?;
+    if let Some(path) = &args.output.record {
+        super::record::write(path, &setup, args.tactile.tactile, &object)?;
     }
     let report = SimReport::new(&setup, backend_name, &results);
     report.check_finite()?;
@@ -387,7 +378,7 @@ fn simulate(
             inhand::plot::plot_trajectories(plot.path(), &setup, &results)?;
         }
     }
-    if args.json {
+    if args.output.json {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::invalid("--json", e.to_string()))?;
         println!("{text}");

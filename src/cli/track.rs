@@ -22,7 +22,7 @@ use inhand::sim::run::SimSetup;
 use inhand::sim::TactileMode;
 use inhand::{Error, Pose};
 
-use super::simulate::BackendArg;
+use super::common::{bundled, BackendArg, BUNDLED_BOTTLE, BUNDLED_HAND};
 
 const JSON_LINES_HELP: &str = "\
 JSON-lines input (--input F.jsonl or -), one measurement per line:
@@ -274,14 +274,11 @@ fn sinks(
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
-    let hand_path = args
-        .hand
-        .clone()
-        .unwrap_or_else(|| super::simulate::bundled(super::simulate::BUNDLED_HAND));
+    let hand_path = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
     let object_path = args
         .object
         .clone()
-        .unwrap_or_else(|| super::simulate::bundled("assets/objects/bottle.obj"));
+        .unwrap_or_else(|| bundled(BUNDLED_BOTTLE));
     let hand = HandModel::load_urdf(&hand_path, &HandOptions::default())?;
     let hand = Arc::new(SimSetup::with_tactile(hand, args.sensors)?);
     let object = Arc::new(ObjectModel::load(&object_path, Vec3::ONE)?);

@@ -1,0 +1,50 @@
+//! The flags of `inhand bench`, read by both of its modes: one weighing per backend
+//! (`super::bench`) and the whole tracker step (`super::bench_step`). In a module of their own
+//! so that `bench` calls `bench_step` and `bench_step` does not import `bench` back.
+
+use std::path::PathBuf;
+
+/// Arguments of `inhand bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// URDF file of the hand.
+    #[arg(long, default_value = "assets/hands/inhand_hand/inhand_hand.urdf")]
+    pub hand: PathBuf,
+    /// Object mesh (.obj or .stl, metres).
+    #[arg(long, default_value = "assets/objects/bottle.obj")]
+    pub object: PathBuf,
+    /// Particle counts, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
+    pub particles: Vec<usize>,
+    /// Backends, comma separated: gpu, cpu (the fast CPU backend), parry (the reference).
+    /// Default: gpu,cpu,parry; with --step: cpu.
+    #[arg(long, value_delimiter = ',')]
+    pub backends: Option<Vec<String>>,
+    /// Timed weighings per (backend, N) after one warm-up.
+    #[arg(long, default_value_t = 5)]
+    pub repetitions: usize,
+    /// Time the whole tracker step per phase on the simulated power grasp instead of one
+    /// weighing (FK, prediction, process noise, weighing, estimate, resampling).
+    #[arg(long)]
+    pub step: bool,
+    /// With --step: the clouds, comma separated: converged (a held grasp), wide (a guess
+    /// 20 mm / 20° off).
+    #[arg(long, value_delimiter = ',', default_value = "converged,wide")]
+    pub cases: Vec<String>,
+    /// With --step: timed steps per (case, backend, N); the median is reported.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// With --step: untimed steps of the converged case before the timed ones (the wide case
+    /// always skips only its first step).
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
+    /// Also read back the pair distances (what the prediction step needs).
+    #[arg(long)]
+    pub with_pairs: bool,
+    /// Seed of the random inputs.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
