@@ -23,6 +23,7 @@ use super::common::{
 /// `--help`).
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    // The groups' order is the order of the headings in `--help`.
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
@@ -37,7 +38,8 @@ pub struct Args {
     output: OutputArgs,
 }
 
-/// `inhand simulate` flags: the experiment: hand, object, scenario, duration, runs and the object's motion and placement in the grasp.
+/// Scenario and motion: hand, object, scenario, duration, runs, and the object's motion and
+/// placement in the grasp.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Scenario and motion")]
 struct ScenarioArgs {
@@ -92,7 +94,8 @@ struct ScenarioArgs {
     removal_at: f32,
 }
 
-/// `inhand simulate` flags: what the measurements get wrong: joint bias and noise, misfiring tactile sensors, dropped and late messages.
+/// Measurement faults: joint bias and noise, misfiring tactile sensors, dropped and late
+/// messages.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Measurement faults")]
 struct FaultArgs {
@@ -114,7 +117,7 @@ struct FaultArgs {
     timing_jitter: f32,
 }
 
-/// `inhand simulate` flags: the simulated hand's tactile sensors.
+/// Tactile: the simulated hand's sensors and their contact threshold.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Tactile")]
 struct TactileArgs {
@@ -126,7 +129,7 @@ struct TactileArgs {
     tactile_threshold_mm: f32,
 }
 
-/// `inhand simulate` flags: the physics scenarios' settings (rapier); each flag overrides `--physics-config`.
+/// Physics: the physics scenarios' settings (rapier); each flag overrides `--physics-config`.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Physics")]
 struct PhysicsArgs {
@@ -169,7 +172,8 @@ struct PhysicsArgs {
     physics_config: Option<PathBuf>,
 }
 
-/// `inhand simulate` flags: the tracker: particles, initial guess, weighing backend, configuration and self-calibration.
+/// Tracker: particles, initial guess error, weighing backend, configuration file and
+/// self-calibration.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Tracker")]
 struct TrackerArgs {
@@ -197,7 +201,7 @@ struct TrackerArgs {
     no_self_calibration: bool,
 }
 
-/// `inhand simulate` flags: what is written: the summary or JSON, the trajectory, the plot, the recording.
+/// Output: the summary or JSON on stdout, the trajectory, the plot, the recording.
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Output")]
 struct OutputArgs {
