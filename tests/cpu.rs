@@ -3,8 +3,10 @@
 mod cpu {
     pub mod assets;
     pub mod cli_commands;
+    pub mod cli_help;
     pub mod common;
     pub mod distance;
+    pub mod docs;
     pub mod eval;
     pub mod filter;
     pub mod hand;
@@ -15,4 +17,5 @@ mod cpu {
     pub mod physics;
     pub mod robust;
     pub mod sim;
+    pub mod unchanged;
 }
