@@ -44,6 +44,9 @@ struct Cell {
 /// simulation cannot be set up (e.g. no grasp of this object by this hand).
 type SharedTruth = std::result::Result<Arc<SimSetup>, String>;
 
+/// A run's outcome: its result, or why it could not run.
+type Outcome = std::result::Result<RunResult, String>;
+
 /// Runs the matrix; `progress(done, total)` is called after every finished run (from any
 /// thread). Cells whose truth cannot be simulated are reported with their error, not
 /// dropped.
@@ -63,84 +66,10 @@ pub fn run_matrix(
         .iter()
         .map(|p| ObjectModel::load(p, glam::Vec3::ONE).map(Arc::new))
         .collect::<Result<_>>()?;
-    let mut cells = Vec::new();
-    for hand in 0..hands.len() {
-        for object in 0..objects.len() {
-            for (condition, c) in spec.conditions.iter().enumerate() {
-                let config = c.apply(&spec.base);
-                config.validate()?;
-                cells.push(Cell {
-                    hand,
-                    object,
-                    condition,
-                    config,
-                });
-            }
-        }
-    }
-
-    // One truth per distinct (hand, object, truth key), simulated in parallel.
-    let mut keys: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
-    let mut truth_of_cell = Vec::with_capacity(cells.len());
-    for cell in &cells {
-        let next = keys.len();
-        let key = (cell.hand, cell.object, cell.config.truth_key());
-        truth_of_cell.push(*keys.entry(key).or_insert(next));
-    }
-    let mut first_cell = vec![0usize; keys.len()];
-    for (c, &t) in truth_of_cell.iter().enumerate().rev() {
-        first_cell[t] = c;
-    }
-    let truths: Vec<SharedTruth> = first_cell
-        .par_iter()
-        .map(|&c| {
-            let cell = &cells[c];
-            // Every run of every cell with this truth replays it: compute it once.
-            SimSetup::new(
-                hands[cell.hand].clone(),
-                objects[cell.object].clone(),
-                cell.config.clone(),
-            )
-            .and_then(|mut setup| {
-                setup.truth.cache()?;
-                Ok(Arc::new(setup))
-            })
-            .map_err(|e| e.to_string())
-        })
-        .collect();
+    let cells = matrix_cells(spec, hands.len(), objects.len())?;
+    let (truths, truth_of_cell) = shared_truths(&cells, &hands, &objects);
     let truth_seconds = start.elapsed().as_secs_f64();
-
-    // Every (cell, run) a job.
-    let jobs: Vec<(usize, usize)> = cells
-        .iter()
-        .enumerate()
-        .flat_map(|(c, cell)| (0..cell.config.runs).map(move |r| (c, r)))
-        .collect();
-    let total = jobs.len();
-    let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<std::result::Result<RunResult, String>>>> =
-        Mutex::new(vec![None; total]);
-    jobs.par_iter().enumerate().for_each(|(k, &(c, run))| {
-        let outcome = match &truths[truth_of_cell[c]] {
-            Err(e) => Err(e.clone()),
-            Ok(shared) => shared
-                .sharing_truth(cells[c].config.clone())
-                .and_then(|setup| run_once(&setup, run, &SimBackend::Cpu, &mut || {}))
-                .map_err(|e| e.to_string()),
-        };
-        results.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-    });
-    let results = results.into_inner().unwrap_or_else(|p| p.into_inner());
-
-    // Gather per cell, in cell order.
-    let mut per_cell: Vec<Vec<std::result::Result<RunResult, String>>> =
-        vec![Vec::new(); cells.len()];
-    for ((c, _), outcome) in jobs.iter().zip(results) {
-        if let Some(outcome) = outcome {
-            per_cell[*c].push(outcome);
-        }
-    }
+    let per_cell = run_cells(&cells, &truths, &truth_of_cell, progress);
     let cell_results = cells
         .iter()
         .zip(per_cell)
@@ -163,4 +92,99 @@ pub fn run_matrix(
         truth_seconds,
         start.elapsed().as_secs_f64(),
     ))
+}
+
+/// Every cell, hand-major, then object, then condition, each configuration validated.
+fn matrix_cells(spec: &MatrixSpec, hands: usize, objects: usize) -> Result<Vec<Cell>> {
+    let mut cells = Vec::new();
+    for hand in 0..hands {
+        for object in 0..objects {
+            for (condition, c) in spec.conditions.iter().enumerate() {
+                let config = c.apply(&spec.base);
+                config.validate()?;
+                cells.push(Cell {
+                    hand,
+                    object,
+                    condition,
+                    config,
+                });
+            }
+        }
+    }
+    Ok(cells)
+}
+
+/// One truth per distinct (hand, object, truth key), simulated in parallel, and the truth
+/// of each cell (an index into the first).
+fn shared_truths(
+    cells: &[Cell],
+    hands: &[Arc<HandModel>],
+    objects: &[Arc<ObjectModel>],
+) -> (Vec<SharedTruth>, Vec<usize>) {
+    let mut keys: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
+    let mut truth_of_cell = Vec::with_capacity(cells.len());
+    for cell in cells {
+        let next = keys.len();
+        let key = (cell.hand, cell.object, cell.config.truth_key());
+        truth_of_cell.push(*keys.entry(key).or_insert(next));
+    }
+    let mut first_cell = vec![0usize; keys.len()];
+    for (c, &t) in truth_of_cell.iter().enumerate().rev() {
+        first_cell[t] = c;
+    }
+    let truths = first_cell
+        .par_iter()
+        .map(|&c| {
+            let cell = &cells[c];
+            // Every run of every cell with this truth replays it: compute it once.
+            SimSetup::new(
+                hands[cell.hand].clone(),
+                objects[cell.object].clone(),
+                cell.config.clone(),
+            )
+            .and_then(|mut setup| {
+                setup.truth.cache()?;
+                Ok(Arc::new(setup))
+            })
+            .map_err(|e| e.to_string())
+        })
+        .collect();
+    (truths, truth_of_cell)
+}
+
+/// Every (cell, run) as one job of a parallel loop; the outcomes gathered per cell, in run
+/// order.
+fn run_cells(
+    cells: &[Cell],
+    truths: &[SharedTruth],
+    truth_of_cell: &[usize],
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<Vec<Outcome>> {
+    let jobs: Vec<(usize, usize)> = cells
+        .iter()
+        .enumerate()
+        .flat_map(|(c, cell)| (0..cell.config.runs).map(move |r| (c, r)))
+        .collect();
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; total]);
+    jobs.par_iter().enumerate().for_each(|(k, &(c, run))| {
+        let outcome = match &truths[truth_of_cell[c]] {
+            Err(e) => Err(e.clone()),
+            Ok(shared) => shared
+                .sharing_truth(cells[c].config.clone())
+                .and_then(|setup| run_once(&setup, run, &SimBackend::Cpu, &mut || {}))
+                .map_err(|e| e.to_string()),
+        };
+        results.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+    });
+    let results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    let mut per_cell: Vec<Vec<Outcome>> = vec![Vec::new(); cells.len()];
+    for ((c, _), outcome) in jobs.iter().zip(results) {
+        if let Some(outcome) = outcome {
+            per_cell[*c].push(outcome);
+        }
+    }
+    per_cell
 }

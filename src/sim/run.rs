@@ -507,8 +507,6 @@ fn run_group(
     options: &RunOptions,
     on_step: &mut dyn FnMut(&StepView) -> Result<()>,
 ) -> Result<Vec<RunResult>> {
-    let config = &setup.config;
-    let threshold_mm = config.convergence_threshold_m * 1e3;
     let Some(&lead) = indices.first() else {
         return Ok(Vec::new());
     };
@@ -519,30 +517,10 @@ fn run_group(
     };
     // The phase figures of a physics run need its steps (its truth is in memory anyway).
     let keep_steps = options.keep_steps || plan.physics.is_some();
-    let mut states = Vec::with_capacity(indices.len());
-    for &index in indices {
-        let seed = run_seed(config.seed, index);
-        let (tracker_config, guess) = run_tracker_config_at(setup, index, &first);
-        states.push(RunState {
-            index,
-            seed,
-            guess,
-            tracker: Tracker::with_scene(
-                setup.hand.clone(),
-                setup.object.clone(),
-                setup.scene.clone(),
-                tracker_config,
-                backend.choice(),
-            )?,
-            sensors: RunSensors::new(setup, index)?,
-            tracker_errors: ErrorAccumulator::new(threshold_mm),
-            static_errors: ErrorAccumulator::new(threshold_mm),
-            palm_errors: ErrorAccumulator::new(threshold_mm),
-            anomalies: AnomalyAccumulator::new(plan.removal_step),
-            step_seconds: 0.0,
-            steps: Vec::new(),
-        });
-    }
+    let mut states = indices
+        .iter()
+        .map(|&index| RunState::new(setup, index, &first, backend, plan.removal_step))
+        .collect::<Result<Vec<_>>>()?;
     let mut truth_summary = TruthSummary::default();
     let mut palm_at_attach = None;
     let mut true_step = Some(first);
@@ -567,39 +545,75 @@ fn run_group(
         true_step = truth_steps.next().transpose()?;
         k += 1;
     }
-    let len = plan.len;
     Ok(states
         .into_iter()
-        .map(|mut s| {
-            let phases = plan
-                .physics
-                .as_ref()
-                .map(|facts| phase_figures(plan.removal_step, facts, &s.steps));
-            if !options.keep_steps {
-                s.steps = Vec::new();
-            }
-            RunResult {
-                run: s.index,
-                seed: s.seed,
-                figures: RunFigures {
-                    tracker: s.tracker_errors.summary(),
-                    baseline_static: s.static_errors.summary(),
-                    baseline_palm: s.palm_errors.summary(),
-                    flags: s.anomalies.summary(),
-                    steps_per_second: (len as f64 / s.step_seconds.max(1e-9)) as f32,
-                    phases,
-                },
-                joint_bias_deg: s
-                    .sensors
-                    .joint_bias()
-                    .iter()
-                    .map(|b| b.to_degrees())
-                    .collect(),
-                truth: truth_summary,
-                steps: s.steps,
-            }
-        })
+        .map(|s| s.finish(plan, options, truth_summary))
         .collect())
+}
+
+impl RunState {
+    /// The state of run `index` before its first step (`first`: the first true step).
+    fn new(
+        setup: &SimSetup,
+        index: usize,
+        first: &TrueStep,
+        backend: &SimBackend,
+        removal_step: Option<usize>,
+    ) -> Result<RunState> {
+        let config = &setup.config;
+        let threshold_mm = config.convergence_threshold_m * 1e3;
+        let (tracker_config, guess) = run_tracker_config_at(setup, index, first);
+        Ok(RunState {
+            index,
+            seed: run_seed(config.seed, index),
+            guess,
+            tracker: Tracker::with_scene(
+                setup.hand.clone(),
+                setup.object.clone(),
+                setup.scene.clone(),
+                tracker_config,
+                backend.choice(),
+            )?,
+            sensors: RunSensors::new(setup, index)?,
+            tracker_errors: ErrorAccumulator::new(threshold_mm),
+            static_errors: ErrorAccumulator::new(threshold_mm),
+            palm_errors: ErrorAccumulator::new(threshold_mm),
+            anomalies: AnomalyAccumulator::new(removal_step),
+            step_seconds: 0.0,
+            steps: Vec::new(),
+        })
+    }
+
+    /// The run's result once every step of `plan` has passed.
+    fn finish(mut self, plan: &TruthPlan, options: &RunOptions, truth: TruthSummary) -> RunResult {
+        let phases = plan
+            .physics
+            .as_ref()
+            .map(|facts| phase_figures(plan.removal_step, facts, &self.steps));
+        if !options.keep_steps {
+            self.steps = Vec::new();
+        }
+        RunResult {
+            run: self.index,
+            seed: self.seed,
+            figures: RunFigures {
+                tracker: self.tracker_errors.summary(),
+                baseline_static: self.static_errors.summary(),
+                baseline_palm: self.palm_errors.summary(),
+                flags: self.anomalies.summary(),
+                steps_per_second: (plan.len as f64 / self.step_seconds.max(1e-9)) as f32,
+                phases,
+            },
+            joint_bias_deg: self
+                .sensors
+                .joint_bias()
+                .iter()
+                .map(|b| b.to_degrees())
+                .collect(),
+            truth,
+            steps: self.steps,
+        }
+    }
 }
 
 /// One tracker step of one run: measurement, estimate, errors and baselines
