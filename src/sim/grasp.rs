@@ -38,7 +38,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::digits::{principal_axes, HandLayout};
+use super::digits::{principal_axes, Digit, HandLayout};
 use super::scenario::{PlacementOverride, Scenario};
 use super::truth::TruthProbe;
 use crate::hand::HandModel;
@@ -148,6 +148,10 @@ pub fn place_object(
     Ok(Pose::new(rotation, centre - rotation * object.centroid))
 }
 
+/// What the user can do about a placement the auto-grasp refuses.
+const FIX: &str =
+    "move the object with --normal-offset-mm, --finger-offset-mm, --width-offset-mm or --yaw-deg";
+
 /// Places the object and closes every digit on it (see the module documentation).
 pub fn auto_grasp(
     hand: &HandModel,
@@ -158,55 +162,122 @@ pub fn auto_grasp(
 ) -> Result<Grasp> {
     let layout = HandLayout::infer(hand)?;
     let mut object_in_palm = place_object(hand, &layout, object, scenario, overrides)?;
-    let palm = Pose::IDENTITY;
-    let limits = hand.joint_limits();
-    let actuated = hand.actuated_joints().to_vec();
     let mut q = layout.q_open.clone();
     let mut closing_limit = q.clone();
-    let fix = "move the object with --normal-offset-mm, --finger-offset-mm, --width-offset-mm or --yaw-deg";
-
-    let open_poses = hand.link_poses_world(&palm, &q)?;
-    // A hand whose open digits reach over the palm (a thumb base beside it) may already hold
-    // the placed object: lift it along the normal until the open hand is clear (automatic
-    // placements only; at most 5 cm).
+    let open_poses = hand.link_poses_world(&Pose::IDENTITY, &q)?;
     if overrides.object_in_palm.is_none() {
-        let every_link: Vec<usize> = (0..hand.links.len()).collect();
-        let mut lifted = 0.0;
-        loop {
-            let d = probe.min_link_distance(&object_in_palm, &open_poses, &every_link)?;
-            if d > 0.0 || lifted > 0.05 {
-                break;
-            }
-            let step = -d + PALM_GAP;
-            lifted += step;
-            object_in_palm = Pose::from_translation(step * layout.normal) * object_in_palm;
-        }
+        object_in_palm = clear_open_hand(hand, &layout, probe, object_in_palm, &open_poses)?;
     }
-    let centre = object_in_palm.transform_point(object.centroid);
+    check_palm_clearance(&layout, probe, &object_in_palm, &open_poses)?;
+    let closer = DigitCloser {
+        hand,
+        object_in_palm,
+        centre: object_in_palm.transform_point(object.centroid),
+        actuated: hand.actuated_joints().to_vec(),
+    };
+    let mut touching_links = Vec::new();
+    for digit in &layout.digits {
+        let closing = closer.closing_joints(&layout, digit, &q)?;
+        for &(j, target) in &closing {
+            closing_limit[j] = target;
+        }
+        closer.close(probe, digit, &closing, &mut q)?;
+        touching_links.push(closer.touching(probe, digit, &q)?);
+    }
+    let digits_touching = touching_links.iter().filter(|t| !t.is_empty()).count();
+    if digits_touching == 0 {
+        return Err(Error::invalid(
+            "placement",
+            format!(
+                "auto-grasp: no digit of hand '{}' reaches object '{}' when closed: {FIX}",
+                hand.name, object.name
+            ),
+        ));
+    }
+    Ok(Grasp {
+        object_in_palm,
+        q,
+        digits_touching,
+        touching_links,
+        closing_limit,
+        layout,
+    })
+}
+
+/// A hand whose open digits reach over the palm (a thumb base beside it) may already hold
+/// the placed object: lifts it along the normal until the open hand is clear (automatic
+/// placements only; at most 5 cm).
+fn clear_open_hand(
+    hand: &HandModel,
+    layout: &HandLayout,
+    probe: &mut TruthProbe,
+    mut object_in_palm: Pose,
+    open_poses: &[Pose],
+) -> Result<Pose> {
+    let every_link: Vec<usize> = (0..hand.links.len()).collect();
+    let mut lifted = 0.0;
+    loop {
+        let d = probe.min_link_distance(&object_in_palm, open_poses, &every_link)?;
+        if d > 0.0 || lifted > 0.05 {
+            return Ok(object_in_palm);
+        }
+        let step = -d + PALM_GAP;
+        lifted += step;
+        object_in_palm = Pose::from_translation(step * layout.normal) * object_in_palm;
+    }
+}
+
+/// Refuses an object that the palm itself (not a digit link) penetrates in the open hand.
+fn check_palm_clearance(
+    layout: &HandLayout,
+    probe: &mut TruthProbe,
+    object_in_palm: &Pose,
+    open_poses: &[Pose],
+) -> Result<()> {
     let all_links: Vec<usize> = layout.digits.iter().flat_map(|d| d.links.clone()).collect();
     let mut palm_links = vec![layout.palm_link];
     palm_links.retain(|l| !all_links.contains(l));
-    let palm_clearance = probe.min_link_distance(&object_in_palm, &open_poses, &palm_links)?;
+    let palm_clearance = probe.min_link_distance(object_in_palm, open_poses, &palm_links)?;
     if palm_clearance < -TOUCH_DISTANCE {
         return Err(Error::invalid(
             "placement",
             format!(
-                "the placed object penetrates the palm by {:.1} mm: {fix}",
+                "the placed object penetrates the palm by {:.1} mm: {FIX}",
                 -palm_clearance * 1e3
             ),
         ));
     }
+    Ok(())
+}
 
-    let mut touching_links = Vec::new();
-    for digit in &layout.digits {
-        // The closing joints of this digit, proximal first, with the limit each closes to.
+/// Closes the digits of one hand on the placed object (palm at the identity).
+struct DigitCloser<'a> {
+    hand: &'a HandModel,
+    object_in_palm: Pose,
+    /// The object's centroid in the palm frame.
+    centre: Vec3,
+    /// The actuated joints (documented order -> joint index).
+    actuated: Vec<usize>,
+}
+
+impl DigitCloser<'_> {
+    /// The closing joints of `digit`, proximal first, with the limit each closes to
+    /// (abduction joints, whose axis lies along the palm normal, stay open).
+    fn closing_joints(
+        &self,
+        layout: &HandLayout,
+        digit: &Digit,
+        q: &[f32],
+    ) -> Result<Vec<(usize, f32)>> {
+        let hand = self.hand;
+        let limits = hand.joint_limits();
         let mut closing: Vec<(usize, f32)> = Vec::new();
         // The digit with its proximal closing joints already at their targets: a joint that
         // cannot close at all seen from the open hand (it sits at the limit on the near side,
         // like a thumb's flexion joints before the thumb opposes) is judged from there.
-        let mut q_closed = q.clone();
+        let mut q_closed = q.to_vec();
         for &j in &digit.joints {
-            let joint = &hand.joints[actuated[j]];
+            let joint = &hand.joints[self.actuated[j]];
             // Judged with the proximal closing joints closed: a thumb's flexion axes lie
             // along the palm normal while it lies open beside the palm, across it once the
             // thumb opposes.
@@ -216,33 +287,53 @@ pub fn auto_grasp(
             if axis_palm.dot(layout.normal).abs() > 0.7 {
                 continue; // abduction: keep open
             }
-            let (lower, upper) = limits[j];
-            let closing_target = |from: &[f32]| -> Result<f32> {
-                let tip_distance = |value: f32| -> Result<f32> {
-                    let mut qq = from.to_vec();
-                    qq[j] = value;
-                    let poses = hand.forward_kinematics(&qq)?;
-                    Ok((poses[digit.tip_link].translation - centre).length())
-                };
-                let step = 1e-3;
-                let q0 = from[j];
-                let up = tip_distance((q0 + step).min(upper))?;
-                let down = tip_distance((q0 - step).max(lower))?;
-                let target = if up <= down { upper } else { lower };
-                Ok(target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI))
-            };
-            let mut target = closing_target(&q)?;
+            let mut target = self.closing_target(digit, j, limits[j], q)?;
             if (target - q[j]).abs() < 1e-6 {
-                target = closing_target(&q_closed)?;
+                target = self.closing_target(digit, j, limits[j], &q_closed)?;
             }
             q_closed[j] = target;
-            closing_limit[j] = target;
             closing.push((j, target));
         }
+        Ok(closing)
+    }
+
+    /// The limit of joint `j` (bounds `(lower, upper)`) that brings the tip of `digit`
+    /// towards the object's centre from `from`, within a turn of it.
+    fn closing_target(
+        &self,
+        digit: &Digit,
+        j: usize,
+        (lower, upper): (f32, f32),
+        from: &[f32],
+    ) -> Result<f32> {
+        let tip_distance = |value: f32| -> Result<f32> {
+            let mut qq = from.to_vec();
+            qq[j] = value;
+            let poses = self.hand.forward_kinematics(&qq)?;
+            Ok((poses[digit.tip_link].translation - self.centre).length())
+        };
+        let step = 1e-3;
+        let q0 = from[j];
+        let up = tip_distance((q0 + step).min(upper))?;
+        let down = tip_distance((q0 - step).max(lower))?;
+        let target = if up <= down { upper } else { lower };
+        Ok(target.clamp(q0 - std::f32::consts::PI, q0 + std::f32::consts::PI))
+    }
+
+    /// Closes `digit`'s `closing` joints together until a link touches, then wraps on: the
+    /// joints beyond the link that touched keep closing (`q` moves to the closed digit).
+    fn close(
+        &self,
+        probe: &mut TruthProbe,
+        digit: &Digit,
+        closing: &[(usize, f32)],
+        q: &mut Vec<f32>,
+    ) -> Result<()> {
+        let hand = self.hand;
         let mut first = 0;
         while first < closing.len() {
             let moving = &closing[first..];
-            let first_joint = &hand.joints[actuated[moving[0].0]];
+            let first_joint = &hand.joints[self.actuated[moving[0].0]];
             let below: Vec<usize> = digit
                 .links
                 .iter()
@@ -261,8 +352,8 @@ pub fn auto_grasp(
                 qq
             };
             let mut distance_at = |s: f32| -> Result<f32> {
-                let poses = hand.link_poses_world(&palm, &at(s))?;
-                probe.min_link_distance(&object_in_palm, &poses, &below)
+                let poses = hand.link_poses_world(&Pose::IDENTITY, &at(s))?;
+                probe.min_link_distance(&self.object_in_palm, &poses, &below)
             };
             let d_start = distance_at(0.0)?;
             if d_start <= 0.0 {
@@ -270,7 +361,7 @@ pub fn auto_grasp(
                     return Err(Error::invalid(
                         "placement",
                         format!(
-                            "the placed object already penetrates link '{}' of the open hand ({:.1} mm): {fix}",
+                            "the placed object already penetrates link '{}' of the open hand ({:.1} mm): {FIX}",
                             hand.links[below[0]].name,
                             -d_start * 1e3
                         ),
@@ -278,81 +369,83 @@ pub fn auto_grasp(
                 }
                 break;
             }
-            // Coarse sweep for the first touch, then bisection inside that bracket.
-            const SWEEP: usize = 32;
-            let mut bracket = None;
-            let mut previous = 0.0;
-            for k in 1..=SWEEP {
-                let s = k as f32 / SWEEP as f32;
-                if distance_at(s)? <= 0.0 {
-                    bracket = Some((previous, s));
-                    break;
-                }
-                previous = s;
-            }
-            let Some((mut free, mut hit)) = bracket else {
-                q = at(1.0);
+            let Some(free) = first_touch(&mut distance_at)? else {
+                *q = at(1.0);
                 break; // closed to the limits without touching
             };
-            for _ in 0..40 {
-                let mid = 0.5 * (free + hit);
-                let d = distance_at(mid)?;
-                if d <= 0.0 {
-                    hit = mid;
-                } else {
-                    free = mid;
-                    if d < CONTACT_TOLERANCE {
-                        break;
-                    }
-                }
-            }
-            q = at(free);
-            // Wrap on: the joints beyond the link that touched keep closing.
-            let poses = hand.link_poses_world(&palm, &q)?;
-            let mut touched = below[0];
-            let mut nearest = f32::INFINITY;
-            for &l in &below {
-                let d = probe.min_link_distance(&object_in_palm, &poses, &[l])?;
-                if d < nearest {
-                    nearest = d;
-                    touched = l;
-                }
-            }
+            *q = at(free);
+            let touched = self.nearest_link(probe, q, &below)?;
             match closing[first..]
                 .iter()
-                .position(|&(j, _)| link_below(hand, hand.joints[actuated[j]].parent, touched))
+                .position(|&(j, _)| link_below(hand, hand.joints[self.actuated[j]].parent, touched))
             {
                 Some(offset) => first += offset,
                 None => break,
             }
         }
-        let poses = hand.link_poses_world(&palm, &q)?;
+        Ok(())
+    }
+
+    /// The link of `links` nearest the object with the hand at `q`.
+    fn nearest_link(&self, probe: &mut TruthProbe, q: &[f32], links: &[usize]) -> Result<usize> {
+        let poses = self.hand.link_poses_world(&Pose::IDENTITY, q)?;
+        let mut touched = links[0];
+        let mut nearest = f32::INFINITY;
+        for &l in links {
+            let d = probe.min_link_distance(&self.object_in_palm, &poses, &[l])?;
+            if d < nearest {
+                nearest = d;
+                touched = l;
+            }
+        }
+        Ok(touched)
+    }
+
+    /// The links of `digit` touching the object with the hand at `q`.
+    fn touching(&self, probe: &mut TruthProbe, digit: &Digit, q: &[f32]) -> Result<Vec<usize>> {
+        let poses = self.hand.link_poses_world(&Pose::IDENTITY, q)?;
         let mut touching = Vec::new();
         for &l in &digit.links {
-            if probe.min_link_distance(&object_in_palm, &poses, &[l])? < TOUCH_DISTANCE {
+            if probe.min_link_distance(&self.object_in_palm, &poses, &[l])? < TOUCH_DISTANCE {
                 touching.push(l);
             }
         }
-        touching_links.push(touching);
+        Ok(touching)
     }
-    let digits_touching = touching_links.iter().filter(|t| !t.is_empty()).count();
-    if digits_touching == 0 {
-        return Err(Error::invalid(
-            "placement",
-            format!(
-                "auto-grasp: no digit of hand '{}' reaches object '{}' when closed: {fix}",
-                hand.name, object.name
-            ),
-        ));
+}
+
+/// The last free closing fraction before the first touch along a closing sweep
+/// (`distance_at(s)`: the digit's clearance at fraction `s`; positive at 0): a coarse sweep
+/// for the first touch, then bisection inside that bracket. `None` when the digit closes to
+/// its limits without touching.
+fn first_touch(distance_at: &mut dyn FnMut(f32) -> Result<f32>) -> Result<Option<f32>> {
+    const SWEEP: usize = 32;
+    let mut bracket = None;
+    let mut previous = 0.0;
+    for k in 1..=SWEEP {
+        let s = k as f32 / SWEEP as f32;
+        if distance_at(s)? <= 0.0 {
+            bracket = Some((previous, s));
+            break;
+        }
+        previous = s;
     }
-    Ok(Grasp {
-        object_in_palm,
-        q,
-        digits_touching,
-        touching_links,
-        closing_limit,
-        layout,
-    })
+    let Some((mut free, mut hit)) = bracket else {
+        return Ok(None);
+    };
+    for _ in 0..40 {
+        let mid = 0.5 * (free + hit);
+        let d = distance_at(mid)?;
+        if d <= 0.0 {
+            hit = mid;
+        } else {
+            free = mid;
+            if d < CONTACT_TOLERANCE {
+                break;
+            }
+        }
+    }
+    Ok(Some(free))
 }
 
 /// True when `link` is `ancestor` or below it in the tree.

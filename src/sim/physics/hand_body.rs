@@ -110,6 +110,240 @@ fn joint_coordinate(kind: JointKind) -> (JointAxis, usize, JointAxesMask) {
     }
 }
 
+/// Groups of links joined by fixed joints, one body each: the root link of each link's
+/// group and the link's pose in that body.
+fn fixed_groups(hand: &HandModel) -> (Vec<usize>, Vec<Pose>) {
+    let mut group_root = vec![0usize; hand.links.len()];
+    let mut in_body = vec![Pose::IDENTITY; hand.links.len()];
+    for (l, link) in hand.links.iter().enumerate() {
+        if let Some(j) = link.parent_joint {
+            let joint = &hand.joints[j];
+            if joint.kind == JointKind::Fixed {
+                group_root[l] = group_root[joint.parent];
+                in_body[l] = in_body[joint.parent] * joint.origin;
+            } else {
+                group_root[l] = l;
+            }
+        }
+    }
+    (group_root, in_body)
+}
+
+/// Inserts one body per group (the arm's heavy and weightless, a bare group's a small ball)
+/// with the convex hull of each member link as a collider: the body of each group root and
+/// the colliders with their links.
+fn insert_bodies(
+    world: &mut PhysicsWorld,
+    hand: &HandModel,
+    config: &PhysicsConfig,
+    link_poses: &[Pose],
+    group_root: &[usize],
+    in_body: &[Pose],
+) -> Result<(Vec<Option<RigidBodyHandle>>, Vec<(ColliderHandle, usize)>)> {
+    let mut body_of_root = vec![None; hand.links.len()];
+    let mut colliders = Vec::new();
+    for l in 0..hand.links.len() {
+        if group_root[l] != l {
+            continue;
+        }
+        let members: Vec<usize> = (0..hand.links.len())
+            .filter(|&m| group_root[m] == l)
+            .collect();
+        let mut builder = RigidBodyBuilder::dynamic()
+            .pose(to_rapier(&link_poses[l]))
+            .can_sleep(false);
+        if l == 0 {
+            // The arm: heavy and weightless, its velocity set every step.
+            builder = builder
+                .additional_mass_properties(MassProperties::from_ball(
+                    ARM_MASS_KG / (4.0 / 3.0 * std::f32::consts::PI * ARM_RADIUS.powi(3)),
+                    ARM_RADIUS,
+                ))
+                .gravity_scale(0.0);
+        } else if members.iter().all(|&m| hand.links[m].geometry.is_none()) {
+            builder = builder.additional_mass_properties(MassProperties::from_ball(
+                config.link_density,
+                BARE_BODY_RADIUS,
+            ));
+        }
+        let body = world.insert_body(builder);
+        for &m in &members {
+            if let Some(handle) = insert_link_collider(world, hand, config, m, in_body[m], body)? {
+                colliders.push((handle, m));
+            }
+        }
+        body_of_root[l] = Some(body);
+    }
+    Ok((body_of_root, colliders))
+}
+
+/// The collider of link `m` (its mesh's convex hull, at `in_body` in `body`); `None` for a
+/// link without geometry.
+fn insert_link_collider(
+    world: &mut PhysicsWorld,
+    hand: &HandModel,
+    config: &PhysicsConfig,
+    m: usize,
+    in_body: Pose,
+    body: RigidBodyHandle,
+) -> Result<Option<ColliderHandle>> {
+    let Some(geometry) = &hand.links[m].geometry else {
+        return Ok(None);
+    };
+    let points: Vec<Vec3> = geometry
+        .mesh
+        .positions
+        .iter()
+        .map(|p| in_body.transform_point(*p))
+        .collect();
+    let hull = StableHull::from_points(&points).ok_or_else(|| {
+        Error::invalid(
+            "--hand",
+            format!(
+                "link '{}' of hand '{}': its mesh has a degenerate convex hull",
+                hand.links[m].name, hand.name
+            ),
+        )
+    })?;
+    let collider = ColliderBuilder::new(SharedShape::new(hull))
+        .density(config.link_density)
+        .friction(config.friction)
+        .restitution(config.restitution)
+        .collision_groups(hand_groups());
+    Ok(Some(world.colliders.insert_with_parent(
+        collider,
+        body,
+        &mut world.bodies,
+    )))
+}
+
+/// The actuator of each actuated joint (documented order).
+fn actuators(
+    hand: &HandModel,
+    config: &PhysicsConfig,
+    body_of: &[RigidBodyHandle],
+) -> Vec<Actuator> {
+    let limits = hand.joint_limits();
+    let mut actuators = Vec::with_capacity(hand.dof());
+    for (slot, &j) in hand.actuated_joints().iter().enumerate() {
+        let joint = &hand.joints[j];
+        let (axis, coordinate, _) = joint_coordinate(joint.kind);
+        let effort = joint_effort(hand, j, config);
+        actuators.push(Actuator {
+            body: body_of[joint.child],
+            axis,
+            coordinate,
+            effort,
+        });
+        debug_assert!(limits[slot].0 <= limits[slot].1);
+    }
+    actuators
+}
+
+/// Joins the bodies by the hand's moving joints: limits (but a continuous or mimic joint's),
+/// and a position motor at `full[j]` on every joint that is not a mimic.
+fn insert_joints(
+    world: &mut PhysicsWorld,
+    hand: &HandModel,
+    config: &PhysicsConfig,
+    full: &[f32],
+    link_body: &[(RigidBodyHandle, Pose)],
+) -> Result<()> {
+    for (j, joint) in hand.joints.iter().enumerate() {
+        if joint.kind == JointKind::Fixed {
+            continue;
+        }
+        let (axis, _, locked) = joint_coordinate(joint.kind);
+        let align = Pose::from_rotation(Quat::from_rotation_arc(Vec3::X, joint.axis));
+        let frame1 = link_body[joint.parent].1 * joint.origin * align;
+        let mut builder = GenericJointBuilder::new(locked)
+            .local_frame1(to_rapier(&frame1))
+            .local_frame2(to_rapier(&align))
+            .contacts_enabled(false);
+        if joint.kind != JointKind::Continuous && joint.mimic.is_none() {
+            builder = builder.limits(axis, [joint.lower, joint.upper]);
+        }
+        if joint.mimic.is_none() {
+            builder = builder
+                .motor_model(axis, MotorModel::ForceBased)
+                .motor_position(axis, full[j], config.joint_stiffness, config.joint_damping)
+                .motor_max_force(axis, joint_effort(hand, j, config));
+        }
+        let generic: GenericJoint = builder.build();
+        world
+            .multibody_joints
+            .insert(
+                link_body[joint.parent].0,
+                link_body[joint.child].0,
+                generic,
+                true,
+            )
+            .ok_or_else(|| {
+                Error::invalid(
+                    "--hand",
+                    format!("joint '{}' cannot join the simulated hand", joint.name),
+                )
+            })?;
+    }
+    Ok(())
+}
+
+/// The mimic couplings and the initial configuration `full` of the multibody.
+fn couple_and_pose(
+    world: &mut PhysicsWorld,
+    hand: &HandModel,
+    full: &[f32],
+    body_of: &[RigidBodyHandle],
+    multibody: MultibodyIndex,
+) {
+    let link_id = |world: &PhysicsWorld, body: RigidBodyHandle| {
+        world
+            .multibody_joints
+            .rigid_body_link(body)
+            .map(|l| l.id)
+            .expect("every moving body is a multibody link")
+    };
+    let mut couplings = Vec::new();
+    let mut displacements = Vec::new();
+    for (j, joint) in hand.joints.iter().enumerate() {
+        if joint.kind == JointKind::Fixed {
+            continue;
+        }
+        let (_, coordinate, _) = joint_coordinate(joint.kind);
+        let id = link_id(world, body_of[joint.child]);
+        displacements.push((id, full[j]));
+        if let Some(m) = joint.mimic {
+            let master = &hand.joints[m.joint];
+            let (_, master_coordinate, _) = joint_coordinate(master.kind);
+            couplings.push(MultibodyDofCoupling {
+                link1: link_id(world, body_of[master.child]),
+                dof1: 0,
+                axis1: master_coordinate,
+                link2: id,
+                dof2: 0,
+                axis2: coordinate,
+                coeff: m.multiplier,
+                offset: m.offset,
+            });
+        }
+    }
+    let mb = world
+        .multibody_joints
+        .get_multibody_mut(multibody)
+        .expect("the multibody exists");
+    for c in couplings {
+        mb.add_dof_coupling(c);
+    }
+    for (id, value) in displacements {
+        mb.link_mut(id)
+            .expect("link exists")
+            .joint
+            .apply_displacement(&[value]);
+    }
+    mb.forward_kinematics(&world.bodies, true);
+    mb.update_rigid_bodies(&mut world.bodies, true);
+}
+
 impl HandBody {
     /// Inserts `hand` into `world` with the palm at `palm_world` and the actuated joints at
     /// `q` (documented order); the motors hold `q` until told otherwise.
@@ -122,181 +356,26 @@ impl HandBody {
     ) -> Result<HandBody> {
         let full = hand.joint_positions_full(q)?;
         let link_poses = hand.link_poses_world(palm_world, q)?;
-        // Groups of links joined by fixed joints: one body each.
-        let mut group_root = vec![0usize; hand.links.len()];
-        let mut in_body = vec![Pose::IDENTITY; hand.links.len()];
-        for (l, link) in hand.links.iter().enumerate() {
-            if let Some(j) = link.parent_joint {
-                let joint = &hand.joints[j];
-                if joint.kind == JointKind::Fixed {
-                    group_root[l] = group_root[joint.parent];
-                    in_body[l] = in_body[joint.parent] * joint.origin;
-                } else {
-                    group_root[l] = l;
-                }
-            }
-        }
-        let mut body_of_root = vec![None; hand.links.len()];
-        let mut colliders = Vec::new();
-        for l in 0..hand.links.len() {
-            if group_root[l] != l {
-                continue;
-            }
-            let members: Vec<usize> = (0..hand.links.len())
-                .filter(|&m| group_root[m] == l)
-                .collect();
-            let mut builder = RigidBodyBuilder::dynamic()
-                .pose(to_rapier(&link_poses[l]))
-                .can_sleep(false);
-            if l == 0 {
-                // The arm: heavy and weightless, its velocity set every step.
-                builder = builder
-                    .additional_mass_properties(MassProperties::from_ball(
-                        ARM_MASS_KG / (4.0 / 3.0 * std::f32::consts::PI * ARM_RADIUS.powi(3)),
-                        ARM_RADIUS,
-                    ))
-                    .gravity_scale(0.0);
-            } else if members.iter().all(|&m| hand.links[m].geometry.is_none()) {
-                builder = builder.additional_mass_properties(MassProperties::from_ball(
-                    config.link_density,
-                    BARE_BODY_RADIUS,
-                ));
-            }
-            let body = world.insert_body(builder);
-            for &m in &members {
-                let Some(geometry) = &hand.links[m].geometry else {
-                    continue;
-                };
-                let points: Vec<Vec3> = geometry
-                    .mesh
-                    .positions
-                    .iter()
-                    .map(|p| in_body[m].transform_point(*p))
-                    .collect();
-                let hull = StableHull::from_points(&points).ok_or_else(|| {
-                    Error::invalid(
-                        "--hand",
-                        format!(
-                            "link '{}' of hand '{}': its mesh has a degenerate convex hull",
-                            hand.links[m].name, hand.name
-                        ),
-                    )
-                })?;
-                let collider = ColliderBuilder::new(SharedShape::new(hull))
-                    .density(config.link_density)
-                    .friction(config.friction)
-                    .restitution(config.restitution)
-                    .collision_groups(hand_groups());
-                let handle = world
-                    .colliders
-                    .insert_with_parent(collider, body, &mut world.bodies);
-                colliders.push((handle, m));
-            }
-            body_of_root[l] = Some(body);
-        }
-        let body_of = |l: usize| body_of_root[group_root[l]].expect("every group has a body");
-        let link_body: Vec<(RigidBodyHandle, Pose)> = (0..hand.links.len())
-            .map(|l| (body_of(l), in_body[l]))
+        let (group_root, in_body) = fixed_groups(hand);
+        let (body_of_root, colliders) =
+            insert_bodies(world, hand, config, &link_poses, &group_root, &in_body)?;
+        let body_of: Vec<RigidBodyHandle> = (0..hand.links.len())
+            .map(|l| body_of_root[group_root[l]].expect("every group has a body"))
             .collect();
-        let palm = body_of(0);
-
-        let limits = hand.joint_limits();
-        let mut actuators = Vec::with_capacity(hand.dof());
-        for (slot, &j) in hand.actuated_joints().iter().enumerate() {
-            let joint = &hand.joints[j];
-            let (axis, coordinate, _) = joint_coordinate(joint.kind);
-            let effort = joint_effort(hand, j, config);
-            actuators.push(Actuator {
-                body: body_of(joint.child),
-                axis,
-                coordinate,
-                effort,
-            });
-            debug_assert!(limits[slot].0 <= limits[slot].1);
-        }
-        for (j, joint) in hand.joints.iter().enumerate() {
-            if joint.kind == JointKind::Fixed {
-                continue;
-            }
-            let (axis, _, locked) = joint_coordinate(joint.kind);
-            let align = Pose::from_rotation(Quat::from_rotation_arc(Vec3::X, joint.axis));
-            let frame1 = link_body[joint.parent].1 * joint.origin * align;
-            let mut builder = GenericJointBuilder::new(locked)
-                .local_frame1(to_rapier(&frame1))
-                .local_frame2(to_rapier(&align))
-                .contacts_enabled(false);
-            if joint.kind != JointKind::Continuous && joint.mimic.is_none() {
-                builder = builder.limits(axis, [joint.lower, joint.upper]);
-            }
-            if joint.mimic.is_none() {
-                builder = builder
-                    .motor_model(axis, MotorModel::ForceBased)
-                    .motor_position(axis, full[j], config.joint_stiffness, config.joint_damping)
-                    .motor_max_force(axis, joint_effort(hand, j, config));
-            }
-            let generic: GenericJoint = builder.build();
-            world
-                .multibody_joints
-                .insert(body_of(joint.parent), body_of(joint.child), generic, true)
-                .ok_or_else(|| {
-                    Error::invalid(
-                        "--hand",
-                        format!("joint '{}' cannot join the simulated hand", joint.name),
-                    )
-                })?;
-        }
+        let link_body: Vec<(RigidBodyHandle, Pose)> = body_of
+            .iter()
+            .copied()
+            .zip(in_body.iter().copied())
+            .collect();
+        let palm = body_of[0];
+        let actuators = actuators(hand, config, &body_of);
+        insert_joints(world, hand, config, &full, &link_body)?;
         let multibody = world
             .multibody_joints
             .rigid_body_link(palm)
             .map(|l| l.multibody)
             .ok_or_else(|| Error::invalid("--hand", "the palm is not in the multibody"))?;
-        let link_id = |world: &PhysicsWorld, body: RigidBodyHandle| {
-            world
-                .multibody_joints
-                .rigid_body_link(body)
-                .map(|l| l.id)
-                .expect("every moving body is a multibody link")
-        };
-        // Mimic couplings and the initial configuration.
-        let mut couplings = Vec::new();
-        let mut displacements = Vec::new();
-        for (j, joint) in hand.joints.iter().enumerate() {
-            if joint.kind == JointKind::Fixed {
-                continue;
-            }
-            let (_, coordinate, _) = joint_coordinate(joint.kind);
-            let id = link_id(world, body_of(joint.child));
-            displacements.push((id, full[j]));
-            if let Some(m) = joint.mimic {
-                let master = &hand.joints[m.joint];
-                let (_, master_coordinate, _) = joint_coordinate(master.kind);
-                couplings.push(MultibodyDofCoupling {
-                    link1: link_id(world, body_of(master.child)),
-                    dof1: 0,
-                    axis1: master_coordinate,
-                    link2: id,
-                    dof2: 0,
-                    axis2: coordinate,
-                    coeff: m.multiplier,
-                    offset: m.offset,
-                });
-            }
-        }
-        let mb = world
-            .multibody_joints
-            .get_multibody_mut(multibody)
-            .expect("the multibody exists");
-        for c in couplings {
-            mb.add_dof_coupling(c);
-        }
-        for (id, value) in displacements {
-            mb.link_mut(id)
-                .expect("link exists")
-                .joint
-                .apply_displacement(&[value]);
-        }
-        mb.forward_kinematics(&world.bodies, true);
-        mb.update_rigid_bodies(&mut world.bodies, true);
+        couple_and_pose(world, hand, &full, &body_of, multibody);
         Ok(HandBody {
             link_body,
             palm,
