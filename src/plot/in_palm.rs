@@ -17,6 +17,7 @@ use super::coords::coordinates;
 use super::font::{ensure_font, FONT_FAMILY};
 use crate::pose::Pose;
 use crate::sim::run::{RunResult, SimSetup};
+use crate::sim::truth_run::TrueStep;
 use crate::{Error, Result};
 
 /// One drawn series.
@@ -44,9 +45,52 @@ pub fn plot_in_palm(path: &Path, setup: &SimSetup, run: &RunResult) -> Result<()
     if steps.is_empty() || run.steps.len() != steps.len() {
         return Err(Error::invalid("--plot", "the run has no steps to plot"));
     }
-    let attach = truth.attach_step.min(steps.len() - 1);
-    let centroid = setup.object.centroid;
     let (_, guess) = crate::sim::run::run_tracker_config(setup, run.run)?;
+    let attach = truth.attach_step.min(steps.len() - 1);
+    let series = palm_series(steps, run, attach, guess, setup.object.centroid);
+    let mut events: Vec<f32> = Vec::new();
+    if let Some(facts) = &truth.physics {
+        events.extend(
+            [
+                facts.first_contact_s,
+                facts.lift_off_s,
+                facts.release_s,
+                facts.slide_settled_s,
+                facts.left_hand_s,
+            ]
+            .into_iter()
+            .flatten(),
+        );
+    }
+    let t: Vec<f32> = steps.iter().map(|s| s.t).collect();
+    draw_figure(path, &title(setup, run.run), &t, &series, &events)
+}
+
+/// The figure's title: scenario, object, hand, run.
+fn title(setup: &SimSetup, run: usize) -> String {
+    format!(
+        "{} — {} in {}: object in the palm frame (run {}), relative to the truth at closure",
+        setup.config.scenario.name(),
+        setup
+            .object
+            .name
+            .rsplit('/')
+            .next()
+            .unwrap_or(&setup.object.name),
+        setup.hand.name,
+        run
+    )
+}
+
+/// The four series in the palm frame (truth, tracker, both baselines), each step's six
+/// coordinates relative to the truth at the attach step and its ADD-S.
+fn palm_series(
+    steps: &[TrueStep],
+    run: &RunResult,
+    attach: usize,
+    guess: Pose,
+    centroid: glam::Vec3,
+) -> [Series; 4] {
     let palm_attach = steps[attach].palm_world;
     let reference = palm_attach.inverse() * steps[attach].object_world;
     let in_palm = |k: usize, world: &Pose| steps[k].palm_world.inverse() * *world;
@@ -59,7 +103,7 @@ pub fn plot_in_palm(path: &Path, setup: &SimSetup, run: &RunResult) -> Result<()
             })
             .collect()
     };
-    let series = [
+    [
         Series {
             label: "truth",
             colour: BLACK,
@@ -91,38 +135,21 @@ pub fn plot_in_palm(path: &Path, setup: &SimSetup, run: &RunResult) -> Result<()
                 (attached, run.steps[k].baseline_palm.add_s_mm)
             }),
         },
-    ];
-    let mut events: Vec<f32> = Vec::new();
-    if let Some(facts) = &truth.physics {
-        events.extend(
-            [
-                facts.first_contact_s,
-                facts.lift_off_s,
-                facts.release_s,
-                facts.slide_settled_s,
-                facts.left_hand_s,
-            ]
-            .into_iter()
-            .flatten(),
-        );
-    }
-    let t: Vec<f32> = steps.iter().map(|s| s.t).collect();
+    ]
+}
+
+/// Draws the seven panels (six coordinates, ADD-S without the truth) and the legend.
+fn draw_figure(
+    path: &Path,
+    title: &str,
+    t: &[f32],
+    series: &[Series],
+    events: &[f32],
+) -> Result<()> {
     let root = BitMapBackend::new(path, (1800, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
-    let title = format!(
-        "{} — {} in {}: object in the palm frame (run {}), relative to the truth at closure",
-        setup.config.scenario.name(),
-        setup
-            .object
-            .name
-            .rsplit('/')
-            .next()
-            .unwrap_or(&setup.object.name),
-        setup.hand.name,
-        run.run
-    );
     let root = root
-        .titled(&title, (FONT_FAMILY, 22))
+        .titled(title, (FONT_FAMILY, 22))
         .map_err(|e| plot_error(path, e))?;
     let panels = root.split_evenly((2, 4));
     let labels = [
@@ -140,9 +167,9 @@ pub fn plot_in_palm(path: &Path, setup: &SimSetup, run: &RunResult) -> Result<()
         } else {
             series.iter().collect()
         };
-        draw_panel(&panels[k], label, &t, &drawn, k, &events).map_err(|e| plot_error(path, e))?;
+        draw_panel(&panels[k], label, t, &drawn, k, events).map_err(|e| plot_error(path, e))?;
     }
-    draw_legend(&panels[7], &series).map_err(|e| plot_error(path, e))?;
+    draw_legend(&panels[7], series).map_err(|e| plot_error(path, e))?;
     root.present().map_err(|e| plot_error(path, e))?;
     Ok(())
 }
