@@ -121,6 +121,30 @@ fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::invalid("--out", format!("{}: {e}", path.display()))
 }
 
+/// The particle counts' and the times' (ms) smallest and largest values.
+fn extents(points: &[StepTime]) -> ((f64, f64), (f64, f64)) {
+    let (mut n_lo, mut n_hi) = (f64::INFINITY, 0f64);
+    let (mut t_lo, mut t_hi) = (f64::INFINITY, 0f64);
+    for p in points {
+        n_lo = n_lo.min(p.particles as f64);
+        n_hi = n_hi.max(p.particles as f64);
+        t_lo = t_lo.min(p.seconds_per_step * 1e3);
+        t_hi = t_hi.max(p.seconds_per_step * 1e3);
+    }
+    ((n_lo, n_hi), (t_lo, t_hi))
+}
+
+/// The backends of `points`, in the order they first appear.
+fn backends_of(points: &[StepTime]) -> Vec<&str> {
+    let mut backends: Vec<&str> = Vec::new();
+    for p in points {
+        if !backends.contains(&p.backend.as_str()) {
+            backends.push(&p.backend);
+        }
+    }
+    backends
+}
+
 /// Draws the figure (log-log, milliseconds per step vs particles; one colour per
 /// experiment, solid for the first backend, dashed for the others) into a PNG at `path`.
 pub fn plot_step_times(
@@ -133,20 +157,8 @@ pub fn plot_step_times(
     if points.is_empty() {
         return Err(Error::invalid("--out", "no timing points to plot"));
     }
-    let (mut n_lo, mut n_hi) = (f64::INFINITY, 0f64);
-    let (mut t_lo, mut t_hi) = (f64::INFINITY, 0f64);
-    for p in points {
-        n_lo = n_lo.min(p.particles as f64);
-        n_hi = n_hi.max(p.particles as f64);
-        t_lo = t_lo.min(p.seconds_per_step * 1e3);
-        t_hi = t_hi.max(p.seconds_per_step * 1e3);
-    }
-    let mut backends: Vec<&str> = Vec::new();
-    for p in points {
-        if !backends.contains(&p.backend.as_str()) {
-            backends.push(&p.backend);
-        }
-    }
+    let ((n_lo, n_hi), (t_lo, t_hi)) = extents(points);
+    let backends = backends_of(points);
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let mut chart = ChartBuilder::on(&root)

@@ -134,10 +134,39 @@ impl HandLayout {
             ));
         }
 
-        // Sign of the normal: sweep each digit joint over its range, see where the tip goes.
+        let normal = Self::palm_normal(hand, &digits, &q_open, palm_centre, thin_axis)?;
+        let finger_dir =
+            Self::finger_direction(&digits, &link_poses, palm_centre, normal).unwrap_or(axes[2]);
+        let width_dir = normal.cross(finger_dir).normalize();
+        let palm_surface = palm_points
+            .iter()
+            .map(|p| (*p - palm_centre).dot(normal))
+            .fold(f32::NEG_INFINITY, f32::max);
+
+        Ok(HandLayout {
+            palm_link,
+            palm_centre,
+            normal,
+            finger_dir,
+            width_dir,
+            palm_surface,
+            digits,
+            q_open,
+        })
+    }
+
+    /// The palm normal: `thin_axis` signed towards where the digits reach (each digit joint
+    /// swept over its range, the tips' heights over the palm compared both ways).
+    fn palm_normal(
+        hand: &HandModel,
+        digits: &[Digit],
+        q_open: &[f32],
+        palm_centre: Vec3,
+        thin_axis: Vec3,
+    ) -> Result<Vec3> {
         let limits = hand.joint_limits();
         let (mut reach_pos, mut reach_neg) = (0.0f32, 0.0f32);
-        for digit in &digits {
+        for digit in digits {
             for &j in &digit.joints {
                 let (lower, upper) = limits[j];
                 let (lower, upper) = (
@@ -145,7 +174,7 @@ impl HandLayout {
                     upper.min(std::f32::consts::PI),
                 );
                 for k in 0..=8 {
-                    let mut q = q_open.clone();
+                    let mut q = q_open.to_vec();
                     q[j] = lower + (upper - lower) * k as f32 / 8.0;
                     let poses = hand.forward_kinematics(&q)?;
                     let h = (poses[digit.tip_link].translation - palm_centre).dot(thin_axis);
@@ -154,14 +183,22 @@ impl HandLayout {
                 }
             }
         }
-        let normal = if reach_pos >= reach_neg {
+        Ok(if reach_pos >= reach_neg {
             thin_axis
         } else {
             -thin_axis
-        };
+        })
+    }
 
-        // Mean tip direction in the palm plane; digits more than 30° off the mean of the
-        // others (an opposed thumb) are dropped one by one while two or more remain.
+    /// Mean tip direction in the palm plane; digits more than 30° off the mean of the others
+    /// (an opposed thumb) are dropped one by one while two or more remain. `None` when the
+    /// tips give no direction.
+    fn finger_direction(
+        digits: &[Digit],
+        link_poses: &[Pose],
+        palm_centre: Vec3,
+        normal: Vec3,
+    ) -> Option<Vec3> {
         let mut directions: Vec<Vec3> = digits
             .iter()
             .map(|digit| {
@@ -183,26 +220,7 @@ impl HandLayout {
             }
             directions.remove(worst);
         }
-        let mut finger_dir = mean_of(&directions);
-        if finger_dir == Vec3::ZERO {
-            finger_dir = axes[2];
-        }
-        let width_dir = normal.cross(finger_dir).normalize();
-        let palm_surface = palm_points
-            .iter()
-            .map(|p| (*p - palm_centre).dot(normal))
-            .fold(f32::NEG_INFINITY, f32::max);
-
-        Ok(HandLayout {
-            palm_link,
-            palm_centre,
-            normal,
-            finger_dir,
-            width_dir,
-            palm_surface,
-            digits,
-            q_open,
-        })
+        Some(mean_of(&directions)).filter(|d| *d != Vec3::ZERO)
     }
 
     fn find_palm(hand: &HandModel) -> Result<usize> {

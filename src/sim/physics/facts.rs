@@ -172,24 +172,7 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         ),
         _ => (None, None),
     };
-    // Joint tracking: free joints move only links that touch nothing.
-    let (mut free_sq, mut free_n, mut free_max, mut blocked_max) = (0.0f64, 0usize, 0.0f32, 0.0f32);
-    for s in steps {
-        for (j, (q, target)) in s.q.iter().zip(&s.targets).enumerate() {
-            let e = (q - target).abs().to_degrees();
-            let blocked = s
-                .contacts
-                .iter()
-                .any(|c| input.joint_links[j].contains(&c.link));
-            if blocked {
-                blocked_max = blocked_max.max(e);
-            } else {
-                free_sq += f64::from(e * e);
-                free_n += 1;
-                free_max = free_max.max(e);
-            }
-        }
-    }
+    let (free_rms, free_max, blocked_max) = joint_errors(record, input.joint_links);
     let time = |k: Option<usize>| k.map(|k| steps[k].t);
     let seconds = steps.last().map_or(0.0, |s| s.t);
     PhysicsFacts {
@@ -204,7 +187,7 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
             * 1e3,
         p99_hand_penetration_mm: percentile(steps.iter().map(|s| s.hand_penetration), 0.99) * 1e3,
         max_kinematic_error_mm: steps.iter().map(|s| s.kinematic_error).fold(0.0, f32::max) * 1e3,
-        free_joint_error_rms_deg: (free_sq / free_n.max(1) as f64).sqrt() as f32,
+        free_joint_error_rms_deg: free_rms,
         free_joint_error_max_deg: free_max,
         blocked_joint_error_max_deg: blocked_max,
         acquisition_tilt_deg,
@@ -226,6 +209,31 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         },
         ..PhysicsFacts::default()
     }
+}
+
+/// Joint tracking over the record, degrees: the RMS and largest error of the free joints
+/// (those that move only links touching nothing; `joint_links`: per actuated joint, the
+/// links it moves) and the largest error of a blocked one.
+fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32, f32) {
+    let (mut free_sq, mut free_n, mut free_max, mut blocked_max) = (0.0f64, 0usize, 0.0f32, 0.0f32);
+    for s in &record.steps {
+        for (j, (q, target)) in s.q.iter().zip(&s.targets).enumerate() {
+            let e = (q - target).abs().to_degrees();
+            let blocked = s.contacts.iter().any(|c| joint_links[j].contains(&c.link));
+            if blocked {
+                blocked_max = blocked_max.max(e);
+            } else {
+                free_sq += f64::from(e * e);
+                free_n += 1;
+                free_max = free_max.max(e);
+            }
+        }
+    }
+    (
+        (free_sq / free_n.max(1) as f64).sqrt() as f32,
+        free_max,
+        blocked_max,
+    )
 }
 
 /// The `q` quantile of `values` (nearest rank; 0 when empty).
