@@ -3,7 +3,7 @@
 //! trajectory lines.
 //!
 //! The JSON keys are an interface and stay those of before the figures were one struct: the
-//! document names them in [`run_keys`] (`per_run`) and [`mean_keys`] (the figures over the
+//! document names them in `run_keys` (`per_run`) and `mean_keys` (the figures over the
 //! runs), in their old order, from the one [`RunFigures`] / [`Aggregate`].
 
 use std::io::Write;
@@ -27,7 +27,7 @@ pub struct PerRun {
     pub run: usize,
     /// Seed of the run.
     pub seed: u64,
-    /// What the run measured (written under the per-run keys: [`run_keys`]).
+    /// What the run measured (written under the per-run keys: `run_keys`).
     #[serde(flatten, serialize_with = "run_keys")]
     pub figures: RunFigures,
 }
@@ -81,7 +81,7 @@ pub struct SimReport {
     /// The figures over the runs: accuracy and speed the means over the runs (the convergence
     /// time over those that converged), the flags totalled, the first flag the earliest, the
     /// detection latency the worst (`None` if some run did not detect the removal, or there
-    /// was none). Written under the document's keys: [`mean_keys`].
+    /// was none). Written under the document's keys: `mean_keys`.
     #[serde(flatten, serialize_with = "mean_keys")]
     pub figures: Aggregate,
     /// Per-run figures.

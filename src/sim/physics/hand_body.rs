@@ -110,6 +110,9 @@ fn joint_coordinate(kind: JointKind) -> (JointAxis, usize, JointAxesMask) {
     }
 }
 
+/// The hand's colliders, each with its URDF link.
+type LinkColliders = Vec<(ColliderHandle, usize)>;
+
 /// Groups of links joined by fixed joints, one body each: the root link of each link's
 /// group and the link's pose in that body.
 fn fixed_groups(hand: &HandModel) -> (Vec<usize>, Vec<Pose>) {
@@ -139,7 +142,7 @@ fn insert_bodies(
     link_poses: &[Pose],
     group_root: &[usize],
     in_body: &[Pose],
-) -> Result<(Vec<Option<RigidBodyHandle>>, Vec<(ColliderHandle, usize)>)> {
+) -> Result<(Vec<Option<RigidBodyHandle>>, LinkColliders)> {
     let mut body_of_root = vec![None; hand.links.len()];
     let mut colliders = Vec::new();
     for l in 0..hand.links.len() {
