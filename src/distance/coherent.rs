@@ -24,9 +24,9 @@ use glam::{Quat, Vec3A};
 use rayon::prelude::*;
 
 use super::query::{QueryStats, BOUNDS_EPS};
+use super::samples::SampleSet;
 use super::DistanceField;
 use crate::pose::Pose;
-use crate::weigh::SampleSet;
 
 /// Relative and absolute slack on `δ`: covers the f32 rounding of the two placements.
 const DELTA_REL: f32 = 1e-5;

@@ -1,4 +1,5 @@
-//! The flattened, GPU-readable form of the object's distance structure.
+//! The flattened, GPU-readable form of the object's distance structure, and the pair
+//! distance the first pass writes.
 //!
 //! Each struct here has a WGSL twin in `shaders/common/types.wgsl`; `tests/gpu/layout.rs` parses
 //! the WGSL with naga and asserts equal sizes and member offsets. No glam SIMD types, no bare
@@ -63,4 +64,21 @@ pub struct GridHeader {
     pub dims: [u32; 3],
     /// Padding.
     pub _pad: u32,
+}
+
+/// The distance of one (particle, sample set) pair. GPU mirror: `struct PairDistance` in
+/// `shaders/common/types.wgsl`, kept equal by `tests/gpu/layout.rs`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PairDistance {
+    /// Signed distance in metres (negative: penetration), clamped to `d_max`.
+    pub distance: f32,
+    /// Index into the set's points of the sample that gave the minimum;
+    /// [`PairDistance::NO_SAMPLE`] when the pair was culled or no sample came below `d_max`.
+    pub sample_index: u32,
+}
+
+impl PairDistance {
+    /// Marks a pair whose minimum is the cutoff itself (culled, or every sample beyond `d_max`).
+    pub const NO_SAMPLE: u32 = u32::MAX;
 }

@@ -19,17 +19,19 @@ mod grid;
 mod layout;
 mod pair;
 mod query;
+mod samples;
 mod triangle;
 
 pub use build::MAX_STACK;
 pub use coherent::{ReferenceBounds, ReferenceView, SetReference};
 pub use fast::Coherence as PairCoherence;
 pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
-pub use layout::{BvhNode, GridHeader, TriangleRecord};
+pub use layout::{BvhNode, GridHeader, PairDistance, TriangleRecord};
 pub use pair::{
     pair_distance, pair_distance_coherent, pair_distance_counted, pair_distance_reference,
 };
 pub use query::{QueryStats, BOUNDS_EPS};
+pub use samples::{SampleCluster, SampleSet, SetKind};
 pub use triangle::{closest_point_on_triangle, Feature};
 
 use glam::Vec3;

@@ -44,10 +44,11 @@
 
 use super::box_distance_squared;
 use super::fast::{pair_distance_fast, Coherence};
+use super::layout::PairDistance;
 use super::query::QueryStats;
+use super::samples::SampleSet;
 use super::DistanceField;
 use crate::pose::Pose;
-use crate::weigh::{PairDistance, SampleSet};
 
 /// The pair distance of `set` placed in the object frame by `link_to_object`
 /// (`T_OL = T_WO⁻¹ · T_WL`), clamped at `d_max` metres.

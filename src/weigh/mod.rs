@@ -21,7 +21,10 @@ pub mod gpu;
 pub mod parry_ref;
 mod scene;
 
-pub use scene::{SampleCluster, SampleSet, SetKind, WeighScene};
+// The pair types live on the floor that computes them (`crate::distance`); re-exported
+// here so that `inhand::weigh::PairDistance` and the other weighing paths keep working.
+pub use crate::distance::{PairDistance, SampleCluster, SampleSet, SetKind};
+pub use scene::WeighScene;
 
 use std::time::Duration;
 
@@ -42,23 +45,6 @@ pub struct WeighInput<'a> {
     /// uncertainty, metres (see `filter::uncertainty`); it widens that set's σ_l or σ_s
     /// ([`crate::model::widened_sigma`]). Empty: no uncertainty (the model's σ as they are).
     pub set_sigmas: &'a [f32],
-}
-
-/// The distance of one (particle, sample set) pair. GPU mirror: `struct PairDistance` in
-/// `shaders/common/types.wgsl`, kept equal by `tests/gpu/layout.rs`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct PairDistance {
-    /// Signed distance in metres (negative: penetration), clamped to `d_max`.
-    pub distance: f32,
-    /// Index into the set's points of the sample that gave the minimum;
-    /// [`PairDistance::NO_SAMPLE`] when the pair was culled or no sample came below `d_max`.
-    pub sample_index: u32,
-}
-
-impl PairDistance {
-    /// Marks a pair whose minimum is the cutoff itself (culled, or every sample beyond `d_max`).
-    pub const NO_SAMPLE: u32 = u32::MAX;
 }
 
 /// Each particle's pairs from its last weighing, as hints for this one: `pairs` in rows of
