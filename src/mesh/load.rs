@@ -6,18 +6,10 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use super::format_error::format_error;
 use super::{load_obj, load_stl, TriMesh};
 use crate::limits::{read_file, MAX_COORDINATE_M, MAX_MESH_FILE_BYTES, SCALE_RANGE};
 use crate::{Error, Result};
-
-/// Builds the [`Error::MeshFormat`] every parser reports.
-pub(super) fn format_error(path: &Path, line: Option<usize>, reason: impl Into<String>) -> Error {
-    Error::MeshFormat {
-        path: path.to_path_buf(),
-        line,
-        reason: reason.into(),
-    }
-}
 
 impl TriMesh {
     /// Loads a mesh file, raw (vertices as stored, not welded), every position multiplied

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::load::format_error;
+use super::format_error::format_error;
 use super::{polygon, TriMesh};
 use crate::limits::MAX_FACE_VERTICES;
 use crate::Result;

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::load::format_error;
+use super::format_error::format_error;
 use super::TriMesh;
 use crate::Result;
 

@@ -3,12 +3,13 @@
 //!
 //! The implementations live in small files, one job each: `load` (dispatch by extension and
 //! the checks every format shares), `load_obj`, `polygon` (ear clipping of OBJ faces),
-//! `load_stl`, `weld`, `validate`, `intersect` (self-intersections through a BVH),
+//! `load_stl`, `format_error` (the error the parsers share, below `load`), `weld`, `validate`, `intersect` (self-intersections through a BVH),
 //! `normals`, `sample`, `geometry` (bounds, area, volume, transforms), `primitives` and
 //! `write`.
 
 use glam::Vec3;
 
+mod format_error;
 mod geometry;
 mod intersect;
 mod load;
