@@ -8,10 +8,11 @@ use glam::{Quat, Vec3, Vec3A};
 
 use super::box_distance_squared;
 use super::coherent::ReferenceView;
+use super::layout::PairDistance;
 use super::query::QueryStats;
+use super::samples::SampleSet;
 use super::DistanceField;
 use crate::pose::Pose;
-use crate::weigh::{PairDistance, SampleSet};
 
 /// What a tracker knows of a pair beyond its placement; none of it changes the distance.
 #[derive(Clone, Copy, Debug, Default)]
@@ -116,7 +117,9 @@ impl Minimum {
     }
 }
 
-/// The fast pair loop (module docs of `pair.rs`).
+/// The fast pair loop (module docs of `pair.rs`): the culls, then pass 0 (the warm sample),
+/// pass 1a (a bound per cluster), pass 1b (a bound per sample of the promising clusters) and
+/// pass 2 (the searches, lowest bound first).
 pub(crate) fn pair_distance_fast(
     field: &DistanceField,
     link_to_object: &Pose,
@@ -131,8 +134,7 @@ pub(crate) fn pair_distance_fast(
     };
     let placement = Placement::new(link_to_object);
     let centre = placement.apply(set.centre);
-    let centre_to_box = box_distance_squared(centre.into(), field.aabb_min, field.aabb_max).sqrt();
-    if centre_to_box - set.radius > d_max {
+    if box_culls(field, set, centre, d_max) {
         stats.pairs_culled += 1;
         return culled;
     }
@@ -142,25 +144,21 @@ pub(crate) fn pair_distance_fast(
         .reference
         .filter(|r| r.set.lower.len() == set.points.len())
         .map(|r| (r, r.delta(centre, set.radius)));
-    if reference.is_some_and(|(r, delta)| {
-        r.set
-            .cluster_lower
-            .iter()
-            .copied()
-            .fold(f32::INFINITY, f32::min)
-            - delta
-            >= d_max
-    }) {
-        stats.pairs_culled += 1;
-        return culled;
-    }
-    let (centre_lo, _) = field.bounds_a(centre);
-    if centre_lo - set.radius >= d_max {
+    if reference.is_some_and(|(r, delta)| reference_culls(r, delta, d_max))
+        || grid_culls(field, set, centre, d_max)
+    {
         stats.pairs_culled += 1;
         return culled;
     }
     stats.pairs_evaluated += 1;
     stats.samples += set.points.len() as u64;
+    let pair = Pair {
+        field,
+        set,
+        placement,
+        reference,
+        warm: coherence.warm.filter(|&k| (k as usize) < set.points.len()),
+    };
     let mut min = Minimum {
         m: d_max,
         best: PairDistance::NO_SAMPLE,
@@ -169,42 +167,113 @@ pub(crate) fn pair_distance_fast(
         // Every sample has sd < upper + δ: the smallest caps the minimum.
         min.m = min.m.min(r.set.min_upper + delta);
     }
-    // Pass 0: the warm sample, searched like any other sample (same bounds, same radius
-    // rule), so its distance is exact and the cap below it is valid.
-    let warm = coherence.warm.filter(|&k| (k as usize) < set.points.len());
-    if let Some(k) = warm {
-        let p = placement.apply(set.points[k as usize]);
-        let (lo, hi) = field.bounds_a(p);
-        if lo < min.m {
-            min.m = min.m.min(hi);
-            min.search(field, p, (lo, hi), k, stats);
-        }
-    }
+    pair.search_warm(&mut min, stats);
     SCRATCH.with(|cell| {
         let mut scratch = cell.borrow_mut();
         let Scratch { clusters, order } = &mut *scratch;
-        // Pass 1a: one bound per cluster (centre c, radius r): lo(c) − r <= sd(s) < hi(c) + r
-        // for every member s, and the reference's cluster minimum less δ. The smallest upper
-        // bound caps the pair's minimum.
+        pair.bound_clusters(&mut min, clusters);
+        pair.bound_samples(&mut min, clusters, order);
+        let searched = pair.search_in_order(&mut min, order, stats);
+        stats.samples_skipped +=
+            (set.points.len() - searched) as u64 - u64::from(pair.warm.is_some());
+        if min.best == PairDistance::NO_SAMPLE {
+            // No sample came below the cutoff (the caps are strictly above the true minimum).
+            culled
+        } else {
+            PairDistance {
+                distance: min.m,
+                sample_index: min.best,
+            }
+        }
+    })
+}
+
+/// The first cull: the set's bounding sphere (centre `centre`, object frame) lies farther
+/// than `d_max` from the object's box.
+#[inline(always)]
+fn box_culls(field: &DistanceField, set: &SampleSet, centre: Vec3A, d_max: f32) -> bool {
+    let centre_to_box = box_distance_squared(centre.into(), field.aabb_min, field.aabb_max).sqrt();
+    centre_to_box - set.radius > d_max
+}
+
+/// The reference cull: every cluster's reference minimum, less `delta`, reaches `d_max`.
+#[inline(always)]
+fn reference_culls(reference: ReferenceView<'_>, delta: f32, d_max: f32) -> bool {
+    reference
+        .set
+        .cluster_lower
+        .iter()
+        .copied()
+        .fold(f32::INFINITY, f32::min)
+        - delta
+        >= d_max
+}
+
+/// The grid cull: the grid's lower bound at the sphere's centre, less its radius, reaches
+/// `d_max`.
+#[inline(always)]
+fn grid_culls(field: &DistanceField, set: &SampleSet, centre: Vec3A, d_max: f32) -> bool {
+    let (centre_lo, _) = field.bounds_a(centre);
+    centre_lo - set.radius >= d_max
+}
+
+/// What the passes of one pair that survived the culls share.
+struct Pair<'a> {
+    field: &'a DistanceField,
+    set: &'a SampleSet,
+    placement: Placement,
+    /// The cloud's reference bounds of the set and this particle's δ from them.
+    reference: Option<(ReferenceView<'a>, f32)>,
+    /// The warm-start sample (an index into the set's points), if valid.
+    warm: Option<u32>,
+}
+
+impl Pair<'_> {
+    /// Pass 0: the warm sample, searched like any other sample (same bounds, same radius
+    /// rule), so its distance is exact and the cap below it is valid.
+    #[inline(always)]
+    fn search_warm(&self, min: &mut Minimum, stats: &mut QueryStats) {
+        if let Some(k) = self.warm {
+            let p = self.placement.apply(self.set.points[k as usize]);
+            let (lo, hi) = self.field.bounds_a(p);
+            if lo < min.m {
+                min.m = min.m.min(hi);
+                min.search(self.field, p, (lo, hi), k, stats);
+            }
+        }
+    }
+
+    /// Pass 1a: one bound per cluster (centre c, radius r): lo(c) − r <= sd(s) < hi(c) + r
+    /// for every member s, and the reference's cluster minimum less δ. The smallest upper
+    /// bound caps the pair's minimum; the clusters that may hold a sample below the cap go
+    /// into `clusters` as [`sort_key`]`(lower bound, cluster index)`.
+    #[inline(always)]
+    fn bound_clusters(&self, min: &mut Minimum, clusters: &mut Vec<u64>) {
         clusters.clear();
-        for (index, cluster) in set.clusters.iter().enumerate() {
-            let reference_lo = reference.map_or(f32::NEG_INFINITY, |(r, delta)| {
+        for (index, cluster) in self.set.clusters.iter().enumerate() {
+            let reference_lo = self.reference.map_or(f32::NEG_INFINITY, |(r, delta)| {
                 r.set.cluster_lower[index] - delta
             });
             if reference_lo >= min.m {
                 continue;
             }
-            let (lo, hi) = field.bounds_a(placement.apply(cluster.centre));
+            let (lo, hi) = self.field.bounds_a(self.placement.apply(cluster.centre));
             min.m = min.m.min(hi + cluster.radius);
             let cluster_lo = (lo - cluster.radius).max(reference_lo);
             if cluster_lo < min.m {
                 clusters.push(sort_key(cluster_lo, index as u32));
             }
         }
-        // Pass 1b: the samples of the clusters that may hold a sample below the cap, most
-        // promising cluster first; a sample whose reference bound already reaches the cap is
-        // skipped untransformed, the others get their grid bound, which lowers the cap
-        // further (strictly above the true minimum: hi carries EPS slack).
+    }
+
+    /// Pass 1b: the samples of the clusters that may hold a sample below the cap, most
+    /// promising cluster first; a sample whose reference bound already reaches the cap is
+    /// skipped untransformed, the others get their grid bound, which lowers the cap further
+    /// (strictly above the true minimum: hi carries EPS slack). The samples that may still
+    /// lower it go into `order` as ([`sort_key`]`(lo, sample index)`, hi).
+    #[inline(always)]
+    fn bound_samples(&self, min: &mut Minimum, clusters: &mut [u64], order: &mut Vec<(u64, f32)>) {
+        let set = self.set;
         clusters.sort_unstable();
         order.clear();
         for &key in clusters.iter() {
@@ -214,16 +283,19 @@ pub(crate) fn pair_distance_fast(
             let cluster = &set.clusters[key as u32 as usize];
             for position in cluster.start as usize..cluster.end as usize {
                 let k = set.cluster_order[position];
-                if Some(k) == warm {
+                if Some(k) == self.warm {
                     continue;
                 }
-                if reference.is_some_and(|(r, delta)| r.set.lower[position] - delta >= min.m) {
+                if self
+                    .reference
+                    .is_some_and(|(r, delta)| r.set.lower[position] - delta >= min.m)
+                {
                     continue;
                 }
-                let p = placement.apply(set.points[k as usize]);
-                let (lo, hi) = field.bounds_a(p);
+                let p = self.placement.apply(set.points[k as usize]);
+                let (lo, hi) = self.field.bounds_a(p);
                 // The reference bounds with this sample's own offset (tighter than δ).
-                let (lo, hi) = match reference {
+                let (lo, hi) = match self.reference {
                     Some((r, _)) => {
                         let delta = r.sample_delta(position, p);
                         (
@@ -239,9 +311,18 @@ pub(crate) fn pair_distance_fast(
                 }
             }
         }
-        // Pass 2: the samples that may lower the cap, lowest bound first, so the running
-        // minimum reaches its final value early and the rest are skipped or searched with a
-        // small radius.
+    }
+
+    /// Pass 2: the samples that may lower the cap, lowest bound first, so the running
+    /// minimum reaches its final value early and the rest are skipped or searched with a
+    /// small radius. Returns how many were searched.
+    #[inline(always)]
+    fn search_in_order(
+        &self,
+        min: &mut Minimum,
+        order: &mut [(u64, f32)],
+        stats: &mut QueryStats,
+    ) -> usize {
         order.sort_unstable_by_key(|e| e.0);
         let mut searched = 0;
         for &(key, hi) in order.iter() {
@@ -253,24 +334,15 @@ pub(crate) fn pair_distance_fast(
             let k = key as u32;
             searched += 1;
             min.search(
-                field,
-                placement.apply(set.points[k as usize]),
+                self.field,
+                self.placement.apply(self.set.points[k as usize]),
                 (lo, hi),
                 k,
                 stats,
             );
         }
-        stats.samples_skipped += (set.points.len() - searched) as u64 - u64::from(warm.is_some());
-        if min.best == PairDistance::NO_SAMPLE {
-            // No sample came below the cutoff (the caps are strictly above the true minimum).
-            culled
-        } else {
-            PairDistance {
-                distance: min.m,
-                sample_index: min.best,
-            }
-        }
-    })
+        searched
+    }
 }
 
 /// Per-thread scratch of one pair: grows to the largest set once, then is reused.
