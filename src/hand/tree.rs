@@ -27,36 +27,61 @@ pub(crate) fn order(path: &Path, raw: &RawRobot) -> Result<Tree> {
     if raw.links.is_empty() {
         return Err(urdf_error(path, None, "the robot has no <link> elements"));
     }
-    let mut link_by_name: HashMap<&str, usize> = HashMap::new();
-    for (i, link) in raw.links.iter().enumerate() {
-        if let Some(first) = link_by_name.insert(&link.name, i) {
-            return Err(urdf_error(
-                path,
-                Some(link.line),
-                format!(
-                    "link '{}' is defined twice (first at line {})",
-                    link.name, raw.links[first].line
-                ),
-            ));
-        }
-    }
-    let mut joint_by_name: HashMap<&str, usize> = HashMap::new();
-    for (i, joint) in raw.joints.iter().enumerate() {
-        if let Some(first) = joint_by_name.insert(&joint.name, i) {
-            return Err(urdf_error(
-                path,
-                Some(joint.line),
-                format!(
-                    "joint '{}' is defined twice (first at line {})",
-                    joint.name, raw.joints[first].line
-                ),
-            ));
-        }
-    }
+    let link_by_name = index_by_name(path, "link", &raw.links, |l| (&l.name, l.line))?;
+    index_by_name(path, "joint", &raw.joints, |j| (&j.name, j.line))?;
+    let edges = connect(path, raw, &link_by_name)?;
+    let root = find_root(path, raw, &edges)?;
+    let (link_order, joint_order) = depth_first(path, raw, &edges, root)?;
+    Ok(Tree {
+        link_order,
+        joint_order,
+        joint_links: edges.joint_links,
+    })
+}
 
-    let mut joint_links = Vec::with_capacity(raw.joints.len());
-    let mut parent_joint: Vec<Option<usize>> = vec![None; raw.links.len()];
-    let mut child_joints: Vec<Vec<usize>> = vec![Vec::new(); raw.links.len()];
+/// Each item's index by name, refusing a name defined twice (`kind`: "link" or "joint";
+/// `name_line` gives an item's name and line).
+fn index_by_name<'a, T>(
+    path: &Path,
+    kind: &str,
+    items: &'a [T],
+    name_line: impl Fn(&'a T) -> (&'a str, usize),
+) -> Result<HashMap<&'a str, usize>> {
+    let mut by_name: HashMap<&str, usize> = HashMap::new();
+    for (i, item) in items.iter().enumerate() {
+        let (name, line) = name_line(item);
+        if let Some(first) = by_name.insert(name, i) {
+            return Err(urdf_error(
+                path,
+                Some(line),
+                format!(
+                    "{kind} '{name}' is defined twice (first at line {})",
+                    name_line(&items[first]).1
+                ),
+            ));
+        }
+    }
+    Ok(by_name)
+}
+
+/// The links each joint connects, as raw indices both ways.
+struct Edges {
+    /// Per raw joint: (raw parent link, raw child link).
+    joint_links: Vec<(usize, usize)>,
+    /// Per raw link: the joint whose child it is (none for the root).
+    parent_joint: Vec<Option<usize>>,
+    /// Per raw link: the joints whose parent it is, in document order.
+    child_joints: Vec<Vec<usize>>,
+}
+
+/// Resolves every joint's parent and child link, refusing an unknown link and a link with
+/// two parents.
+fn connect(path: &Path, raw: &RawRobot, link_by_name: &HashMap<&str, usize>) -> Result<Edges> {
+    let mut edges = Edges {
+        joint_links: Vec::with_capacity(raw.joints.len()),
+        parent_joint: vec![None; raw.links.len()],
+        child_joints: vec![Vec::new(); raw.links.len()],
+    };
     for (j, joint) in raw.joints.iter().enumerate() {
         let find = |role: &str, name: &str| {
             link_by_name.get(name).copied().ok_or_else(|| {
@@ -72,7 +97,7 @@ pub(crate) fn order(path: &Path, raw: &RawRobot) -> Result<Tree> {
         };
         let parent = find("parent", &joint.parent)?;
         let child = find("child", &joint.child)?;
-        if let Some(other) = parent_joint[child] {
+        if let Some(other) = edges.parent_joint[child] {
             return Err(urdf_error(
                 path,
                 Some(joint.line),
@@ -82,38 +107,51 @@ pub(crate) fn order(path: &Path, raw: &RawRobot) -> Result<Tree> {
                 ),
             ));
         }
-        parent_joint[child] = Some(j);
-        child_joints[parent].push(j);
-        joint_links.push((parent, child));
+        edges.parent_joint[child] = Some(j);
+        edges.child_joints[parent].push(j);
+        edges.joint_links.push((parent, child));
     }
+    Ok(edges)
+}
 
+/// The one link that is no joint's child, refusing none (a cycle) and several.
+fn find_root(path: &Path, raw: &RawRobot, edges: &Edges) -> Result<usize> {
     let roots: Vec<usize> = (0..raw.links.len())
-        .filter(|&l| parent_joint[l].is_none())
+        .filter(|&l| edges.parent_joint[l].is_none())
         .collect();
-    let root = match roots.as_slice() {
-        [root] => *root,
+    match roots.as_slice() {
+        [root] => Ok(*root),
         [] => {
             // Every link has a parent: following parents from link 0 must loop.
-            let cycle = find_cycle(raw, &joint_links, &parent_joint, 0);
-            return Err(urdf_error(
+            let cycle = find_cycle(raw, &edges.joint_links, &edges.parent_joint, 0);
+            Err(urdf_error(
                 path,
                 Some(raw.links[0].line),
                 format!("no root link: the joints form a cycle ({cycle})"),
-            ));
+            ))
         }
         [_, second, ..] => {
             let names: Vec<&str> = roots.iter().map(|&l| raw.links[l].name.as_str()).collect();
-            return Err(urdf_error(
+            Err(urdf_error(
                 path,
                 Some(raw.links[*second].line),
                 format!(
                     "several root links (links that are no joint's child): {}; a hand has one base link",
                     names.join(", ")
                 ),
-            ));
+            ))
         }
-    };
+    }
+}
 
+/// Links and joints depth-first from `root` (child joints in document order), refusing a
+/// link the root does not reach.
+fn depth_first(
+    path: &Path,
+    raw: &RawRobot,
+    edges: &Edges,
+    root: usize,
+) -> Result<(Vec<usize>, Vec<usize>)> {
     let mut link_order = Vec::with_capacity(raw.links.len());
     let mut joint_order = Vec::with_capacity(raw.joints.len());
     let mut visited = vec![false; raw.links.len()];
@@ -121,17 +159,17 @@ pub(crate) fn order(path: &Path, raw: &RawRobot) -> Result<Tree> {
     while let Some(link) = stack.pop() {
         visited[link] = true;
         link_order.push(link);
-        if let Some(j) = parent_joint[link] {
+        if let Some(j) = edges.parent_joint[link] {
             joint_order.push(j);
         }
         // Reverse so the first child joint in document order is visited first.
-        for &j in child_joints[link].iter().rev() {
-            stack.push(joint_links[j].1);
+        for &j in edges.child_joints[link].iter().rev() {
+            stack.push(edges.joint_links[j].1);
         }
     }
     if let Some(unreached) = (0..raw.links.len()).find(|&l| !visited[l]) {
         // One root and one parent per link: a link the root does not reach sits on a cycle.
-        let cycle = find_cycle(raw, &joint_links, &parent_joint, unreached);
+        let cycle = find_cycle(raw, &edges.joint_links, &edges.parent_joint, unreached);
         return Err(urdf_error(
             path,
             Some(raw.links[unreached].line),
@@ -141,11 +179,7 @@ pub(crate) fn order(path: &Path, raw: &RawRobot) -> Result<Tree> {
             ),
         ));
     }
-    Ok(Tree {
-        link_order,
-        joint_order,
-        joint_links,
-    })
+    Ok((link_order, joint_order))
 }
 
 /// Follows parent joints from `start` until a link repeats; describes the loop as

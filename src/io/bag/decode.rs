@@ -61,204 +61,319 @@ pub(super) struct Topics {
     pub(super) ignored: BTreeSet<String>,
 }
 
+/// Reads every message of the file at `path`, decoding the topics `options` names (joints,
+/// `/tf`, `/tf_static`, truth, tactile) and skipping the others, then checks that the joint
+/// topic and every tactile topic were there and sorts each topic by stamp.
 pub(super) fn decode_topics(
     path: &Path,
     names: &JointNames,
     options: &BagOptions,
 ) -> Result<Topics> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mcap_error = |e: mcap::McapError| {
-        Error::invalid(
-            path.display().to_string(),
-            format!("not a readable MCAP file: {e}"),
-        )
-    };
-    let tactile_topics: HashMap<&str, &str> = options
-        .tactile
-        .iter()
-        .map(|(s, t)| (t.as_str(), s.as_str()))
-        .collect();
-    let mut topics = Topics {
-        joints: Vec::new(),
-        tf: TfBuffer::new(),
-        tactile: options
-            .tactile
-            .iter()
-            .map(|(s, _)| (s.clone(), Vec::new()))
-            .collect(),
-        truth: Vec::new(),
-        has_truth: false,
-        ignored: BTreeSet::new(),
-    };
-    let mut seen_topics: BTreeMap<String, String> = BTreeMap::new();
-    let mut counts: HashMap<String, usize> = HashMap::new();
+    let mut decoder = Decoder::new(path, names, options);
     for message in mcap::io::MessageReader::new(BufReader::new(file)) {
-        let message = message.map_err(mcap_error)?;
+        let message = message.map_err(|e| {
+            Error::invalid(
+                path.display().to_string(),
+                format!("not a readable MCAP file: {e}"),
+            )
+        })?;
+        decoder.read(&message)?;
+    }
+    decoder.finish()
+}
+
+/// The topics a bag is read for and what has been decoded from them so far.
+struct Decoder<'a> {
+    path: &'a Path,
+    names: &'a JointNames,
+    options: &'a BagOptions,
+    /// Tactile topic -> sensor name.
+    tactile_topics: HashMap<&'a str, &'a str>,
+    /// Every topic of the file with its schema name (listed in errors).
+    seen_topics: BTreeMap<String, String>,
+    /// Messages read so far per wanted topic (a message's index in errors).
+    counts: HashMap<String, usize>,
+    topics: Topics,
+}
+
+/// One message of a wanted topic, with what its errors name.
+struct Message<'m> {
+    path: &'m Path,
+    topic: &'m str,
+    /// Index of the message within its topic.
+    index: usize,
+    schema_name: &'m str,
+    data: &'m [u8],
+    /// The log time, nanoseconds (the stamp of a message without a header).
+    log_nanos: i64,
+}
+
+impl Message<'_> {
+    /// The topic, as errors name it.
+    fn field(&self) -> String {
+        format!("{}: topic '{}'", self.path.display(), self.topic)
+    }
+
+    /// The message's type if it is one of `wanted`, else an error naming the topic.
+    fn expect(&self, wanted: &[RosType]) -> Result<RosType> {
+        match RosType::from_name(self.schema_name) {
+            Some(k) if wanted.contains(&k) => Ok(k),
+            _ => Err(Error::invalid(
+                self.field(),
+                format!(
+                    "has type '{}', expected {}",
+                    self.schema_name,
+                    wanted
+                        .iter()
+                        .map(|k| k.name())
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            )),
+        }
+    }
+
+    /// A CDR decoding error of this message.
+    fn cdr_error(&self, e: CdrError) -> Error {
+        cdr_error(self.path, self.topic, self.index, e)
+    }
+
+    /// The stamp of header `h` of this message, nanoseconds.
+    fn header_nanos(&self, h: &ros::Header) -> Result<i64> {
+        header_nanos(self.path, self.topic, self.index, h)
+    }
+}
+
+impl<'a> Decoder<'a> {
+    fn new(path: &'a Path, names: &'a JointNames, options: &'a BagOptions) -> Self {
+        Decoder {
+            path,
+            names,
+            options,
+            tactile_topics: options
+                .tactile
+                .iter()
+                .map(|(s, t)| (t.as_str(), s.as_str()))
+                .collect(),
+            seen_topics: BTreeMap::new(),
+            counts: HashMap::new(),
+            topics: Topics {
+                joints: Vec::new(),
+                tf: TfBuffer::new(),
+                tactile: options
+                    .tactile
+                    .iter()
+                    .map(|(s, _)| (s.clone(), Vec::new()))
+                    .collect(),
+                truth: Vec::new(),
+                has_truth: false,
+                ignored: BTreeSet::new(),
+            },
+        }
+    }
+
+    /// Whether `topic` is one the bag is read for.
+    fn wanted(&self, topic: &str) -> bool {
+        topic == self.options.joints_topic
+            || topic == "/tf"
+            || topic == "/tf_static"
+            || topic == self.options.truth_topic
+            || self.tactile_topics.contains_key(topic)
+    }
+
+    /// Notes the message's topic, and decodes the message if its topic is wanted.
+    fn read(&mut self, message: &mcap::Message<'_>) -> Result<()> {
         let channel = &message.channel;
         let topic = channel.topic.as_str();
         let schema_name = channel
             .schema
             .as_ref()
             .map_or(String::new(), |s| s.name.clone());
-        seen_topics
+        self.seen_topics
             .entry(topic.to_owned())
             .or_insert_with(|| schema_name.clone());
-        let wanted = topic == options.joints_topic
-            || topic == "/tf"
-            || topic == "/tf_static"
-            || topic == options.truth_topic
-            || tactile_topics.contains_key(topic);
-        if !wanted {
-            continue;
+        if !self.wanted(topic) {
+            return Ok(());
         }
         let index = {
-            let c = counts.entry(topic.to_owned()).or_default();
+            let c = self.counts.entry(topic.to_owned()).or_default();
             *c += 1;
             *c - 1
         };
-        let field = || format!("{}: topic '{topic}'", path.display());
+        let m = Message {
+            path: self.path,
+            topic,
+            index,
+            schema_name: &schema_name,
+            data: &message.data,
+            log_nanos: i64::try_from(message.log_time).unwrap_or(i64::MAX),
+        };
         if channel.message_encoding != ros::MESSAGE_ENCODING {
             return Err(Error::invalid(
-                field(),
+                m.field(),
                 format!(
                     "message encoding '{}' is not CDR (a ROS 2 bag writes 'cdr')",
                     channel.message_encoding
                 ),
             ));
         }
-        let kind = RosType::from_name(&schema_name);
-        let expect = |wanted: &[RosType]| -> Result<RosType> {
-            match kind {
-                Some(k) if wanted.contains(&k) => Ok(k),
-                _ => Err(Error::invalid(
-                    field(),
-                    format!(
-                        "has type '{schema_name}', expected {}",
-                        wanted
-                            .iter()
-                            .map(|k| k.name())
-                            .collect::<Vec<_>>()
-                            .join(" or ")
-                    ),
-                )),
-            }
-        };
-        let data = &message.data;
-        let log_nanos = i64::try_from(message.log_time).unwrap_or(i64::MAX);
-        if topic == options.joints_topic {
-            expect(&[RosType::JointState])?;
-            let msg = JointState::decode(data).map_err(|e| cdr_error(path, topic, index, e))?;
-            let nanos = header_nanos(path, topic, index, &msg.header)?;
-            topics.joints.push(decode_joints(
-                path,
-                topic,
-                index,
-                nanos,
-                &msg,
-                names,
-                &mut topics.ignored,
-            )?);
+        if topic == self.options.joints_topic {
+            self.joint_message(&m)
         } else if topic == "/tf" || topic == "/tf_static" {
-            expect(&[RosType::TfMessage])?;
-            let msg = TfMessage::decode(data).map_err(|e| cdr_error(path, topic, index, e))?;
-            for t in &msg.transforms {
-                let nanos = header_nanos(path, topic, index, &t.header)?;
-                let [x, y, z, w] = t.rotation;
-                let transform = Transform64 {
-                    rotation: DQuat::from_xyzw(x, y, z, w),
-                    translation: DVec3::from_array(t.translation),
-                };
-                topics.tf.insert(
-                    &t.header.frame_id,
-                    &t.child_frame_id,
-                    nanos,
-                    transform,
-                    topic == "/tf_static",
-                    &format!("{} message {index}", field()),
-                )?;
-            }
-        } else if topic == options.truth_topic {
-            expect(&[RosType::PoseStamped])?;
-            let msg = PoseStamped::decode(data).map_err(|e| cdr_error(path, topic, index, e))?;
-            let nanos = header_nanos(path, topic, index, &msg.header)?;
-            let [x, y, z, w] = msg.orientation;
-            let pose = Transform64 {
-                rotation: DQuat::from_xyzw(x, y, z, w),
-                translation: DVec3::from_array(msg.position),
-            }
-            .to_pose();
-            topics.has_truth = true;
-            topics.truth.push(Stamped { nanos, value: pose });
-        } else if let Some(&sensor) = tactile_topics.get(topic) {
-            let kind = expect(&[
-                RosType::Bool,
-                RosType::Float32,
-                RosType::Float64,
-                RosType::WrenchStamped,
-            ])?;
-            let threshold = options.tactile_threshold;
-            let cdr = |e| cdr_error(path, topic, index, e);
-            let (nanos, active) = match kind {
-                RosType::Bool => (log_nanos, ros::decode_bool(data).map_err(cdr)?),
-                RosType::Float32 => (
-                    log_nanos,
-                    f64::from(ros::decode_f32(data).map_err(cdr)?) > threshold,
-                ),
-                RosType::Float64 => (log_nanos, ros::decode_f64(data).map_err(cdr)? > threshold),
-                _ => {
-                    let msg = WrenchStamped::decode(data).map_err(cdr)?;
-                    let force = DVec3::from_array(msg.force).length();
-                    (
-                        header_nanos(path, topic, index, &msg.header)?,
-                        force > threshold,
-                    )
-                }
-            };
-            topics
-                .tactile
-                .get_mut(sensor)
-                .expect("one list per sensor")
-                .push(Stamped {
-                    nanos,
-                    value: active,
-                });
+            self.tf_message(&m)
+        } else if topic == self.options.truth_topic {
+            self.truth_message(&m)
+        } else if let Some(&sensor) = self.tactile_topics.get(topic) {
+            self.tactile_message(&m, sensor)
+        } else {
+            Ok(())
         }
     }
-    let listing = || {
-        seen_topics
-            .iter()
-            .map(|(t, s)| format!("{t} ({s})"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    if topics.joints.is_empty() {
-        return Err(Error::invalid(
-            format!("{}: topic '{}'", path.display(), options.joints_topic),
-            format!(
-                "has no JointState messages (topics in the file: {}); set --joints-topic",
-                listing()
-            ),
-        ));
+
+    /// A `JointState`: one value per actuated joint.
+    fn joint_message(&mut self, m: &Message<'_>) -> Result<()> {
+        m.expect(&[RosType::JointState])?;
+        let msg = JointState::decode(m.data).map_err(|e| m.cdr_error(e))?;
+        let nanos = m.header_nanos(&msg.header)?;
+        self.topics.joints.push(decode_joints(
+            m.path,
+            m.topic,
+            m.index,
+            nanos,
+            &msg,
+            self.names,
+            &mut self.topics.ignored,
+        )?);
+        Ok(())
     }
-    for (sensor, topic) in &options.tactile {
-        if !seen_topics.contains_key(topic) {
+
+    /// A `TFMessage` on `/tf` or `/tf_static`: every transform into the TF buffer.
+    fn tf_message(&mut self, m: &Message<'_>) -> Result<()> {
+        m.expect(&[RosType::TfMessage])?;
+        let msg = TfMessage::decode(m.data).map_err(|e| m.cdr_error(e))?;
+        for t in &msg.transforms {
+            let nanos = m.header_nanos(&t.header)?;
+            let [x, y, z, w] = t.rotation;
+            let transform = Transform64 {
+                rotation: DQuat::from_xyzw(x, y, z, w),
+                translation: DVec3::from_array(t.translation),
+            };
+            self.topics.tf.insert(
+                &t.header.frame_id,
+                &t.child_frame_id,
+                nanos,
+                transform,
+                m.topic == "/tf_static",
+                &format!("{} message {}", m.field(), m.index),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// A `PoseStamped` of the truth topic: the object's true pose.
+    fn truth_message(&mut self, m: &Message<'_>) -> Result<()> {
+        m.expect(&[RosType::PoseStamped])?;
+        let msg = PoseStamped::decode(m.data).map_err(|e| m.cdr_error(e))?;
+        let nanos = m.header_nanos(&msg.header)?;
+        let [x, y, z, w] = msg.orientation;
+        let pose = Transform64 {
+            rotation: DQuat::from_xyzw(x, y, z, w),
+            translation: DVec3::from_array(msg.position),
+        }
+        .to_pose();
+        self.topics.has_truth = true;
+        self.topics.truth.push(Stamped { nanos, value: pose });
+        Ok(())
+    }
+
+    /// A message of `sensor`'s tactile topic: contact or not.
+    fn tactile_message(&mut self, m: &Message<'_>, sensor: &str) -> Result<()> {
+        let (nanos, active) = tactile_contact(m, self.options.tactile_threshold)?;
+        self.topics
+            .tactile
+            .get_mut(sensor)
+            .expect("one list per sensor")
+            .push(Stamped {
+                nanos,
+                value: active,
+            });
+        Ok(())
+    }
+
+    /// Refuses a file without joint messages or without a tactile topic asked for, then
+    /// sorts every topic by stamp.
+    fn finish(self) -> Result<Topics> {
+        let Decoder {
+            path,
+            options,
+            seen_topics,
+            mut topics,
+            ..
+        } = self;
+        let listing = || {
+            seen_topics
+                .iter()
+                .map(|(t, s)| format!("{t} ({s})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        if topics.joints.is_empty() {
             return Err(Error::invalid(
-                format!("--tactile {sensor}={topic}"),
+                format!("{}: topic '{}'", path.display(), options.joints_topic),
                 format!(
-                    "{}: the file has no topic '{topic}' (topics: {})",
-                    path.display(),
+                    "has no JointState messages (topics in the file: {}); set --joints-topic",
                     listing()
                 ),
             ));
         }
+        for (sensor, topic) in &options.tactile {
+            if !seen_topics.contains_key(topic) {
+                return Err(Error::invalid(
+                    format!("--tactile {sensor}={topic}"),
+                    format!(
+                        "{}: the file has no topic '{topic}' (topics: {})",
+                        path.display(),
+                        listing()
+                    ),
+                ));
+            }
+        }
+        topics.tf.finish();
+        topics.joints.sort_by_key(|j| j.nanos);
+        for samples in topics.tactile.values_mut() {
+            samples.sort_by_key(|s| s.nanos);
+        }
+        topics.truth.sort_by_key(|s| s.nanos);
+        Ok(topics)
     }
-    topics.tf.finish();
-    topics.joints.sort_by_key(|j| j.nanos);
-    for samples in topics.tactile.values_mut() {
-        samples.sort_by_key(|s| s.nanos);
-    }
-    topics.truth.sort_by_key(|s| s.nanos);
-    Ok(topics)
+}
+
+/// The stamp and contact of a tactile message: a `Bool` as it is, a `Float32` / `Float64`
+/// or a `WrenchStamped`'s force magnitude above `threshold` newtons; stamped by the log time
+/// but for the wrench, which has a header.
+fn tactile_contact(m: &Message<'_>, threshold: f64) -> Result<(i64, bool)> {
+    let kind = m.expect(&[
+        RosType::Bool,
+        RosType::Float32,
+        RosType::Float64,
+        RosType::WrenchStamped,
+    ])?;
+    let data = m.data;
+    let cdr = |e| m.cdr_error(e);
+    Ok(match kind {
+        RosType::Bool => (m.log_nanos, ros::decode_bool(data).map_err(cdr)?),
+        RosType::Float32 => (
+            m.log_nanos,
+            f64::from(ros::decode_f32(data).map_err(cdr)?) > threshold,
+        ),
+        RosType::Float64 => (m.log_nanos, ros::decode_f64(data).map_err(cdr)? > threshold),
+        _ => {
+            let msg = WrenchStamped::decode(data).map_err(cdr)?;
+            let force = DVec3::from_array(msg.force).length();
+            (m.header_nanos(&msg.header)?, force > threshold)
+        }
+    })
 }
 
 fn decode_joints(

@@ -10,6 +10,9 @@ use super::{GpuWeigher, MAX_STACK, STATUS_STACK_OVERFLOW};
 use crate::weigh::{PairDistance, WeighOutput};
 use crate::{Error, Result};
 
+/// A staging buffer to map and the bytes of it to read.
+type Readback<'a> = (&'a wgpu::Buffer, u64);
+
 impl GpuWeigher {
     /// Submits, waits (bounded by the timeout) and reads the outputs back.
     pub(super) fn run_and_read(&mut self, want_pairs: bool, out: &mut WeighOutput) -> Result<()> {
@@ -21,6 +24,47 @@ impl GpuWeigher {
         let n = self.uploaded as u64;
         let pair_bytes = n * self.scene.sets.len() as u64 * PAIR_BYTES;
         let weight_bytes = n * WEIGHT_BYTES;
+        let submission = self.submit(want_pairs, pair_bytes, weight_bytes)?;
+        let status = &self.scene_buffers.status_staging;
+        let mut maps: Vec<Readback<'_>> =
+            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
+        if want_pairs {
+            maps.push((&bufs.pairs_staging, pair_bytes));
+        }
+        let receiver = map_for_reading(&maps);
+        // From here until every map has answered the host only waits for the device.
+        let wait_start = Instant::now();
+        let (mapped, failure) = self.wait_for_maps(submission, &receiver, maps.len());
+        self.device_wait = wait_start.elapsed();
+        let read = if failure.is_none() {
+            read_outputs(&maps, want_pairs, out)
+        } else {
+            Ok(0)
+        };
+        for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
+            if *was_mapped {
+                buffer.unmap();
+            }
+        }
+        if let Some(message) = failure {
+            return Err(Error::Gpu(message));
+        }
+        check_status(read?)
+    }
+
+    /// Records both passes and the copies of the outputs (log-weights, the status word, the
+    /// pairs if wanted) into their staging buffers, submits them and checks that the device
+    /// accepted them.
+    fn submit(
+        &self,
+        want_pairs: bool,
+        pair_bytes: u64,
+        weight_bytes: u64,
+    ) -> Result<wgpu::SubmissionIndex> {
+        let bufs = self
+            .particle_buffers
+            .as_ref()
+            .expect("upload allocated them");
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut encoder = self
             .device
@@ -46,29 +90,22 @@ impl GpuWeigher {
                 "weighing was rejected by the device: {err}"
             )));
         }
-        let mut maps: Vec<(&wgpu::Buffer, u64)> =
-            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
-        if want_pairs {
-            maps.push((&bufs.pairs_staging, pair_bytes));
-        }
-        let (sender, receiver) = mpsc::channel();
-        for (index, (buffer, bytes)) in maps.iter().enumerate() {
-            let sender = sender.clone();
-            buffer
-                .slice(..*bytes)
-                .map_async(wgpu::MapMode::Read, move |r| {
-                    // The receiver outlives the wait below; a send error means it gave up.
-                    let _ = sender.send((index, r));
-                });
-        }
-        drop(sender);
-        // From here until every map has answered the host only waits for the device.
-        let wait_start = Instant::now();
+        Ok(submission)
+    }
+
+    /// Waits for `submission` and for the `count` map callbacks that `receiver` delivers,
+    /// within the timeout: which maps succeeded, and the first failure if any.
+    fn wait_for_maps(
+        &self,
+        submission: wgpu::SubmissionIndex,
+        receiver: &mpsc::Receiver<MapAnswer>,
+        count: usize,
+    ) -> (Vec<bool>, Option<String>) {
         let poll = self.device.poll(wgpu::PollType::Wait {
             submission_index: Some(submission),
             timeout: Some(self.options.timeout),
         });
-        let mut mapped = vec![false; maps.len()];
+        let mut mapped = vec![false; count];
         let mut failure = poll
             .err()
             .map(|e| format!("waiting for the GPU failed: {e}"));
@@ -95,41 +132,46 @@ impl GpuWeigher {
                 }
             }
         }
-        self.device_wait = wait_start.elapsed();
-        let read = if failure.is_none() {
-            read_outputs(&maps, want_pairs, out)
-        } else {
-            Ok(0)
-        };
-        for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
-            if *was_mapped {
-                buffer.unmap();
-            }
-        }
-        if let Some(message) = failure {
-            return Err(Error::Gpu(message));
-        }
-        let status_word = read?;
-        if status_word & STATUS_STACK_OVERFLOW != 0 {
-            return Err(Error::Gpu(format!(
-                "BVH traversal overflowed its {MAX_STACK}-entry stack; results are unreliable"
-            )));
-        }
-        if status_word != 0 {
-            return Err(Error::Gpu(format!(
-                "unknown status bits {status_word:#x} from the shaders"
-            )));
-        }
-        Ok(())
+        (mapped, failure)
     }
 }
 
+/// What a map callback sends: the index of its buffer in the readback list and its result.
+type MapAnswer = (usize, std::result::Result<(), wgpu::BufferAsyncError>);
+
+/// Asks for every buffer of `maps` to be mapped for reading; each callback sends its
+/// [`MapAnswer`] to the returned receiver.
+fn map_for_reading(maps: &[Readback<'_>]) -> mpsc::Receiver<MapAnswer> {
+    let (sender, receiver) = mpsc::channel();
+    for (index, (buffer, bytes)) in maps.iter().enumerate() {
+        let sender = sender.clone();
+        buffer
+            .slice(..*bytes)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                // The receiver outlives the wait; a send error means it gave up.
+                let _ = sender.send((index, r));
+            });
+    }
+    receiver
+}
+
+/// Refuses a status word with the overflow bit or any unknown bit set.
+fn check_status(status_word: u32) -> Result<()> {
+    if status_word & STATUS_STACK_OVERFLOW != 0 {
+        return Err(Error::Gpu(format!(
+            "BVH traversal overflowed its {MAX_STACK}-entry stack; results are unreliable"
+        )));
+    }
+    if status_word != 0 {
+        return Err(Error::Gpu(format!(
+            "unknown status bits {status_word:#x} from the shaders"
+        )));
+    }
+    Ok(())
+}
+
 /// Copies the mapped log-weights (and pairs) into `out`; returns the status word.
-fn read_outputs(
-    maps: &[(&wgpu::Buffer, u64)],
-    want_pairs: bool,
-    out: &mut WeighOutput,
-) -> Result<u32> {
+fn read_outputs(maps: &[Readback<'_>], want_pairs: bool, out: &mut WeighOutput) -> Result<u32> {
     let view = |i: usize| {
         maps[i]
             .0
