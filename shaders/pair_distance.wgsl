@@ -1,6 +1,31 @@
-// Pass 1: one invocation per (particle, set) pair of a chunk: the pair distance of
-// /work/notes/pair_algorithm.md (cull by the set's bounding sphere, then per sample the grid
-// bounds decide whether and how far to search the BVH). Included after common/*.wgsl.
+// Pass 1: one invocation per (particle, set) pair of a chunk: the pair distance, the minimum
+// signed distance over the set's sample points placed in the object frame, clamped at d_max.
+//
+// For particle i (object pose T_WO) and set j (points on link L = sets[j].link):
+//   T = T_WO^-1 * T_WL                  link frame -> object frame
+//   c = T * centre                      the set's bounding sphere (centre, radius)
+//   if |c - object box| - radius > d_max: {d_max, NO_SAMPLE}     culled: no point can reach
+//   m = d_max; best = NO_SAMPLE
+//   for k in 0 .. point_count (fixed order):
+//     p = T * points[k]; (lo, hi) = distance_bounds(p)           common/bounds.wgsl
+//     if lo >= m: next k                                         cannot lower the minimum
+//     r = lo >= 0 ? min(m, hi) : max(-lo, hi)
+//     nearest triangle strictly within r (common/bvh.wgsl), signed by the pseudo-normal of
+//     its closest feature (common/triangle.wgsl): if found and sd < m { m = sd; best = k }
+//   {m, best}
+// With lo >= 0 the point is surely outside, so only distances below m matter. With lo < 0 it
+// may be inside, and max(-lo, hi) >= |sd(p)|, so the search surely reaches the surface and
+// the sign is never lost, however deep the point. The bounds come from the grid of signed
+// distances at regular nodes (the signed distance is 1-Lipschitz). An inactive sensor set
+// gets {d_max, NO_SAMPLE} without a search (main below).
+//
+// CPU port, line by line: pair_distance_reference in src/distance/pair_distance.rs (its
+// module docs give the argument in full). The fast CPU backend (src/weigh/fast_cpu.rs over
+// src/distance/fast.rs) is not a port: it returns the port's distances with less work
+// (tests/cpu/distance/speed.rs). Independent reference: the parry3d backend,
+// src/weigh/parry_ref.rs; tests/gpu/crosscheck.rs compares this pass with it.
+//
+// Included after common/*.wgsl.
 
 @group(0) @binding(0) var<uniform> scene: SceneParams;
 @group(0) @binding(1) var<uniform> dispatch: DispatchParams;

@@ -1,8 +1,13 @@
 // Pass 2: one invocation per particle of a chunk: the log-weight, summing over the sets in
 // order (f32): Σ_links log Φ(d/σ_j) + Σ_active sensors the robust −½(d/σ_j)², with this step's
 // σ of each set (σ_l or σ_s widened by the set's position uncertainty; 0 for an inactive
-// sensor), src/weigh/scene.rs step_sigmas. Included after common/types.wgsl and
-// common/model.wgsl.
+// sensor), which the host computes (WeighScene::step_sigmas) and uploads.
+//
+// CPU port, line by line: WeighScene::log_weight_with in src/weigh/particle_weight.rs (with
+// step_sigmas and pair_term); the terms are src/model.rs, ported in common/model.wgsl and
+// checked against libm by tests/cpu/model.rs.
+//
+// Included after common/types.wgsl and common/model.wgsl.
 
 @group(0) @binding(0) var<uniform> scene: SceneParams;
 @group(0) @binding(1) var<uniform> dispatch: DispatchParams;

@@ -1,5 +1,6 @@
 // Bounds on the signed distance of a point from the bounds grid (the signed distance is
 // 1-Lipschitz): lo <= sd(p) <= hi. Reads `scene` and `grid_values` of the including pass.
+// CPU port: DistanceField::bounds in src/distance/query.rs.
 
 // Slack for the grid values' rounding, metres.
 const GRID_EPS: f32 = 1e-6;

@@ -1,5 +1,6 @@
 // Closest point on a triangle and the feature it lies on (Ericson, Real-Time Collision
-// Detection 5.1.5), with the feature's pseudo-normal for the sign.
+// Detection 5.1.5), with the feature's pseudo-normal for the sign. CPU port:
+// src/distance/triangle.rs.
 
 const REGION_FACE: u32 = 0u;
 const REGION_A: u32 = 1u;

@@ -2,8 +2,7 @@
 //
 // Every struct here has a Rust twin with the same size and member offsets, checked by
 // tests/gpu/layout.rs (naga layouter vs std::mem::offset_of!):
-//   BvhNode, TriangleRecord, GridHeader -> src/distance/layout.rs
-//   PairDistance                        -> src/weigh/mod.rs
+//   BvhNode, TriangleRecord, GridHeader, PairDistance -> src/distance/layout.rs
 //   SetRecord, SceneParams, DispatchParams -> src/weigh/gpu/layout.rs
 // Pose (src/pose.rs GpuPose) lives in pose.wgsl.
 

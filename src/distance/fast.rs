@@ -1,6 +1,8 @@
 //! The fast pair loop of the CPU backend (the contract and the speed-ups are documented in
-//! `pair.rs`): culls, a warm-start sample, reference and grid bounds per cluster and per
-//! sample, then the promising samples searched lowest bound first.
+//! `pair_distance.rs`): culls, a warm-start sample, reference and grid bounds per cluster and
+//! per sample, then the promising samples searched lowest bound first. Not a port of the
+//! shader: the same distances as its port ([`super::pair_distance_reference`]), found with
+//! less work.
 
 use std::cell::RefCell;
 
@@ -117,7 +119,7 @@ impl Minimum {
     }
 }
 
-/// The fast pair loop (module docs of `pair.rs`): the culls, then pass 0 (the warm sample),
+/// The fast pair loop (module docs of `pair_distance.rs`): the culls, then pass 0 (the warm sample),
 /// pass 1a (a bound per cluster), pass 1b (a bound per sample of the promising clusters) and
 /// pass 2 (the searches, lowest bound first).
 pub(crate) fn pair_distance_fast(

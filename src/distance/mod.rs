@@ -1,15 +1,32 @@
 //! Signed distance from points to the object surface: a flattened obvhs BVH over triangles
 //! with pseudo-normals, and a coarse bounds grid that culls samples and settles the sign of
-//! points a bounded search cannot reach. This module is the Rust twin of the WGSL traversal
-//! (`shaders/`); the contract between the two is the pair algorithm documented in
-//! [`pair_distance`] and the layout structs ([`BvhNode`], [`TriangleRecord`], [`GridHeader`]).
+//! points a bounded search cannot reach; and the pair distance built on them, the minimum
+//! over one sample set, which is the first pass of a weighing.
+//!
+//! CPU ports of the WGSL (`shaders/`), one file each, in the same steps and order:
+//!
+//! | WGSL | CPU port |
+//! |---|---|
+//! | `shaders/pair_distance.wgsl` (pass 1) | `pair_distance.rs`: [`pair_distance_reference`] |
+//! | `shaders/common/bvh.wgsl` | `query.rs`: [`DistanceField::closest_counted`] (plus a plane test that skips only triangles the exact test rejects) |
+//! | `shaders/common/bounds.wgsl` | `query.rs`: [`DistanceField::bounds`] |
+//! | `shaders/common/triangle.wgsl` | `triangle.rs`: [`closest_point_on_triangle`] |
+//! | `shaders/common/types.wgsl` (`BvhNode`, `TriangleRecord`, `GridHeader`, `PairDistance`) | `layout.rs` |
+//!
+//! The independent reference of all of them is the parry3d backend
+//! (`crate::weigh::parry_ref`). The fast CPU loop (`fast.rs`, behind [`pair_distance()`],
+//! [`pair_distance_counted`] and [`pair_distance_coherent`], which the fast CPU backend
+//! runs) is no port: it adds speed-ups that return the same distances as the port
+//! (`tests/cpu/distance/speed.rs`).
 //!
 //! - `build.rs`: BVH (obvhs PLOC) flattened into [`BvhNode`]s, triangles in leaf order;
 //! - `triangle.rs`: closest point on a triangle with its Voronoi feature (Ericson 5.1.5);
 //! - `query.rs`: bounded nearest-triangle search, unbounded signed distance, grid bounds;
 //! - `grid.rs`: the bounds grid (exact signed distances at regular nodes);
-//! - `pair.rs`: the minimum over a sample set, the per-(particle, set) GPU work item, and
-//!   the shader's literal loop; `fast.rs`: the CPU's fast loop;
+//! - `layout.rs`: the GPU-readable structs, [`PairDistance`] among them;
+//! - `samples.rs`: the sample sets ([`SampleSet`]) whose minimum a pair distance is;
+//! - `pair_distance.rs`: the pair algorithm, its port of the shader and the entry points of
+//!   the fast loop; `fast.rs`: the fast loop;
 //! - `coherent.rs`: bounds from a reference placement of a coherent cloud.
 
 mod build;
@@ -17,7 +34,7 @@ mod coherent;
 mod fast;
 mod grid;
 mod layout;
-mod pair;
+mod pair_distance;
 mod query;
 mod samples;
 mod triangle;
@@ -27,7 +44,7 @@ pub use coherent::{ReferenceBounds, ReferenceView, SetReference};
 pub use fast::Coherence as PairCoherence;
 pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
 pub use layout::{BvhNode, GridHeader, PairDistance, TriangleRecord};
-pub use pair::{
+pub use pair_distance::{
     pair_distance, pair_distance_coherent, pair_distance_counted, pair_distance_reference,
 };
 pub use query::{QueryStats, BOUNDS_EPS};

@@ -1,7 +1,7 @@
 //! Sample sets: points rigidly attached to one hand link (a link's surface samples or a
 //! tactile sensor's patch), with the bounding sphere that culls a pair and the Morton-ordered
 //! clusters that the CPU pair loop bounds in one go. A pair distance
-//! ([`super::pair_distance`]) is a minimum over one set's points.
+//! ([`super::pair_distance()`]) is a minimum over one set's points.
 
 use glam::Vec3;
 

@@ -1,7 +1,7 @@
 //! Closest point on a triangle and the Voronoi feature it lies on (Ericson, *Real-Time
 //! Collision Detection*, 5.1.5, `ClosestPtPointTriangle`), and the signed distance that the
-//! feature's pseudo-normal gives. WGSL mirror: the point-triangle function in
-//! `shaders/common/` (same tests, same order, same branch conditions).
+//! feature's pseudo-normal gives. This is the CPU port of `shaders/common/triangle.wgsl`
+//! (same tests, same order, same branch conditions).
 
 use glam::{Vec3, Vec3A, Vec4};
 

@@ -1,9 +1,12 @@
-//! The shader's traversal, in Rust, parallel over particles: the fast CPU backend.
+//! The fast CPU backend: the pair distances of the fast pair loop, parallel over particles.
 //!
-//! Every (particle, set) pair runs [`crate::distance::pair_distance`] (the same steps as
-//! `shaders/pair_distance.wgsl`); particles are split into fixed chunks over rayon's pool and
-//! each particle is computed on its own, in fixed set order, so the result does not depend on
-//! the thread count or scheduling.
+//! Not a port of the shaders (their CPU ports are [`crate::distance::pair_distance_reference`]
+//! and [`WeighScene::log_weight_with`]): every (particle, set) pair runs the fast loop of
+//! `src/distance/fast.rs` ([`crate::distance::pair_distance_coherent`]), which returns the
+//! port's distances with less work (`tests/cpu/distance/speed.rs`), and the terms are added
+//! in set order exactly as the port of `shaders/particle_weight.wgsl` adds them. Particles are
+//! split into fixed chunks over rayon's pool and each particle is computed on its own, in
+//! fixed set order, so the result does not depend on the thread count or scheduling.
 //!
 //! A set with the same link and the same points as an earlier set (a "skin" sensor made of
 //! its link's samples) has, by construction, the same pair distance: it is copied, not

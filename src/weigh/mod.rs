@@ -8,17 +8,27 @@
 //! sensor term made robust to misfires ([`crate::model::ModelParams::sensor_outlier`]).
 //!
 //! Backends implement [`Weigh`]:
-//! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, one invocation per pair;
-//! - [`fast_cpu::FastCpuWeigher`]: the same traversal as the shader, in Rust, on all cores;
+//! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, two passes, one WGSL file each;
+//! - [`fast_cpu::FastCpuWeigher`]: the production CPU backend, on all cores: the fast pair
+//!   loop of `crate::distance` (the same distances as the shader's port, with less work);
 //! - [`parry_ref::ParryWeigher`]: the independent reference on parry3d's `TriMesh`.
 //!
-//! All three read the same [`WeighScene`]; they must agree within the tolerances stated in
-//! `tests/gpu/crosscheck.rs`.
+//! Each pass has a CPU port of the same name, line by line, and one independent reference:
+//!
+//! | WGSL | CPU port | independent reference |
+//! |---|---|---|
+//! | `shaders/pair_distance.wgsl` | `src/distance/pair_distance.rs`: [`crate::distance::pair_distance_reference`] | [`parry_ref`] |
+//! | `shaders/particle_weight.wgsl` | `src/weigh/particle_weight.rs`: [`WeighScene::log_weight_with`] | the terms against libm (`tests/cpu/model.rs`) |
+//!
+//! (The common WGSL files have their ports in `crate::distance`, `crate::model` and
+//! `crate::pose`; the map is in the `crate::distance` docs.) All three backends read the same
+//! [`WeighScene`]; they must agree within the tolerances stated in `tests/gpu/crosscheck.rs`.
 
 pub mod compare;
 pub mod fast_cpu;
 pub mod gpu;
 pub mod parry_ref;
+mod particle_weight;
 mod scene;
 
 // The pair types live on the floor that computes them (`crate::distance`); re-exported

@@ -1,4 +1,6 @@
-//! The independent CPU reference backend on parry3d.
+//! The independent CPU reference backend on parry3d: what `tests/gpu/crosscheck.rs` checks
+//! the GPU (`shaders/pair_distance.wgsl`) and `tests/cpu/distance/crosscheck.rs` the fast CPU
+//! backend against.
 //!
 //! It shares nothing with `src/distance` but the scene's sample sets and parameters: the
 //! object is a parry `TriMesh` (flags `ORIENTED | MERGE_DUPLICATE_VERTICES`, so parry computes
@@ -15,7 +17,8 @@
 //! So every returned distance is an exact parry projection and deep penetrations keep their
 //! sign. Pairs are culled by the same bounding-sphere test as the other backends (against
 //! parry's own mesh box) and clamped at `d_max`; the log-weight is
-//! [`WeighScene::log_weight`]. Parallel over particles with rayon.
+//! [`WeighScene::log_weight_with`] (the port of the second pass). Parallel over particles
+//! with rayon.
 
 use std::sync::Arc;
 

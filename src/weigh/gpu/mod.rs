@@ -1,10 +1,13 @@
 //! The GPU backend: WGSL compute passes through wgpu on a host-owned device.
 //!
-//! Pass 1 (`shaders/pair_distance.wgsl`, module `pair_distance`) runs one invocation per
-//! (particle, set) pair and writes [`crate::weigh::PairDistance`]s; pass 2
+//! Pass 1 (`shaders/pair_distance.wgsl`, host side in module `pair_distance`) runs one
+//! invocation per (particle, set) pair and writes [`crate::weigh::PairDistance`]s; pass 2
 //! (`shaders/particle_weight.wgsl`, module `particle_weight`) runs one invocation per particle
-//! and sums its log-weight over the sets in order. Both follow the algorithm of the fast CPU
-//! backend exactly.
+//! and sums its log-weight over the sets in order. Each has a line-by-line CPU port of the
+//! same name: [`crate::distance::pair_distance_reference`] (`src/distance/pair_distance.rs`)
+//! and [`crate::weigh::WeighScene::log_weight_with`] (`src/weigh/particle_weight.rs`); the
+//! independent reference is [`crate::weigh::parry_ref`]. The fast CPU backend returns the
+//! same distances as the port with less work; it is not a port.
 //!
 //! Embedding: [`GpuWeigher::new`] takes the host's `&Device` and `&Queue` (cheap handle
 //! clones), [`GpuWeigher::upload`] writes one step's particles and link poses,

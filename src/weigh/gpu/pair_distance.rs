@@ -1,5 +1,6 @@
-//! Pass 1: one invocation per (particle, set) pair (`shaders/pair_distance.wgsl`): shader
-//! module, explicit bind group layout, pipeline and per-chunk bind groups.
+//! Pass 1: one invocation per (particle, set) pair (`shaders/pair_distance.wgsl`; CPU port:
+//! [`crate::distance::pair_distance_reference`]): shader module, explicit bind group layout,
+//! pipeline and per-chunk bind groups.
 
 use super::bind::{entries, range, storage_entry, uniform_entry, whole};
 use super::shaders::PAIR_DISTANCE_WGSL;

@@ -1,5 +1,6 @@
-//! Pass 2: one invocation per particle (`shaders/particle_weight.wgsl`): shader module,
-//! explicit bind group layout, pipeline and per-chunk bind groups.
+//! Pass 2: one invocation per particle (`shaders/particle_weight.wgsl`; CPU port:
+//! [`crate::weigh::WeighScene::log_weight_with`]): shader module, explicit bind group layout,
+//! pipeline and per-chunk bind groups.
 
 use super::bind::{entries, range, storage_entry, uniform_entry, whole};
 use super::pair_distance::DISPATCH_BINDING_SIZE;

@@ -1,7 +1,9 @@
 //! The pair distance: the minimum signed distance over one sample set placed by one
 //! link-to-object transform, clamped at `d_max`. This is the unit of GPU work (one
-//! invocation per (particle, set)); the WGSL twin in `shaders/pair_distance.wgsl` follows the
-//! reference steps:
+//! invocation per (particle, set) of `shaders/pair_distance.wgsl`), and
+//! [`pair_distance_reference`] is that shader's line-by-line CPU port: the same steps in the
+//! same order (the shader drives the sample loop and the BVH traversal from one flat loop,
+//! see `shaders/common/bvh.wgsl`, which visits the same nodes in the same order):
 //!
 //! ```text
 //! c = T * set.centre
@@ -18,9 +20,10 @@
 //! `lo < 0` it may be inside and `max(−lo, hi) >= |sd(p)|`, so the search surely finds the
 //! surface and the sign is never lost, however deep the point.
 //!
-//! The CPU path ([`pair_distance_counted`]) adds pure speed-ups that return the same
-//! distance (tests/cpu/distance/speed.rs checks equality with [`pair_distance_reference`],
-//! the literal loop above, on real and bundled models):
+//! The fast CPU path (`fast.rs`, behind [`pair_distance()`], [`pair_distance_counted`] and
+//! [`pair_distance_coherent`]: what the fast CPU backend runs) is no port: it adds pure
+//! speed-ups that return the same distance (`tests/cpu/distance/speed.rs` checks equality
+//! with [`pair_distance_reference`], the port, on real and bundled models):
 //! - a second cull: the grid's lower bound at the sphere centre, less the radius, >= `d_max`;
 //! - clusters ([`SampleSet::clusters`], ~12 samples each): one bound at a cluster centre
 //!   (`lo(c) − r <= sd(s) < hi(c) + r`) caps the minimum and rules out whole clusters, so
@@ -39,8 +42,9 @@
 //!   clusters with one subtraction each.
 //!
 //! On 1,000 particles the fast path runs 2.5-3.6x faster than the reference loop (same
-//! distances), with half to a third of its searches. The shader keeps the reference loop.
-//! The fast loop itself lives in `fast.rs`.
+//! distances), with half to a third of its searches. The shader keeps the loop above. The
+//! independent reference of both is the parry3d backend (`crate::weigh::parry_ref`), which
+//! shares nothing with this module but the sample sets.
 
 use super::box_distance_squared;
 use super::fast::{pair_distance_fast, Coherence};
@@ -99,10 +103,10 @@ pub fn pair_distance_coherent(
     pair_distance_fast(field, link_to_object, set, d_max, coherence, stats)
 }
 
-/// The shader's steps literally (`shaders/pair_distance.wgsl`): the box cull, then every
-/// sample in fixed order from `m = d_max`, counting work into `stats`. The fast path,
-/// [`pair_distance_counted`], must return the same distances; tests and benches compare the
-/// two, and this one is the yardstick of its speed-ups.
+/// The CPU port of `shaders/pair_distance.wgsl`'s `pair_distance`, line by line: the box
+/// cull, then every sample in fixed order from `m = d_max`, counting work into `stats`. The
+/// fast path, [`pair_distance_counted`], must return the same distances; tests and benches
+/// compare the two, and this one is the yardstick of its speed-ups.
 pub fn pair_distance_reference(
     field: &DistanceField,
     link_to_object: &Pose,
