@@ -5,8 +5,8 @@ use std::path::Path;
 
 use super::geometry::{build_link_geometry, MeshCache};
 use super::options::HandOptions;
-use super::tree::order;
-use super::urdf::{parse, urdf_error};
+use super::tree::{order, Tree};
+use super::urdf::{parse, urdf_error, RawJoint, RawMimic, RawRobot};
 use super::{HandModel, Joint, JointKind, Link, Mimic};
 use crate::error::Result;
 use crate::limits::{read_text, MAX_JOINT_VALUE, MAX_MIMIC_MULTIPLIER, MAX_URDF_FILE_BYTES};
@@ -52,65 +52,10 @@ impl HandModel {
         }
         let raw = parse(path, text)?;
         let tree = order(path, &raw)?;
-
-        let mut link_final = vec![0usize; raw.links.len()];
-        for (i, &l) in tree.link_order.iter().enumerate() {
-            link_final[l] = i;
-        }
-        let mut joint_final = vec![0usize; raw.joints.len()];
-        for (i, &j) in tree.joint_order.iter().enumerate() {
-            joint_final[j] = i;
-        }
-
-        let mut joints = Vec::with_capacity(raw.joints.len());
-        for &j in &tree.joint_order {
-            let rj = &raw.joints[j];
-            let mimic = match &rj.mimic {
-                None => None,
-                Some(m) => {
-                    let Some(followed) = raw.joints.iter().position(|o| o.name == m.joint) else {
-                        return Err(urdf_error(
-                            path,
-                            Some(m.line),
-                            format!(
-                                "joint '{}': mimics joint '{}', which does not exist",
-                                rj.name, m.joint
-                            ),
-                        ));
-                    };
-                    if raw.joints[followed].kind == JointKind::Fixed {
-                        return Err(urdf_error(
-                            path,
-                            Some(m.line),
-                            format!(
-                                "joint '{}': mimics joint '{}', which is fixed",
-                                rj.name, m.joint
-                            ),
-                        ));
-                    }
-                    Some(Mimic {
-                        joint: joint_final[followed],
-                        multiplier: m.multiplier,
-                        offset: m.offset,
-                    })
-                }
-            };
-            let (parent, child) = tree.joint_links[j];
-            joints.push(Joint {
-                name: rj.name.clone(),
-                kind: rj.kind,
-                parent: link_final[parent],
-                child: link_final[child],
-                origin: rj.origin,
-                axis: rj.axis,
-                lower: rj.lower,
-                upper: rj.upper,
-                mimic,
-                effort: rj.effort,
-            });
-        }
+        let link_final = final_index(&tree.link_order);
+        let joint_final = final_index(&tree.joint_order);
+        let joints = build_joints(path, &raw, &tree, &link_final, &joint_final)?;
         check_mimic_chains(path, &raw.joints, &joint_final, &joints)?;
-
         let actuated = raw
             .joints
             .iter()
@@ -118,22 +63,7 @@ impl HandModel {
             .filter(|(_, rj)| rj.kind != JointKind::Fixed && rj.mimic.is_none())
             .map(|(j, _)| joint_final[j])
             .collect();
-
-        let mut parent_joint = vec![None; raw.links.len()];
-        for (i, joint) in joints.iter().enumerate() {
-            parent_joint[joint.child] = Some(i);
-        }
-        let mut cache = MeshCache::default();
-        let mut links = Vec::with_capacity(raw.links.len());
-        for (i, &l) in tree.link_order.iter().enumerate() {
-            let rl = &raw.links[l];
-            links.push(Link {
-                name: rl.name.clone(),
-                parent_joint: parent_joint[i],
-                geometry: build_link_geometry(path, rl, i, options, &mut cache)?,
-            });
-        }
-
+        let links = build_links(path, &raw, &tree, &joints, options)?;
         let mut hand = HandModel {
             name: raw.name,
             source: path.to_path_buf(),
@@ -147,12 +77,114 @@ impl HandModel {
     }
 }
 
+/// For each raw index, its position in `order` (a permutation of the raw indices).
+fn final_index(order: &[usize]) -> Vec<usize> {
+    let mut position = vec![0usize; order.len()];
+    for (i, &raw) in order.iter().enumerate() {
+        position[raw] = i;
+    }
+    position
+}
+
+/// The joints in tree order, with links and mimicked joints as final indices.
+fn build_joints(
+    path: &Path,
+    raw: &RawRobot,
+    tree: &Tree,
+    link_final: &[usize],
+    joint_final: &[usize],
+) -> Result<Vec<Joint>> {
+    let mut joints = Vec::with_capacity(raw.joints.len());
+    for &j in &tree.joint_order {
+        let rj = &raw.joints[j];
+        let mimic = match &rj.mimic {
+            None => None,
+            Some(m) => Some(resolve_mimic(path, raw, rj, m, joint_final)?),
+        };
+        let (parent, child) = tree.joint_links[j];
+        joints.push(Joint {
+            name: rj.name.clone(),
+            kind: rj.kind,
+            parent: link_final[parent],
+            child: link_final[child],
+            origin: rj.origin,
+            axis: rj.axis,
+            lower: rj.lower,
+            upper: rj.upper,
+            mimic,
+            effort: rj.effort,
+        });
+    }
+    Ok(joints)
+}
+
+/// Joint `rj`'s mimic `m` with the followed joint as a final index, refusing a joint that
+/// does not exist or is fixed.
+fn resolve_mimic(
+    path: &Path,
+    raw: &RawRobot,
+    rj: &RawJoint,
+    m: &RawMimic,
+    joint_final: &[usize],
+) -> Result<Mimic> {
+    let Some(followed) = raw.joints.iter().position(|o| o.name == m.joint) else {
+        return Err(urdf_error(
+            path,
+            Some(m.line),
+            format!(
+                "joint '{}': mimics joint '{}', which does not exist",
+                rj.name, m.joint
+            ),
+        ));
+    };
+    if raw.joints[followed].kind == JointKind::Fixed {
+        return Err(urdf_error(
+            path,
+            Some(m.line),
+            format!(
+                "joint '{}': mimics joint '{}', which is fixed",
+                rj.name, m.joint
+            ),
+        ));
+    }
+    Ok(Mimic {
+        joint: joint_final[followed],
+        multiplier: m.multiplier,
+        offset: m.offset,
+    })
+}
+
+/// The links in tree order, each with its parent joint and its sampled geometry.
+fn build_links(
+    path: &Path,
+    raw: &RawRobot,
+    tree: &Tree,
+    joints: &[Joint],
+    options: &HandOptions,
+) -> Result<Vec<Link>> {
+    let mut parent_joint = vec![None; raw.links.len()];
+    for (i, joint) in joints.iter().enumerate() {
+        parent_joint[joint.child] = Some(i);
+    }
+    let mut cache = MeshCache::default();
+    let mut links = Vec::with_capacity(raw.links.len());
+    for (i, &l) in tree.link_order.iter().enumerate() {
+        let rl = &raw.links[l];
+        links.push(Link {
+            name: rl.name.clone(),
+            parent_joint: parent_joint[i],
+            geometry: build_link_geometry(path, rl, i, options, &mut cache)?,
+        });
+    }
+    Ok(links)
+}
+
 /// Refuses mimic cycles (a mimics b mimics a): their values would be undefined; and chains
 /// whose composed multiplier or offset leaves its range (a chain of 1e38 multipliers would
 /// give infinite joint values).
 fn check_mimic_chains(
     path: &Path,
-    raw_joints: &[super::urdf::RawJoint],
+    raw_joints: &[RawJoint],
     joint_final: &[usize],
     joints: &[Joint],
 ) -> Result<()> {

@@ -414,32 +414,11 @@ fn parse_geometry(ctx: &Ctx, node: Node, what: &str) -> Result<RawGeometry> {
     })
 }
 
+/// A `<joint>`: its type, parent and child links, origin, axis, limits, effort and mimic.
 fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
     let name = ctx.attr(node, "name", "joint")?.to_owned();
     let what = format!("joint '{name}'");
-    let kind = match ctx.attr(node, "type", &what)? {
-        "revolute" => JointKind::Revolute,
-        "continuous" => JointKind::Continuous,
-        "prismatic" => JointKind::Prismatic,
-        "fixed" => JointKind::Fixed,
-        t @ ("floating" | "planar") => {
-            return Err(ctx.err(
-                node,
-                format!(
-                    "{what}: type '{t}' is not supported (a hand is a tree of revolute, \
-                     continuous, prismatic and fixed joints)"
-                ),
-            ))
-        }
-        t => {
-            return Err(ctx.err(
-                node,
-                format!(
-                    "{what}: unknown type '{t}' (expected revolute, continuous, prismatic or fixed)"
-                ),
-            ))
-        }
-    };
+    let kind = parse_joint_kind(ctx, node, &what)?;
     let link_of = |tag: &str| -> Result<String> {
         let n =
             child(node, tag).ok_or_else(|| ctx.err(node, format!("{what}: no <{tag}> element")))?;
@@ -448,66 +427,14 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
     let parent = link_of("parent")?;
     let child_link = link_of("child")?;
     let origin = parse_origin(ctx, node, &what)?;
-
-    let axis = match child(node, "axis") {
-        Some(a) if kind != JointKind::Fixed => {
-            let v = ctx.vec3(a, "xyz", &what)?.unwrap_or(Vec3::X);
-            // In f64: the squared length of a finite f32 vector cannot overflow there.
-            let length = v.as_dvec3().length();
-            if length < 1e-9 {
-                return Err(ctx.err(a, format!("{what}: axis {v} has zero length")));
-            }
-            (v.as_dvec3() / length).as_vec3()
-        }
-        _ => Vec3::X,
-    };
-
+    let axis = parse_axis(ctx, node, kind, &what)?;
     let (lower, upper) = match kind {
         JointKind::Revolute | JointKind::Prismatic => parse_limits(ctx, node, &what)?,
         JointKind::Continuous => (f32::NEG_INFINITY, f32::INFINITY),
         JointKind::Fixed => (0.0, 0.0),
     };
-
-    let effort = match child(node, "limit") {
-        Some(limit) => match ctx.number(limit, "effort", &what)? {
-            Some(e) if e < 0.0 => {
-                return Err(ctx.err(
-                    limit,
-                    format!("{what}: limit effort {e} is negative (an actuator's largest torque or force is >= 0)"),
-                ))
-            }
-            e => e,
-        },
-        None => None,
-    };
-
-    let mimic = match child(node, "mimic") {
-        None => None,
-        Some(m) if kind == JointKind::Fixed => {
-            return Err(ctx.err(
-                m,
-                format!("{what}: a fixed joint cannot mimic another joint"),
-            ))
-        }
-        Some(m) => {
-            let multiplier = ctx.number(m, "multiplier", &what)?.unwrap_or(1.0);
-            let offset = ctx.number(m, "offset", &what)?.unwrap_or(0.0);
-            Some(RawMimic {
-                joint: ctx.attr(m, "joint", &what)?.to_owned(),
-                multiplier: ctx.bounded(
-                    m,
-                    "multiplier",
-                    &what,
-                    multiplier,
-                    MAX_MIMIC_MULTIPLIER,
-                    "",
-                )?,
-                offset: ctx.bounded(m, "offset", &what, offset, MAX_JOINT_VALUE, " rad or m")?,
-                line: ctx.line(m),
-            })
-        }
-    };
-
+    let effort = parse_effort(ctx, node, &what)?;
+    let mimic = parse_mimic(ctx, node, kind, &what)?;
     Ok(RawJoint {
         line: ctx.line(node),
         name,
@@ -521,6 +448,89 @@ fn parse_joint(ctx: &Ctx, node: Node) -> Result<RawJoint> {
         mimic,
         effort,
     })
+}
+
+/// The joint's `type`: revolute, continuous, prismatic or fixed (floating and planar are
+/// refused).
+fn parse_joint_kind(ctx: &Ctx, node: Node, what: &str) -> Result<JointKind> {
+    match ctx.attr(node, "type", what)? {
+        "revolute" => Ok(JointKind::Revolute),
+        "continuous" => Ok(JointKind::Continuous),
+        "prismatic" => Ok(JointKind::Prismatic),
+        "fixed" => Ok(JointKind::Fixed),
+        t @ ("floating" | "planar") => Err(ctx.err(
+            node,
+            format!(
+                "{what}: type '{t}' is not supported (a hand is a tree of revolute, \
+                 continuous, prismatic and fixed joints)"
+            ),
+        )),
+        t => Err(ctx.err(
+            node,
+            format!(
+                "{what}: unknown type '{t}' (expected revolute, continuous, prismatic or fixed)"
+            ),
+        )),
+    }
+}
+
+/// `<axis xyz>` normalised (default x; a fixed joint's axis is ignored), refusing a zero axis.
+fn parse_axis(ctx: &Ctx, node: Node, kind: JointKind, what: &str) -> Result<Vec3> {
+    match child(node, "axis") {
+        Some(a) if kind != JointKind::Fixed => {
+            let v = ctx.vec3(a, "xyz", what)?.unwrap_or(Vec3::X);
+            // In f64: the squared length of a finite f32 vector cannot overflow there.
+            let length = v.as_dvec3().length();
+            if length < 1e-9 {
+                return Err(ctx.err(a, format!("{what}: axis {v} has zero length")));
+            }
+            Ok((v.as_dvec3() / length).as_vec3())
+        }
+        _ => Ok(Vec3::X),
+    }
+}
+
+/// `<limit effort>` if given (any joint type), refusing a negative one.
+fn parse_effort(ctx: &Ctx, node: Node, what: &str) -> Result<Option<f32>> {
+    match child(node, "limit") {
+        Some(limit) => match ctx.number(limit, "effort", what)? {
+            Some(e) if e < 0.0 => Err(ctx.err(
+                limit,
+                format!("{what}: limit effort {e} is negative (an actuator's largest torque or force is >= 0)"),
+            )),
+            e => Ok(e),
+        },
+        None => Ok(None),
+    }
+}
+
+/// `<mimic joint multiplier offset>` if given (multiplier 1 and offset 0 by default, both
+/// bounded), refused on a fixed joint.
+fn parse_mimic(ctx: &Ctx, node: Node, kind: JointKind, what: &str) -> Result<Option<RawMimic>> {
+    match child(node, "mimic") {
+        None => Ok(None),
+        Some(m) if kind == JointKind::Fixed => Err(ctx.err(
+            m,
+            format!("{what}: a fixed joint cannot mimic another joint"),
+        )),
+        Some(m) => {
+            let multiplier = ctx.number(m, "multiplier", what)?.unwrap_or(1.0);
+            let offset = ctx.number(m, "offset", what)?.unwrap_or(0.0);
+            Ok(Some(RawMimic {
+                joint: ctx.attr(m, "joint", what)?.to_owned(),
+                multiplier: ctx.bounded(
+                    m,
+                    "multiplier",
+                    what,
+                    multiplier,
+                    MAX_MIMIC_MULTIPLIER,
+                    "",
+                )?,
+                offset: ctx.bounded(m, "offset", what, offset, MAX_JOINT_VALUE, " rad or m")?,
+                line: ctx.line(m),
+            }))
+        }
+    }
 }
 
 /// `<limit lower upper>` of a revolute or prismatic joint: both required, lower <= upper.

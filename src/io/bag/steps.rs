@@ -1,11 +1,12 @@
 //! Choosing the steps of a bag (the tracker rate) and assembling their readings: joints held
 //! across messages, the palm from TF, the latest tactile and truth samples.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::hand::HandModel;
 use crate::io::reading::{JointHold, JointNames, Reading};
-use crate::io::tf::LookupGap;
+use crate::io::tf::{Chain, LookupGap};
 use crate::io::time::{nanos_to_seconds, origin_of, MAX_NANOS};
 use crate::pose::Pose;
 use crate::{Error, Result};
@@ -49,6 +50,9 @@ pub fn step_indices(stamps: &[i64], rate_hz: f64) -> Vec<usize> {
     steps
 }
 
+/// The readings of the steps at `options.rate_hz` (joints held across messages, the palm
+/// from TF, the latest tactile and truth samples) and the report of the reading; steps
+/// outside the TF chain's stamps are skipped and counted.
 pub(super) fn choose_steps(
     path: &Path,
     hand: &HandModel,
@@ -103,56 +107,85 @@ pub(super) fn choose_steps(
             merged += 1;
         }
         let nanos = stamps[i];
-        let palm_world = match &chain {
-            None => Pose::IDENTITY,
-            Some(chain) => match topics.tf.lookup(chain, nanos) {
-                Ok(t) => t.to_pose(),
-                Err(LookupGap::Before { .. }) => {
-                    report.skipped_before_tf += 1;
-                    continue;
-                }
-                Err(LookupGap::After { .. }) => {
-                    report.skipped_after_tf += 1;
-                    continue;
-                }
-            },
+        let Some(palm_world) = palm_at(&topics, chain.as_ref(), nanos, &mut report) else {
+            continue;
         };
-        let tactile = options
-            .tactile
-            .iter()
-            .map(|(sensor, _)| {
-                let active = latest(&topics.tactile[sensor], nanos).unwrap_or(false);
-                (sensor.clone(), active)
-            })
-            .collect();
         readings.push(Reading {
             t: nanos_to_seconds(nanos - origin),
             stamp_ns: nanos,
             joints: joints.clone(),
             palm_world,
-            tactile,
+            tactile: tactile_at(&topics, options, nanos),
             truth: latest(&topics.truth, nanos),
             line: None,
         });
     }
     report.never_received = hold.never_seen_held;
     if readings.is_empty() {
-        let range = chain
-            .as_ref()
-            .and_then(|c| topics.tf.coverage(c))
-            .map_or(String::new(), |(a, b)| {
-                format!(
-                    " (the chain has transforms from {:.6} s to {:.6} s; joints from {:.6} s to {:.6} s)",
-                    nanos_to_seconds(a - origin),
-                    nanos_to_seconds(b - origin),
-                    nanos_to_seconds(stamps[0] - origin),
-                    nanos_to_seconds(stamps[stamps.len() - 1] - origin)
-                )
-            });
-        return Err(Error::invalid(
-            format!("{}: TF chain {}", path.display(), report.chain),
-            format!("no joint message lies within the chain's stamps{range}"),
-        ));
+        return Err(no_readings(path, &topics, chain.as_ref(), &stamps, &report));
     }
     Ok((readings, report))
+}
+
+/// The palm's pose in the world at `nanos` through `chain` (identity without one); `None`,
+/// counted in `report`, for a step before or after the chain's stamps.
+fn palm_at(
+    topics: &Topics,
+    chain: Option<&Chain>,
+    nanos: i64,
+    report: &mut BagReport,
+) -> Option<Pose> {
+    match chain {
+        None => Some(Pose::IDENTITY),
+        Some(chain) => match topics.tf.lookup(chain, nanos) {
+            Ok(t) => Some(t.to_pose()),
+            Err(LookupGap::Before { .. }) => {
+                report.skipped_before_tf += 1;
+                None
+            }
+            Err(LookupGap::After { .. }) => {
+                report.skipped_after_tf += 1;
+                None
+            }
+        },
+    }
+}
+
+/// Every tactile sensor's latest contact at or before `nanos` (none yet: no contact).
+fn tactile_at(topics: &Topics, options: &BagOptions, nanos: i64) -> BTreeMap<String, bool> {
+    options
+        .tactile
+        .iter()
+        .map(|(sensor, _)| {
+            let active = latest(&topics.tactile[sensor], nanos).unwrap_or(false);
+            (sensor.clone(), active)
+        })
+        .collect()
+}
+
+/// The error of a bag whose joint messages all lie outside the TF chain's stamps, with both
+/// ranges.
+fn no_readings(
+    path: &Path,
+    topics: &Topics,
+    chain: Option<&Chain>,
+    stamps: &[i64],
+    report: &BagReport,
+) -> Error {
+    let origin = origin_of(stamps[0]);
+    let range = chain
+        .and_then(|c| topics.tf.coverage(c))
+        .map_or(String::new(), |(a, b)| {
+            format!(
+                " (the chain has transforms from {:.6} s to {:.6} s; joints from {:.6} s to {:.6} s)",
+                nanos_to_seconds(a - origin),
+                nanos_to_seconds(b - origin),
+                nanos_to_seconds(stamps[0] - origin),
+                nanos_to_seconds(stamps[stamps.len() - 1] - origin)
+            )
+        });
+    Error::invalid(
+        format!("{}: TF chain {}", path.display(), report.chain),
+        format!("no joint message lies within the chain's stamps{range}"),
+    )
 }
