@@ -13,8 +13,9 @@
 //! | `shaders/common/triangle.wgsl` | `triangle.rs`: [`closest_point_on_triangle`] |
 //! | `shaders/common/types.wgsl` (`BvhNode`, `TriangleRecord`, `GridHeader`, `PairDistance`) | `layout.rs` |
 //!
-//! The independent reference of all of them is the parry3d backend
-//! (`crate::weigh::parry_ref`). The fast CPU loop (`fast.rs`, behind [`pair_distance()`],
+//! The independent reference of the distances is the parry3d backend
+//! (`src/weigh/parry_ref.rs`); the layouts are checked against naga's by
+//! `tests/gpu/layout.rs`. The fast CPU loop (`fast.rs`, behind [`pair_distance()`],
 //! [`pair_distance_counted`] and [`pair_distance_coherent`], which the fast CPU backend
 //! runs) is no port: it adds speed-ups that return the same distances as the port
 //! (`tests/cpu/distance/speed.rs`).

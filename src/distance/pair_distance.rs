@@ -43,7 +43,7 @@
 //!
 //! On 1,000 particles the fast path runs 2.5-3.6x faster than the reference loop (same
 //! distances), with half to a third of its searches. The shader keeps the loop above. The
-//! independent reference of both is the parry3d backend (`crate::weigh::parry_ref`), which
+//! independent reference of both is the parry3d backend (`src/weigh/parry_ref.rs`), which
 //! shares nothing with this module but the sample sets.
 
 use super::box_distance_squared;
