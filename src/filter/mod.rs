@@ -3,9 +3,9 @@
 //!
 //! - [`config`]: [`TrackerConfig`] with documented defaults and validation;
 //! - [`particles`]: the initial cloud (several weighted hypotheses) and pose perturbations;
-//! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models;
+//! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models,
+//!   with [`groups`] (particles with equal contact lists, which share one grasp solve);
 //! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
-//! - [`groups`]: particles with equal contact lists, which share one grasp solve;
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
@@ -23,7 +23,6 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
-pub mod groups;
 pub mod joints;
 pub mod measurement;
 pub mod memory;
@@ -44,6 +43,7 @@ pub use measurement::{JointReading, Measurement};
 pub use memory::MemoryEstimate;
 pub use offsets::{JointOffsetConfig, JointOffsetEstimator};
 pub use particles::{InitialGuess, ParticleCloud, Spread};
+pub use predict::groups;
 pub use predict::{
     GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,
 };

@@ -18,8 +18,7 @@
 
 use rayon::prelude::*;
 
-use super::predict::PredictContext;
-use crate::weigh::PairDistance;
+use super::context::PredictContext;
 
 /// The groups of one prediction, reused between steps.
 #[derive(Clone, Debug, Default)]
@@ -132,22 +131,5 @@ impl ContactGroups {
     /// The representative (lowest particle index) of each group.
     pub fn representatives(&self) -> &[u32] {
         &self.representatives
-    }
-}
-
-/// A set's contact in a pair: `Some(sample index)` (`NO_SAMPLE`: a sensor's patch centre)
-/// or `None`; shared by the contact lists and [`PredictContext::contacts_of`].
-pub(crate) fn contact_index(
-    is_link: bool,
-    pair: PairDistance,
-    contact_distance: f32,
-    sensor_active: bool,
-) -> Option<u32> {
-    let has_sample = pair.sample_index != PairDistance::NO_SAMPLE;
-    if is_link {
-        // NaN distances fail the comparison: no contact.
-        (has_sample && pair.distance < contact_distance).then_some(pair.sample_index)
-    } else {
-        sensor_active.then_some(pair.sample_index)
     }
 }
