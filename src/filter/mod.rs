@@ -15,7 +15,8 @@
 //! - [`uncertainty`]: each sample set's position σ from the joints' σ (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
 //! - [`timing`]: where the time of a step goes, per phase;
-//! - [`tracker`]: the loop.
+//! - [`tracker`]: the loop, a flat list of phase calls;
+//! - `step`: the phases of a step, one file each, and the state they work on (private).
 //!
 //! Tests: `tests/cpu/filter.rs` (CPU backends) and `tests/gpu/tracking.rs` (GPU backend).
 
@@ -30,6 +31,7 @@ pub mod offsets;
 pub mod particles;
 pub mod predict;
 pub mod resample;
+mod step;
 pub mod timing;
 pub mod tracker;
 pub mod uncertainty;

@@ -87,24 +87,33 @@ impl StepTimes {
 }
 
 /// A clock lapped at phase boundaries: each lap charges the time since the previous lap to
-/// one phase.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct PhaseClock {
+/// one phase of the step's [`StepTimes`], which it holds for the step (so a step that fails
+/// keeps the times of its successful part).
+#[derive(Debug)]
+pub(crate) struct PhaseClock<'a> {
     last: Instant,
+    times: &'a mut StepTimes,
 }
 
-impl PhaseClock {
-    /// Starts the clock now.
-    pub(crate) fn start() -> Self {
+impl<'a> PhaseClock<'a> {
+    /// Starts the clock now, on `times` reset to zero.
+    pub(crate) fn start(times: &'a mut StepTimes) -> Self {
+        *times = StepTimes::default();
         Self {
             last: Instant::now(),
+            times,
         }
     }
 
-    /// Charges the time since the last lap (or the start) to `phase` in `times`.
-    pub(crate) fn lap(&mut self, phase: Phase, times: &mut StepTimes) {
+    /// Charges the time since the last lap (or the start) to `phase`.
+    pub(crate) fn lap(&mut self, phase: Phase) {
         let now = Instant::now();
-        times.add(phase, now - self.last);
+        self.times.add(phase, now - self.last);
         self.last = now;
+    }
+
+    /// Adds a weighing's device wait ([`crate::weigh::Weigh::last_device_wait`]).
+    pub(crate) fn add_device_wait(&mut self, wait: Duration) {
+        self.times.device_wait += wait;
     }
 }
