@@ -257,6 +257,25 @@ impl TrackerConfig {
     /// recovery inflation and the process noise), a contact distance beyond `model.d_max`,
     /// more than [`MAX_REFINE_ITERATIONS`] refinements.
     pub fn validate(&self) -> Result<()> {
+        self.validate_particles()?;
+        self.init.validate()?;
+        self.validate_model()?;
+        self.validate_process_noise()?;
+        self.validate_estimate()?;
+        self.validate_recovery()?;
+        self.validate_grasp()?;
+        // The process noise's sampler for a step of one second.
+        SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;
+        if let Some(offsets) = &self.joint_offsets {
+            offsets.validate()?;
+        }
+        self.validate_memory_budget()?;
+        self.joint_noise.validate()?;
+        Ok(())
+    }
+
+    /// `particles`: at least 1, at most [`MAX_PARTICLES`].
+    fn validate_particles(&self) -> Result<()> {
         if self.particles == 0 {
             return Err(Error::invalid(
                 "particles",
@@ -272,7 +291,11 @@ impl TrackerConfig {
                 ),
             ));
         }
-        self.init.validate()?;
+        Ok(())
+    }
+
+    /// `model` (its fields prefixed with `model.`) and `contact_distance` within its `d_max`.
+    fn validate_model(&self) -> Result<()> {
         self.model.validate().map_err(|e| match e {
             Error::InvalidInput { field, reason } => {
                 Error::invalid(format!("model.{field}"), reason)
@@ -289,6 +312,11 @@ impl TrackerConfig {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// `process_noise`: σ no wider than the widest spread, a reversion fraction in [0, 1).
+    fn validate_process_noise(&self) -> Result<()> {
         for (field, value, max, unit) in [
             (
                 "process_noise.position_m",
@@ -322,6 +350,12 @@ impl TrackerConfig {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// The estimate's and the plausibility's fields: `hysteresis_margin`, the mode radii,
+    /// `resample`, `implausible_threshold`, `implausible_steps`.
+    fn validate_estimate(&self) -> Result<()> {
         finite_nonneg(
             "hysteresis_margin",
             self.hysteresis_margin,
@@ -358,6 +392,11 @@ impl TrackerConfig {
         if self.implausible_steps == 0 {
             return Err(Error::invalid("implausible_steps", "must be at least 1"));
         }
+        Ok(())
+    }
+
+    /// `recovery_inflation`, and the spread the recovery re-draws with.
+    fn validate_recovery(&self) -> Result<()> {
         if !(self.recovery_inflation.is_finite() && self.recovery_inflation >= 1.0) {
             return Err(Error::invalid(
                 "recovery_inflation",
@@ -369,6 +408,11 @@ impl TrackerConfig {
             &self.init.spread.scaled(self.recovery_inflation),
             "recovery_inflation (times init.spread)",
         )?;
+        Ok(())
+    }
+
+    /// `grasp`: the solver's iterations, tolerance, tangential weight and slip speed.
+    fn validate_grasp(&self) -> Result<()> {
         let g = &self.grasp;
         if g.refine_iterations > MAX_REFINE_ITERATIONS {
             return Err(Error::invalid(
@@ -397,17 +441,17 @@ impl TrackerConfig {
                 format!("{} must be >= 0 (m/s)", g.slip_speed_m_per_s),
             ));
         }
-        SpreadSampler::new(&self.process_noise.spread(1.0), "process_noise")?;
-        if let Some(offsets) = &self.joint_offsets {
-            offsets.validate()?;
-        }
+        Ok(())
+    }
+
+    /// `memory_budget_bytes`: not zero (`None`: the memory available).
+    fn validate_memory_budget(&self) -> Result<()> {
         if self.memory_budget_bytes == Some(0) {
             return Err(Error::invalid(
                 "memory_budget_bytes",
                 "0 bytes hold no tracker: give a budget in bytes, or null for the memory available",
             ));
         }
-        self.joint_noise.validate()?;
         Ok(())
     }
 }
