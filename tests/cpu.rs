@@ -3,8 +3,10 @@
 mod cpu {
     pub mod assets;
     pub mod cli_commands;
+    pub mod cli_help;
     pub mod common;
     pub mod distance;
+    pub mod docs;
     pub mod eval;
     pub mod filter;
     pub mod hand;
