@@ -2,7 +2,7 @@
 # Runs every fuzz target in turn (default 600 s each) at the lowest priority, from the
 # regression corpus, and copies what libFuzzer finds (crashes, timeouts, out-of-memory inputs)
 # into tests/fuzz_corpus/<target>/ so that the CPU tests replay it. Needs cargo-fuzz
-# (`cargo install cargo-fuzz`); runs on a stable toolchain (no sanitizer: see README).
+# (`cargo install cargo-fuzz`); runs on a stable toolchain (no sanitizer: see docs/fuzzing.md).
 #   scripts/fuzz_all.sh [seconds per target] [targets...]
 set -euo pipefail
 cd "$(dirname "$0")/.."

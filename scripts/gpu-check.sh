@@ -17,7 +17,7 @@
 # still run.
 #
 # The CPU backends are limited so that the whole run fits the budget. Measured on the 2-core
-# development machine (README bench: 3.8 us of one core per pair for the fast CPU backend,
+# development machine (docs/gpu-proof.md bench: 3.8 us of one core per pair for the fast CPU backend,
 # 75 us for parry) and extrapolated to 16 cores: the fast CPU backend needs ~5 s per
 # weighing of 10^6 particles (1.7e7 pairs), so it weighs them twice (warm-up + 1 timed);
 # parry would need ~100 s per weighing at 10^6, so it stops at 10^5 (warm-up + 1 timed,

@@ -10,7 +10,7 @@
 //! noise happened to push it inwards, and its next reading is then outward on average, so the
 //! object is dragged after the noise. Along the directions no contact constrains (a bottle's
 //! axis) nothing pulls it back. Measured on the bundled power grasp with 0.5° noise: ADD-S
-//! 2.98 mm against 0.72 mm for holding the initial guess (see the README's noise table).
+//! 2.98 mm against 0.72 mm for holding the initial guess (see the noise table of docs/RESULTS.md).
 //!
 //! # How
 //! Each actuated joint has a constant-velocity model `x = [q, q̇]` with white acceleration
