@@ -3,9 +3,9 @@
 //!
 //! - [`config`]: [`TrackerConfig`] with documented defaults and validation;
 //! - [`particles`]: the initial cloud (several weighted hypotheses) and pose perturbations;
-//! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models;
+//! - [`predict`]: the [`Predictor`] trait and the grasp-matrix, static and given-motion models,
+//!   with [`groups`] (particles with equal contact lists, which share one grasp solve);
 //! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
-//! - [`groups`]: particles with equal contact lists, which share one grasp solve;
 //! - [`resample`]: systematic SIR;
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
@@ -15,7 +15,8 @@
 //! - [`uncertainty`]: each sample set's position σ from the joints' σ (beyond the paper);
 //! - [`backend`]: the weighing backend choice;
 //! - [`timing`]: where the time of a step goes, per phase;
-//! - [`tracker`]: the loop.
+//! - [`tracker`]: the loop, a flat list of phase calls;
+//! - `step`: the phases of a step, one file each, and the state they work on (private).
 //!
 //! Tests: `tests/cpu/filter.rs` (CPU backends) and `tests/gpu/tracking.rs` (GPU backend).
 
@@ -23,7 +24,6 @@ pub mod backend;
 pub mod config;
 pub mod estimate;
 pub mod grasp;
-pub mod groups;
 pub mod joints;
 pub mod measurement;
 pub mod memory;
@@ -31,6 +31,7 @@ pub mod offsets;
 pub mod particles;
 pub mod predict;
 pub mod resample;
+mod step;
 pub mod timing;
 pub mod tracker;
 pub mod uncertainty;
@@ -44,6 +45,7 @@ pub use measurement::{JointReading, Measurement};
 pub use memory::MemoryEstimate;
 pub use offsets::{JointOffsetConfig, JointOffsetEstimator};
 pub use particles::{InitialGuess, ParticleCloud, Spread};
+pub use predict::groups;
 pub use predict::{
     GivenMotionPredictor, GraspMatrixPredictor, PredictContext, Predictor, StaticPredictor,
 };

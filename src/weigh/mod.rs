@@ -8,20 +8,33 @@
 //! sensor term made robust to misfires ([`crate::model::ModelParams::sensor_outlier`]).
 //!
 //! Backends implement [`Weigh`]:
-//! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, one invocation per pair;
-//! - [`fast_cpu::FastCpuWeigher`]: the same traversal as the shader, in Rust, on all cores;
+//! - [`gpu::GpuWeigher`]: WGSL compute shaders through wgpu, two passes, one WGSL file each;
+//! - [`fast_cpu::FastCpuWeigher`]: the production CPU backend, on all cores: the fast pair
+//!   loop of `crate::distance` (the same distances as the shader's port, with less work);
 //! - [`parry_ref::ParryWeigher`]: the independent reference on parry3d's `TriMesh`.
 //!
-//! All three read the same [`WeighScene`]; they must agree within the tolerances stated in
-//! `tests/gpu/crosscheck.rs`.
+//! Each pass has a CPU port of the same name, line by line, and one independent reference:
+//!
+//! | WGSL | CPU port | independent reference |
+//! |---|---|---|
+//! | `shaders/pair_distance.wgsl` | `src/distance/pair_distance.rs`: [`crate::distance::pair_distance_reference`] | [`parry_ref`] |
+//! | `shaders/particle_weight.wgsl` | `src/weigh/particle_weight.rs`: [`WeighScene::log_weight_with`] | the terms against libm (`tests/cpu/model.rs`) |
+//!
+//! (The common WGSL files have their ports in `crate::distance`, `crate::model` and
+//! `crate::pose`; the map is in the `crate::distance` docs.) All three backends read the same
+//! [`WeighScene`]; they must agree within the tolerances stated in `tests/gpu/crosscheck.rs`.
 
 pub mod compare;
 pub mod fast_cpu;
 pub mod gpu;
 pub mod parry_ref;
+mod particle_weight;
 mod scene;
 
-pub use scene::{SampleCluster, SampleSet, SetKind, WeighScene};
+// The pair types live on the floor that computes them (`crate::distance`); re-exported
+// here so that `inhand::weigh::PairDistance` and the other weighing paths keep working.
+pub use crate::distance::{PairDistance, SampleCluster, SampleSet, SetKind};
+pub use scene::WeighScene;
 
 use std::time::Duration;
 
@@ -42,23 +55,6 @@ pub struct WeighInput<'a> {
     /// uncertainty, metres (see `filter::uncertainty`); it widens that set's σ_l or σ_s
     /// ([`crate::model::widened_sigma`]). Empty: no uncertainty (the model's σ as they are).
     pub set_sigmas: &'a [f32],
-}
-
-/// The distance of one (particle, sample set) pair. GPU mirror: `struct PairDistance` in
-/// `shaders/common/types.wgsl`, kept equal by `tests/gpu/layout.rs`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct PairDistance {
-    /// Signed distance in metres (negative: penetration), clamped to `d_max`.
-    pub distance: f32,
-    /// Index into the set's points of the sample that gave the minimum;
-    /// [`PairDistance::NO_SAMPLE`] when the pair was culled or no sample came below `d_max`.
-    pub sample_index: u32,
-}
-
-impl PairDistance {
-    /// Marks a pair whose minimum is the cutoff itself (culled, or every sample beyond `d_max`).
-    pub const NO_SAMPLE: u32 = u32::MAX;
 }
 
 /// Each particle's pairs from its last weighing, as hints for this one: `pairs` in rows of
