@@ -5,9 +5,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use inhand::plot::{measure_step_times, plot_cloud, plot_step_times, Experiment};
+use inhand::plot::{plot_cloud, plot_step_times};
 use inhand::sim::cloud::record_cloud;
 use inhand::sim::run::{SimBackend, SimSetup};
+use inhand::sim::step_times::{measure_step_times, Experiment};
 use inhand::sim::{Scenario, SimConfig};
 use inhand::{Error, Result};
 

@@ -16,5 +16,5 @@ pub use cloud::plot_cloud;
 pub use font::ensure_font;
 pub use heatmap::{plot_heatmap, ratio_colour};
 pub use in_palm::plot_in_palm;
-pub use step_time::{measure_step_times, plot_step_times, Experiment, StepTime};
+pub use step_time::plot_step_times;
 pub use trajectory::{plot_trajectories, trajectory_series, AxisSeries};

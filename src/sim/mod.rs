@@ -21,7 +21,8 @@
 //!   release, slide, drop);
 //! - [`report`], [`physics_report`]: aggregates, the JSON document, the summary, the
 //!   trajectory lines;
-//! - [`step_bench`]: the step-level benchmark (`inhand bench --step`) on this simulation.
+//! - [`step_bench`]: the step-level benchmark (`inhand bench --step`) on this simulation;
+//! - [`step_times`]: the time per step against the particle count (Fig. 15's points).
 //!
 //! Plots of the results live in [`crate::plot`].
 
@@ -42,6 +43,7 @@ pub mod run;
 pub mod scenario;
 pub mod step;
 pub mod step_bench;
+pub mod step_times;
 pub mod track;
 pub mod truth;
 pub mod truth_run;
