@@ -1,4 +1,4 @@
-//! `inhand figures`: the README's measured figures that need more than one simulation —
+//! `inhand figures`: the measured figures of `docs/RESULTS.md` that need more than one simulation —
 //! `step-time` (the paper's Fig. 15: time per step vs particles for E1/E2/E3, per backend)
 //! and `cloud` (a Fig. 14-like picture of the particle cloud narrowing as the fingers close).
 
@@ -12,9 +12,7 @@ use inhand::sim::step_times::{measure_step_times, Experiment};
 use inhand::sim::{Scenario, SimConfig};
 use inhand::{Error, Result};
 
-/// Bundled hand and bottle, relative to the crate root.
-const BUNDLED_HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
-const BUNDLED_BOTTLE: &str = "assets/objects/bottle.obj";
+use super::common::{advance, progress_bar, BUNDLED_BOTTLE, BUNDLED_HAND};
 
 /// Arguments of `inhand figures`.
 #[derive(clap::Args, Debug)]
@@ -55,8 +53,9 @@ struct StepTimeArgs {
     /// Particle counts of the CPU backend, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "100,300,1000,3000")]
     cpu_particles: Vec<usize>,
-    /// Particle counts of the GPU backend (empty: no GPU points), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "")]
+    /// Particle counts of the GPU backend (none given: no GPU points), comma separated.
+    // No default value: clap parses a default "" as one empty count and refuses it.
+    #[arg(long, value_delimiter = ',')]
     gpu_particles: Vec<usize>,
     /// Simulated seconds of each timed run (power grasp, 20 Hz).
     #[arg(long, default_value_t = 3.0)]
@@ -154,11 +153,9 @@ fn step_time(args: StepTimeArgs) -> Result<ExitCode> {
     }
     let experiments =
         Experiment::paper(args.joint_bias_deg, args.init_error_mm, args.init_error_deg);
+    let bar = progress_bar(0, "timed runs");
     let points = measure_step_times(&base, &experiments, &backends, |done, total| {
-        eprint!("\rtimed runs {done}/{total}");
-        if done == total {
-            eprintln!();
-        }
+        advance(&bar, done, total)
     })?;
     for p in &points {
         if args.json {
