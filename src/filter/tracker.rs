@@ -28,7 +28,8 @@
 //! phases (`step/mod.rs` lists them); new state goes into those, not into new fields here.
 //!
 //! A step validates its whole input before changing any state, and a failed main weighing
-//! leaves the tracker as it was (its generator aside), so an `Err` can be followed by a
+//! leaves the tracker as it was (its generator included: the process noise draws from a copy
+//! that the commit adopts), so an `Err` can be followed by a
 //! corrected measurement. All randomness comes from one seeded generator used sequentially:
 //! the same seed and a deterministic backend give bit-identical estimates.
 //!
@@ -222,12 +223,12 @@ impl Tracker {
         let mut clock = PhaseClock::start(&mut self.times);
         let setup = &self.setup;
         let (joints, state, scratch) = (&mut self.joints, &mut self.state, &mut self.scratch);
-        let mut pending = measure(setup, m, state, joints, scratch)?;
+        let mut pending = measure(setup, m, state, &self.rng, joints, scratch)?;
         clock.lap(Phase::Kinematics);
         let predictor = self.predictor.as_mut();
         if let Some(t_before) = predict(setup, predictor, state, joints, scratch, &pending, m.t)? {
             clock.lap(Phase::Prediction);
-            add_process_noise(setup, &mut self.rng, scratch, m.t - t_before)?;
+            add_process_noise(setup, &mut pending.rng, scratch, m.t - t_before)?;
             clock.lap(Phase::ProcessNoise);
         }
         if calibrate(setup, m, joints, scratch, &mut pending)? {
@@ -237,8 +238,8 @@ impl Tracker {
         weigh_predicted(setup, weigher, state, joints, scratch, &pending)?;
         clock.lap(Phase::Weighing);
         clock.add_device_wait(weigher.last_device_wait());
-        // Nothing has changed before this line (the generator aside: the noise drew from it).
-        let link_poses = commit(setup, pending, joints, state, scratch);
+        // Nothing has changed before this line.
+        let link_poses = commit(setup, pending, &mut self.rng, joints, state, scratch);
         let stats = cloud_statistics(setup, state, scratch);
         let choice = choose(setup, state, scratch);
         let verdict = self.plausibility.judge(setup, state, scratch, &choice);

@@ -896,6 +896,75 @@ fn all_impossible_weights_are_implausible_not_nan() {
     serde_json::to_string(&e).expect("serialisable");
 }
 
+/// A weigher that fails at its `fail_at`-th call and weighs on the fast CPU backend otherwise.
+struct FailOnce {
+    inner: inhand::weigh::fast_cpu::FastCpuWeigher,
+    calls: usize,
+    fail_at: usize,
+}
+
+impl Weigh for FailOnce {
+    fn name(&self) -> String {
+        "fail-once".into()
+    }
+    fn weigh(
+        &mut self,
+        input: &WeighInput<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> inhand::Result<()> {
+        self.calls += 1;
+        if self.calls == self.fail_at {
+            return Err(Error::invalid("backend", "the device was lost once"));
+        }
+        self.inner.weigh(input, want_pairs, out)
+    }
+}
+
+/// A failed weighing changes nothing, the generator included (the process noise draws from
+/// a copy that only the commit adopts): stepping again on the same measurement gives what a
+/// tracker that never failed gives, bit for bit.
+#[test]
+fn a_failed_weighing_leaves_the_generator_as_it_was() {
+    let rig = rig();
+    let tracker_failing_at = |fail_at: usize| {
+        let weigher = FailOnce {
+            inner: inhand::weigh::fast_cpu::FastCpuWeigher::new(rig.scene.clone()),
+            calls: 0,
+            fail_at,
+        };
+        let config = TrackerConfig {
+            particles: 50,
+            ..TrackerConfig::default()
+        };
+        Tracker::with_scene(
+            rig.hand.clone(),
+            rig.object.clone(),
+            rig.scene.clone(),
+            config,
+            BackendChoice::Custom(Box::new(weigher)),
+        )
+        .unwrap()
+    };
+    let (mut failing, mut steady) = (tracker_failing_at(2), tracker_failing_at(usize::MAX));
+    for t in [0.0, 0.05] {
+        steady.step(&still_measurement(t)).unwrap();
+    }
+    failing.step(&still_measurement(0.0)).unwrap();
+    let before = failing.particles().to_vec();
+    assert!(failing.step(&still_measurement(0.05)).is_err());
+    assert_eq!(failing.particles(), &before[..], "the cloud is as it was");
+    failing.step(&still_measurement(0.05)).unwrap();
+    assert_eq!(failing.particles(), steady.particles());
+    let (a, b) = (
+        failing.step(&still_measurement(0.1)).unwrap(),
+        steady.step(&still_measurement(0.1)).unwrap(),
+    );
+    assert_eq!(a.pose, b.pose);
+    assert_eq!(a.mean, b.mean);
+    assert_eq!(failing.particles(), steady.particles());
+}
+
 // ---------------------------------------------------------------- bad input
 
 #[test]

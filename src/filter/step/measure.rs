@@ -3,6 +3,8 @@
 //! `T_WL = T_WP · FK(q)` from the joints corrected by the offsets, each sample set's position
 //! σ this step, and the active sensors.
 
+use rand::rngs::StdRng;
+
 use super::cloud_state::CloudState;
 use super::joint_model::JointModel;
 use super::pending::Pending;
@@ -21,6 +23,7 @@ pub(crate) fn measure(
     setup: &Setup,
     m: &Measurement,
     state: &CloudState,
+    rng: &StdRng,
     joints: &mut JointModel,
     scratch: &mut Scratch,
 ) -> Result<Pending> {
@@ -49,6 +52,7 @@ pub(crate) fn measure(
     m.active_sensors(&names, &mut active)?;
     scratch.active = active;
     Ok(Pending {
+        rng: rng.clone(),
         joint_filter: filter,
         joints: q,
         link_poses,
