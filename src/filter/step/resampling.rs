@@ -12,7 +12,8 @@ use super::setup::Setup;
 use super::statistics::CloudStatistics;
 use crate::filter::resample::{resample_systematic, ResamplePolicy};
 
-/// Resamples the committed cloud from `stats.total` (one uniform draw from `rng`), or
+/// Resamples the committed cloud from `scratch.total_log_weights` (one uniform draw from
+/// `rng`), or
 /// carries the weights when the policy says it is not due.
 pub(crate) fn resample(
     setup: &Setup,
@@ -28,14 +29,16 @@ pub(crate) fn resample(
     };
     if !due {
         state.carried_log_weights.clear();
-        state.carried_log_weights.extend_from_slice(&stats.total);
+        state
+            .carried_log_weights
+            .extend_from_slice(&scratch.total_log_weights);
         return;
     }
     let u: f64 = rng.random();
     // All-impossible clouds keep their particles (identity ancestors); the estimate
     // already says so through `plausible_now`.
     resample_systematic(
-        &stats.total,
+        &scratch.total_log_weights,
         u,
         &mut scratch.weights,
         &mut scratch.ancestors,

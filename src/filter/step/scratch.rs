@@ -22,6 +22,9 @@ pub(crate) struct Scratch {
     pub active: Vec<bool>,
     /// The weighing's log-weights and pairs (its pairs are swapped into the cloud's).
     pub output: WeighOutput,
+    /// The particles' accumulated log-weights: this step's plus those carried
+    /// ([`super::statistics`]), which the resampling draws from.
+    pub total_log_weights: Vec<f32>,
     /// Normalised weights of the particles.
     pub weights: Vec<f64>,
     /// The mode mean's weights.
@@ -55,6 +58,7 @@ pub(crate) fn reserve(
     try_reserve(&mut scratch.contacts, n + 1, "particles")?;
     try_reserve(&mut scratch.output.log_weights, n + 1, "particles")?;
     try_reserve(&mut scratch.output.pairs, (n + 1) * sets, "particles")?;
+    try_reserve(&mut scratch.total_log_weights, n, "particles")?;
     try_reserve(&mut scratch.weights, n, "particles")?;
     try_reserve(&mut scratch.ancestors, n, "particles")?;
     try_reserve(&mut state.carried_log_weights, n, "particles")?;
