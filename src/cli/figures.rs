@@ -174,11 +174,7 @@ fn step_time(args: StepTimeArgs) -> Result<ExitCode> {
     }
     let title = format!(
         "time per step — {} in {}, {} s power grasp at 20 Hz",
-        base.object
-            .name
-            .rsplit('/')
-            .next()
-            .unwrap_or(&base.object.name),
+        base.object_label(),
         base.hand.name,
         args.seconds
     );
@@ -221,12 +217,7 @@ fn cloud(args: CloudArgs) -> Result<ExitCode> {
     let title = format!(
         "particle cloud — {} {} in {}, {} particles, initial error {} mm / {}°",
         args.scenario.name(),
-        setup
-            .object
-            .name
-            .rsplit('/')
-            .next()
-            .unwrap_or(&setup.object.name),
+        setup.object_label(),
         setup.hand.name,
         args.particles,
         error_mm,

@@ -71,12 +71,7 @@ fn title(setup: &SimSetup, run: usize) -> String {
     format!(
         "{} — {} in {}: object in the palm frame (run {}), relative to the truth at closure",
         setup.config.scenario.name(),
-        setup
-            .object
-            .name
-            .rsplit('/')
-            .next()
-            .unwrap_or(&setup.object.name),
+        setup.object_label(),
         setup.hand.name,
         run
     )

@@ -83,12 +83,7 @@ pub fn plot_trajectories(path: &Path, setup: &SimSetup, results: &[RunResult]) -
     let title = format!(
         "{} — {} in {} ({} runs, joint bias σ {}°)",
         setup.config.scenario.name(),
-        setup
-            .object
-            .name
-            .rsplit('/')
-            .next()
-            .unwrap_or(&setup.object.name),
+        setup.object_label(),
         setup.hand.name,
         results.len(),
         setup.config.joint_bias_deg

@@ -166,6 +166,13 @@ fn physics_truths(
 }
 
 impl SimSetup {
+    /// The object's file name without its folders (the object's name is the path it was
+    /// loaded from): how figure titles name it.
+    pub fn object_label(&self) -> &str {
+        let name = &self.object.name;
+        name.rsplit('/').next().unwrap_or(name)
+    }
+
     /// This setup's hand, object, scene and truth with another configuration, which must
     /// have the same true trajectory ([`SimConfig::truth_key`]): runs that differ in noise,
     /// initial error or tracker parameters share one simulated truth.
