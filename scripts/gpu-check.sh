@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# scripts/gpu-check.sh [--smoke] OUT_DIR
+# scripts/gpu-check.sh [--smoke] [--prebuilt] OUT_DIR
 #
 # The GPU checks for a machine with a real GPU, in one run (budget: under 8 minutes on a
 # 16-core machine with one discrete GPU, the build included):
@@ -27,14 +27,33 @@ set -uo pipefail
 
 # --smoke: the same stages at tiny sizes, to check the script itself on a machine without a
 # GPU (lavapipe); its figures mean nothing.
+# --prebuilt: no build. A machine lent with a GPU may have no network (no crates to fetch) and
+# only minutes, so the binaries are built beforehand on the development machine
+# (`cargo build --release --bins --examples`) and copied over with the working tree
+# (target/release/inhand and target/release/examples/embed_render, ~40 MB). The run is cut
+# to fit 4 minutes: parry at 10^4 only (one weighing of 10^5 is ~10 s on 16 cores, and a
+# lent machine's minutes are few).
 pairs=1000000 gpu_n=10000,100000,1000000 cpu_n=10000,100000 cpu_big=1000000
-parry_n=10000,100000 embed_n=(10000 100000) frames=3
-if [[ ${1:-} == --smoke ]]; then
+parry_n=10000,100000 embed_n=(10000 100000) frames=3 prebuilt=0
+while [[ ${1:-} == --* ]]; do
+    case $1 in
+    --smoke)
+        pairs=2000 gpu_n=64,128,256 cpu_n=64,128 cpu_big=256 parry_n=64,128 embed_n=(50 100)
+        frames=2
+        ;;
+    --prebuilt)
+        prebuilt=1
+        [[ $pairs == 1000000 ]] && parry_n=10000
+        ;;
+    *)
+        echo "unknown option $1" >&2
+        exit 2
+        ;;
+    esac
     shift
-    pairs=2000 gpu_n=64,128,256 cpu_n=64,128 cpu_big=256 parry_n=64,128 embed_n=(50 100) frames=2
-fi
+done
 if [[ $# -ne 1 ]]; then
-    echo "usage: $0 [--smoke] OUT_DIR" >&2
+    echo "usage: $0 [--smoke] [--prebuilt] OUT_DIR" >&2
     exit 2
 fi
 out=$1
@@ -57,14 +76,26 @@ run() {
     fi
 }
 
-stage "build (release)"
-cargo build --release --bin inhand --example embed_render || {
-    echo "build failed" >&2
-    exit 1
-}
 target=${CARGO_TARGET_DIR:-$root/target}
 bin=$target/release/inhand
 example=$target/release/examples/embed_render
+if [[ $prebuilt == 1 ]]; then
+    stage "prebuilt binaries (no build)"
+    for file in "$bin" "$example"; do
+        if [[ ! -x $file ]]; then
+            echo "--prebuilt: $file is missing: build it beforehand with" \
+                "'cargo build --release --bins --examples' and copy it with the tree" >&2
+            exit 1
+        fi
+        ls -l "$file"
+    done
+else
+    stage "build (release)"
+    cargo build --release --bin inhand --example embed_render || {
+        echo "build failed" >&2
+        exit 1
+    }
+fi
 
 run "adapter" adapter.txt "$bin" adapter
 if grep -qi llvmpipe "$out/adapter.txt"; then
