@@ -365,8 +365,8 @@ fn simulate(
         &backend,
         &options,
         |done, total| advance(&bar, done, total),
-        |run, _, step| match trajectory.as_deref_mut() {
-            Some(writer) if run == 0 => writer.write(step),
+        |run, truth, step| match trajectory.as_deref_mut() {
+            Some(writer) if run == 0 => writer.write(truth, step),
             _ => Ok(()),
         },
     )?;

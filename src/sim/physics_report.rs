@@ -46,6 +46,20 @@ pub struct PhysicsReport {
     pub p99_hand_penetration_mm: f32,
     /// Deepest object-table collider penetration, mm.
     pub max_table_penetration_mm: f32,
+    /// Largest over the runs of the 99th percentile, over the steps in contact, of the
+    /// deepest link surface sample inside the object mesh, mm (see
+    /// [`super::physics::Fidelity::p99_mesh_penetration_mm`]; the issue's target <= 0.5).
+    pub max_p99_mesh_penetration_mm: f32,
+    /// Deepest link surface sample inside the object mesh over the runs, mm (<= 1.5).
+    pub max_mesh_penetration_mm: f32,
+    /// Deepest object mesh vertex inside a link mesh over the runs, mm (<= 1.5).
+    pub max_object_in_link_mm: f32,
+    /// Largest over the runs of the fraction of firing pads whose patch is more than 1 mm
+    /// from the object mesh.
+    pub max_tactile_false_fire_fraction: f32,
+    /// Largest over the runs of the fraction of pads touching the object mesh that do not
+    /// fire.
+    pub max_tactile_missed_touch_fraction: f32,
     /// RMS joint tracking error in free motion, degrees (mean over runs).
     pub free_joint_error_rms_deg: f32,
     /// Largest free-motion joint error, degrees.
@@ -121,6 +135,13 @@ impl PhysicsReport {
             max_hand_penetration_mm: fmax(&|f| f.max_hand_penetration_mm),
             p99_hand_penetration_mm: fmax(&|f| f.p99_hand_penetration_mm),
             max_table_penetration_mm: fmax(&|f| f.max_table_penetration_mm),
+            max_p99_mesh_penetration_mm: fmax(&|f| f.fidelity.p99_mesh_penetration_mm),
+            max_mesh_penetration_mm: fmax(&|f| f.fidelity.max_mesh_penetration_mm),
+            max_object_in_link_mm: fmax(&|f| f.fidelity.max_object_in_link_mm),
+            max_tactile_false_fire_fraction: fmax(&|f| f.fidelity.tactile_false_fire_fraction),
+            max_tactile_missed_touch_fraction: fmax(&|f| {
+                f.fidelity.tactile_missed_touch_fraction
+            }),
             free_joint_error_rms_deg: mean_of(facts().map(|f| f.free_joint_error_rms_deg))
                 .unwrap_or(0.0),
             free_joint_error_max_deg: fmax(&|f| f.free_joint_error_max_deg),
@@ -169,6 +190,15 @@ impl PhysicsReport {
             self.free_joint_error_rms_deg,
             self.free_joint_error_max_deg,
             self.min_real_time_factor,
+        );
+        s += &format!(
+            "  on the tracker's meshes: link samples in the object {:.2} mm (99th percentile in contact; max {:.2} mm), object vertices in a link {:.2} mm; \
+             pads firing more than 1 mm off the mesh {:.1}%, touching and silent {:.1}% (worst run)\n",
+            self.max_p99_mesh_penetration_mm,
+            self.max_mesh_penetration_mm,
+            self.max_object_in_link_mm,
+            self.max_tactile_false_fire_fraction * 100.0,
+            self.max_tactile_missed_touch_fraction * 100.0,
         );
         s += &format!(
             "  acquisition, first contact to lift-off, relative to the palm: tilt {} (min {}), translation {} (min {}); {} run(s) never lifted off\n",

@@ -17,6 +17,7 @@ use super::metrics::{AnomalySummary, ErrorSummary};
 use super::physics_report::PhysicsReport;
 use super::run::{RunResult, SimSetup, TruthSummary};
 use super::step::TrackedStep;
+use super::truth_run::{TrueStep, TrueTrajectory};
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -361,12 +362,13 @@ struct PoseLine {
 }
 
 #[derive(Serialize)]
-struct TrajectoryLine {
+struct TrajectoryLine<'a> {
     t: f32,
     truth: PoseLine,
     estimate: PoseLine,
     palm: PoseLine,
     plausible: bool,
+    q_true: &'a [f32],
 }
 
 fn pose_line(p: &Pose) -> PoseLine {
@@ -379,7 +381,11 @@ fn pose_line(p: &Pose) -> PoseLine {
 /// Writes the trajectory file of `inhand simulate --trajectory` as the run goes: one JSON
 /// line per step (time, true and estimated object poses and the palm pose in the world,
 /// metres, quaternion `[x, y, z, w]` (the object's motion in the palm is `palm⁻¹ · truth`),
-/// and the plausibility flag). The file is created by
+/// the plausibility flag, and `q_true`: the true actuated joints, radians, in the hand's
+/// documented order ([`crate::hand::HandModel::actuated_joints`]), before any bias or noise
+/// of the measurement; with the palm pose they place every link, so that the truth's figures
+/// (penetrations, `physics.per_run[i].truth`) can be rechecked from the file). The file is
+/// created by
 /// [`TrajectoryWriter::create`], before the run, so a path that cannot be written fails at
 /// once.
 pub struct TrajectoryWriter {
@@ -400,17 +406,19 @@ impl TrajectoryWriter {
         })
     }
 
-    /// Appends the line of one step.
+    /// Appends the line of one step: `truth` the true step the tracker was given, `step`
+    /// what it made of it.
     ///
     /// # Errors
     /// [`Error::Write`] naming the file.
-    pub fn write(&mut self, step: &TrackedStep) -> Result<()> {
+    pub fn write(&mut self, truth: &TrueStep, step: &TrackedStep) -> Result<()> {
         let line = TrajectoryLine {
             t: step.t,
             truth: pose_line(&step.truth),
             estimate: pose_line(&step.estimate),
             palm: pose_line(&step.palm),
             plausible: step.plausible,
+            q_true: &truth.q,
         };
         let text = serde_json::to_string(&line)
             .map_err(|e| Error::invalid("--trajectory", e.to_string()))?;
@@ -426,14 +434,26 @@ impl TrajectoryWriter {
     }
 }
 
-/// Writes the lines of [`TrajectoryWriter`] for a run whose steps were kept.
+/// Writes the lines of [`TrajectoryWriter`] for a run whose steps were kept, against its
+/// truth (`truth.steps`, one per tracked step).
 ///
 /// # Errors
-/// [`Error::Write`] naming the file.
-pub fn write_trajectory(path: &Path, run: &RunResult) -> Result<()> {
+/// [`Error::Write`] naming the file; [`Error::InvalidInput`] when the run and the truth do not
+/// have the same number of steps.
+pub fn write_trajectory(path: &Path, run: &RunResult, truth: &TrueTrajectory) -> Result<()> {
+    if truth.steps.len() != run.steps.len() {
+        return Err(Error::invalid(
+            "trajectory",
+            format!(
+                "the run kept {} steps, its truth has {}",
+                run.steps.len(),
+                truth.steps.len()
+            ),
+        ));
+    }
     let mut writer = TrajectoryWriter::create(path)?;
-    for step in &run.steps {
-        writer.write(step)?;
+    for (true_step, step) in truth.steps.iter().zip(&run.steps) {
+        writer.write(true_step, step)?;
     }
     writer.finish()
 }

@@ -6,6 +6,7 @@
 use glam::Vec3;
 use serde::Serialize;
 
+use super::fidelity::Fidelity;
 use super::plan::Timeline;
 use super::record::PhysicsRecord;
 use crate::hand::HandModel;
@@ -88,6 +89,10 @@ pub struct PhysicsFacts {
     pub left_hand_s: Option<f32>,
     /// Simulated seconds per wall-clock second of the physics.
     pub real_time_factor: f32,
+    /// How faithful the truth is to the tracker's model: penetrations measured on the
+    /// tracker's meshes and tactile consistency ([`super::fidelity`]).
+    #[serde(flatten)]
+    pub fidelity: Fidelity,
     /// The event steps.
     #[serde(skip)]
     pub events: Events,
@@ -237,7 +242,7 @@ fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32
 }
 
 /// The `q` quantile of `values` (nearest rank; 0 when empty).
-fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
+pub(crate) fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
     let mut v: Vec<f32> = values.collect();
     if v.is_empty() {
         return 0.0;

@@ -18,12 +18,15 @@
 //! - [`record`]: one simulation, recorded at the measurement instants;
 //! - [`cache`]: records shared by every run of a configuration;
 //! - [`facts`]: events and checks of the truth;
+//! - [`fidelity`]: the truth measured on the tracker's own shapes (link samples and meshes
+//!   against the object mesh; tactile pads against the geometry);
 //! - [`truth`]: the record as the [`crate::sim::truth_run::TrueTrajectory`] the tracker is
 //!   measured against.
 
 pub mod cache;
 pub mod config;
 pub mod facts;
+pub mod fidelity;
 pub mod hand_body;
 pub mod hull;
 pub mod object_body;
@@ -36,4 +39,5 @@ pub mod world;
 pub use cache::TruthCache;
 pub use config::{Phases, PhysicsConfig};
 pub use facts::{Events, PhysicsFacts};
+pub use fidelity::{Fidelity, FidelityMeter};
 pub use truth::{physics_trajectory, vision_guess, PhysicsScene};

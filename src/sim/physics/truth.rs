@@ -17,6 +17,7 @@ use rand::{Rng, SeedableRng};
 use super::cache::{object_body_cached, record_key, TruthCache};
 use super::config::PhysicsConfig;
 use super::facts::{facts, links_moved_by, FactsInput, PhysicsFacts};
+use super::fidelity::{FidelityMeter, FidelityStep};
 use super::object_body::ObjectBody;
 use super::plan::Plan;
 use super::record::{simulate, PhysicsRecord};
@@ -163,6 +164,27 @@ fn pressed(link: usize, patch: &[Vec3], contacts: &[LinkContact], force: f32, ra
     })
 }
 
+/// Each sensor's reading (hand sensor order): pressed by one of `contacts`.
+fn tactile_readings(
+    hand: &HandModel,
+    contacts: &[LinkContact],
+    physics: &PhysicsConfig,
+) -> Vec<(String, bool)> {
+    hand.sensors
+        .iter()
+        .map(|sensor| {
+            let on = pressed(
+                sensor.link,
+                &sensor.points,
+                contacts,
+                physics.tactile_force_n,
+                physics.tactile_radius_m,
+            );
+            (sensor.name.clone(), on)
+        })
+        .collect()
+}
+
 #[allow(clippy::too_many_arguments)]
 fn build_trajectory(
     hand: &HandModel,
@@ -185,28 +207,24 @@ fn build_trajectory(
         .collect();
     let mut clearance = Vec::with_capacity(record.steps.len());
     let mut steps = Vec::with_capacity(record.steps.len());
+    let mut fidelity = FidelityMeter::new(hand, object, scene);
     for s in &record.steps {
         let poses = hand.link_poses_world(&s.palm_world, &s.q)?;
-        let pairs = probe.link_pairs(&s.object_world, &poses)?;
+        // Every set's distances, the sensors' too: the fidelity meter checks the pads.
+        let pairs = probe.pairs(&s.object_world, &poses)?;
         let min_link_distance = link_sets
             .iter()
             .map(|&i| pairs[i].distance)
             .fold(scene.params.d_max, f32::min);
         clearance.push(min_link_distance);
-        let tactile = hand
-            .sensors
-            .iter()
-            .map(|sensor| {
-                let on = pressed(
-                    sensor.link,
-                    &sensor.points,
-                    &s.contacts,
-                    physics.tactile_force_n,
-                    physics.tactile_radius_m,
-                );
-                (sensor.name.clone(), on)
-            })
-            .collect();
+        let tactile = tactile_readings(hand, &s.contacts, physics);
+        fidelity.step(&FidelityStep {
+            object_world: &s.object_world,
+            link_poses_world: &poses,
+            pairs,
+            tactile: &tactile,
+            in_contact: !s.contacts.is_empty(),
+        })?;
         let held = s
             .contacts
             .iter()
@@ -237,6 +255,7 @@ fn build_trajectory(
             joint_links: &joint_links,
         },
     );
+    facts.fidelity = fidelity.finish();
     facts.object_mass_kg = shared.body.mass.mass();
     facts.object_parts = shared.body.parts;
     facts.vision_error_mm = physics.vision_error_mm;

@@ -90,14 +90,14 @@ fn the_trajectory_is_written_as_the_run_goes() {
         &SimBackend::Cpu,
         &RunOptions::default(),
         |_, _| {},
-        |_, _, step| writer.write(step),
+        |_, truth, step| writer.write(truth, step),
     )
     .unwrap();
     writer.finish().unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     assert_eq!(text.lines().count(), s.truth.len);
     let first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
-    for key in ["t", "truth", "estimate", "plausible"] {
+    for key in ["t", "truth", "estimate", "plausible", "q_true"] {
         assert!(first.get(key).is_some(), "{first}");
     }
     assert!(results[0].steps.is_empty());
