@@ -8,6 +8,7 @@ mod cpu {
     pub mod distance;
     pub mod docs;
     pub mod eval;
+    pub mod fidelity;
     pub mod filter;
     pub mod hand;
     pub mod house;
