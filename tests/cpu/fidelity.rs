@@ -79,7 +79,11 @@ fn step(
 /// Every pad of the open hand silent, or every one firing.
 fn pads(on: bool) -> Vec<(String, bool)> {
     let h = open_hand();
-    h.hand.sensors.iter().map(|s| (s.name.clone(), on)).collect()
+    h.hand
+        .sensors
+        .iter()
+        .map(|s| (s.name.clone(), on))
+        .collect()
 }
 
 /// The world points of every link sample of `scene`, lowest first.
@@ -184,7 +188,11 @@ fn a_link_mesh_that_is_no_solid_is_measured_through_its_convex_hull() {
     assert!(hull.hull);
     let p = Vec3::new(0.001, 0.0, half.z - 0.0015);
     for s in [&solid, &hull] {
-        assert!((s.depth(p, 0.0) - 0.0015).abs() < 1e-6, "{}", s.depth(p, 0.0));
+        assert!(
+            (s.depth(p, 0.0) - 0.0015).abs() < 1e-6,
+            "{}",
+            s.depth(p, 0.0)
+        );
         assert_eq!(s.depth(Vec3::new(0.0, 0.0, half.z + 0.001), 0.0), 0.0);
     }
 }
@@ -248,7 +256,10 @@ fn pads_firing_far_from_the_mesh_and_touching_it_silently_are_counted() {
     let pads_n = h.hand.sensors.len();
     assert_eq!(f.tactile_fire_steps, 1 + pads_n);
     assert_eq!(f.tactile_touch_steps, 2 * touching);
-    assert!((f.tactile_missed_touch_fraction - 0.5).abs() < 1e-6, "{f:?}");
+    assert!(
+        (f.tactile_missed_touch_fraction - 0.5).abs() < 1e-6,
+        "{f:?}"
+    );
     let false_fires = 1 + far_pads;
     assert!(
         (f.tactile_false_fire_fraction - false_fires as f32 / (1 + pads_n) as f32).abs() < 1e-6,
@@ -299,7 +310,14 @@ fn a_physics_run_reports_the_fidelity_figures_and_its_trajectory_rechecks_them()
     std::fs::write(&physics, phases.to_string()).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_inhand"))
         .args(["simulate", "--scenario", "acquire", "--seconds", "4.1"])
-        .args(["--particles", "10", "--runs", "2", "--json", "--physics-config"])
+        .args([
+            "--particles",
+            "10",
+            "--runs",
+            "2",
+            "--json",
+            "--physics-config",
+        ])
         .arg(&physics)
         .arg("--trajectory")
         .arg(&trajectory)
@@ -341,7 +359,11 @@ fn a_physics_run_reports_the_fidelity_figures_and_its_trajectory_rechecks_them()
         // The collider figures stay beside them.
         assert!(t["p99_hand_penetration_mm"].is_number());
     }
-    let worst = |key: &str| runs.iter().map(|r| num(&r["truth"], key)).fold(0.0, f64::max);
+    let worst = |key: &str| {
+        runs.iter()
+            .map(|r| num(&r["truth"], key))
+            .fold(0.0, f64::max)
+    };
     for (report, run_key) in [
         ("max_p99_mesh_penetration_mm", "p99_mesh_penetration_mm"),
         ("max_mesh_penetration_mm", "max_mesh_penetration_mm"),
