@@ -27,6 +27,9 @@ pub struct PerRun {
     pub run: usize,
     /// Seed of the run.
     pub seed: u64,
+    /// Largest slip of a contact over the object while it lasted in this run's truth, mm
+    /// (the truth is the same for every run of a scripted scenario).
+    pub max_contact_slip_mm: f32,
     /// What the run measured (written under the per-run keys: `run_keys`).
     #[serde(flatten, serialize_with = "run_keys")]
     pub figures: RunFigures,
@@ -68,6 +71,10 @@ pub struct SimReport {
     pub digits_touching: usize,
     /// Contact points the IK follows.
     pub contacts: usize,
+    /// Largest slip of a contact over the object while it lasted, over the truth's steps and
+    /// the runs, mm ([`super::measure::ContactSlipMeter`]: how far a touching link point moved
+    /// in the object frame from where it first touched; the tracker's grasp model assumes 0).
+    pub max_contact_slip_mm: f32,
     /// Largest IK residual over the truth, mm.
     pub max_ik_residual_mm: f32,
     /// Largest |distance − grasp distance| of a wrapped phalanx over the run, mm (how far the
@@ -191,6 +198,7 @@ impl SimReport {
             .iter()
             .map(|r| r.truth)
             .fold(TruthSummary::default(), |a, b| TruthSummary {
+                max_contact_slip: a.max_contact_slip.max(b.max_contact_slip),
                 max_ik_residual: a.max_ik_residual.max(b.max_ik_residual),
                 max_touch_error: a.max_touch_error.max(b.max_touch_error),
                 max_true_penetration: a.max_true_penetration.max(b.max_true_penetration),
@@ -212,6 +220,7 @@ impl SimReport {
             seed: c.seed,
             digits_touching: truth.grasp.digits_touching,
             contacts: truth.contacts.len(),
+            max_contact_slip_mm: truth_facts.max_contact_slip * 1e3,
             max_ik_residual_mm: truth_facts.max_ik_residual * 1e3,
             max_touch_error_mm: truth_facts.max_touch_error * 1e3,
             max_true_penetration_mm: truth_facts.max_true_penetration * 1e3,
@@ -222,6 +231,7 @@ impl SimReport {
                 .map(|r| PerRun {
                     run: r.run,
                     seed: r.seed,
+                    max_contact_slip_mm: r.truth.max_contact_slip * 1e3,
                     figures: r.figures.clone(),
                 })
                 .collect(),
@@ -236,6 +246,7 @@ impl SimReport {
     /// [`Error::InvalidInput`] naming the figure (and the run).
     pub fn check_finite(&self) -> Result<()> {
         let mut figures: Vec<(String, f32)> = vec![
+            ("max_contact_slip_mm".into(), self.max_contact_slip_mm),
             ("max_ik_residual_mm".into(), self.max_ik_residual_mm),
             ("max_touch_error_mm".into(), self.max_touch_error_mm),
             (
@@ -305,8 +316,8 @@ impl SimReport {
             self.seed
         );
         s += &format!(
-            "  grasp: {} digits touching, {} contact points; truth: contact slip <= {:.2} mm, touch error <= {:.2} mm, link penetration <= {:.2} mm\n",
-            self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_touch_error_mm, self.max_true_penetration_mm
+            "  grasp: {} digits touching, {} contact points; truth: contact slip <= {:.2} mm (IK residual {:.2} mm), touch error <= {:.2} mm, link penetration <= {:.2} mm\n",
+            self.digits_touching, self.contacts, self.max_contact_slip_mm, self.max_ik_residual_mm, self.max_touch_error_mm, self.max_true_penetration_mm
         );
         let axis = self
             .symmetry_axis

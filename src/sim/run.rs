@@ -29,7 +29,8 @@ use serde::Serialize;
 use super::config::SimConfig;
 use super::digits::HandLayout;
 use super::figures::RunFigures;
-use super::measure::{JointSensor, SimMeasurement};
+use super::grasp::TOUCH_DISTANCE;
+use super::measure::{ContactSlipMeter, JointSensor, SimMeasurement};
 use super::metrics::{AnomalyAccumulator, ErrorAccumulator, ErrorModel};
 use super::phases::phase_figures;
 use super::physics::{physics_trajectory, PhysicsScene, TruthCache};
@@ -236,7 +237,10 @@ impl SimBackend {
 /// Facts about the truth of a run, gathered as its steps pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct TruthSummary {
-    /// Largest IK residual (contact slip), metres.
+    /// Largest slip of a contact over the object while it lasted, metres
+    /// ([`super::measure::ContactSlipMeter`], from the steps' geometry).
+    pub max_contact_slip: f32,
+    /// Largest IK residual (a contact point's distance from where the IK keeps it), metres.
     pub max_ik_residual: f32,
     /// Largest touch error of a wrapped phalanx, metres.
     pub max_touch_error: f32,
@@ -529,11 +533,15 @@ fn run_group(
         .map(|&index| RunState::new(setup, index, &first, backend, plan.removal_step))
         .collect::<Result<Vec<_>>>()?;
     let mut truth_summary = TruthSummary::default();
+    let mut slip_meter =
+        ContactSlipMeter::new(setup.hand.clone(), setup.scene.clone(), TOUCH_DISTANCE);
     let mut palm_at_attach = None;
     let mut true_step = Some(first);
     let mut k = 0;
     while let Some(truth) = true_step.take() {
         truth_summary.push(&truth);
+        let slip = slip_meter.observe(&truth.palm_world, &truth.q, &truth.object_world)?;
+        truth_summary.max_contact_slip = truth_summary.max_contact_slip.max(slip);
         if k == plan.attach_step {
             palm_at_attach = Some(truth.palm_world);
         }

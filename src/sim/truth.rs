@@ -43,6 +43,11 @@ impl TruthProbe {
         &self.scene
     }
 
+    /// The scene probed, shared.
+    pub fn scene_arc(&self) -> Arc<WeighScene> {
+        self.scene.clone()
+    }
+
     /// Pair distances of every set (scene order) for the object at `object_world` and the hand
     /// links at `link_poses_world` (metres, clamped to `d_max` like the filter's).
     pub fn pairs(
