@@ -17,6 +17,7 @@ mod cpu {
     pub mod noise;
     pub mod physics;
     pub mod robust;
+    pub mod scripted_truth;
     pub mod sim;
     pub mod unchanged;
 }

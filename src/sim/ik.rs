@@ -16,8 +16,10 @@
 //!   the grasp keeps touching it (its true signed distance stays at its grasp value, 1 row),
 //!   no other phalanx of the digit enters it (1 row, active when it would), and, with weight
 //!   [`SLIP_WEIGHT`], the contact points stay where they were on the object (3 rows). A wrap
-//!   can follow a tilt or a slide this way: its contacts slide a little on the surface (the
-//!   slip is reported) instead of leaving it, as a real compliant finger's would.
+//!   can follow a tilt or a slide this way: its contacts slide on the surface instead of
+//!   leaving it, as a real compliant finger's would. They do slide: 8.9 mm at the default
+//!   motion (`max_contact_slip_mm` in the report), since a wrapped phalanx cannot keep its
+//!   point fixed on a moving object (a proximal phalanx has two joints for three conditions).
 
 use glam::Vec3;
 

@@ -9,11 +9,19 @@
 //! smooth, slow and zero at t = 0. Default: a ±10° tilt and a 5 mm slide over 30 s, no lift
 //! (until 2026-12 a ±1° tilt only). The
 //! bundled hand's power grasp follows it with every wrapped phalanx on the bottle's surface
-//! (touch error 0.02 mm, no link inside the bottle) and its contact points within 0.39 mm of
-//! where they were (see [`super::ik::follow_object`]). Larger motions are flags away
+//! (touch error 0.2 mm, links at most 0.17 mm inside the bottle), but not with fixed
+//! contacts: its contact points slip up to 8.9 mm over the bottle (`max_contact_slip_mm`,
+//! [`super::measure::ContactSlipMeter`]; see [`super::ik::follow_object`]), which no grasp
+//! model that moves the object with its contacts can follow. A wrap cannot do better: a
+//! proximal phalanx has two joints for its contact's three conditions; holding one fingertip
+//! contact per digit instead (measured, 2026-12-18), the thumb still cannot follow the ±10°
+//! tilt (7.3 mm with the tilt alone, its middle phalanx against the bottle). Fixed contacts
+//! come only at small motions (a precision pinch under a 4° tilt and a 3 mm slide: < 1 mm), so
+//! the in-hand motion with sticking contacts is judged on the physics `hold` scenario.
+//! Larger motions are flags away
 //! (`--tilt-deg`, `--slide-mm`, `--lift-mm`); the fingers then keep touching but the contacts
-//! slip along the object where the wraps cannot translate with it (a 10 mm slide: up to 9 mm),
-//! and the summary prints the slip, the touch error and the penetration they cost.
+//! slip further, and the summary prints the slip, the touch error and the penetration they
+//! cost.
 //!
 //! Pick-place phases (fractions of `T`): approach 0-15 % (the palm comes 8 cm along its
 //! normal towards the resting object, fingers open), close 15-30 % (fingers go from open to
