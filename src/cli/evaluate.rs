@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use inhand::eval::{parse_conditions, run_matrix, Condition, MatrixSpec};
+use inhand::eval::{parse_conditions, run_matrix, Condition, MatrixSpec, DEFAULT_CONDITIONS};
 use inhand::filter::TrackerConfig;
 use inhand::sim::SimConfig;
 use inhand::Error;
@@ -36,17 +36,22 @@ pub struct Args {
     /// cracker box).
     #[arg(long, value_delimiter = ',')]
     objects: Vec<PathBuf>,
-    /// Conditions, comma separated; `a+b` combines two (default: every named condition:
-    /// perfect, joint-noise, joint-noise-1, joint-bias, noise-and-bias, large-motion,
-    /// init-error, wide-init, tactile-faults, dropouts, fingertip-tactile). The physics
-    /// scenarios are conditions too, named only: acquire, pick-place-physics, slip, drop
-    /// (`acquire+joint-noise`).
+    /// Conditions, comma separated; `a+b` combines two (default: every scripted condition,
+    /// and the physics scenarios acquire, pick-place-physics, slip and drop alone, with
+    /// joint-noise and with joint-bias: `--list-conditions` prints them).
     #[arg(long)]
     conditions: Option<String>,
+    /// Print the default matrix's conditions, one a line, and exit.
+    #[arg(long)]
+    list_conditions: bool,
+    /// For tuning: 1 run per cell, 5 s scripted runs, the physics runs at their phases'
+    /// length (`--runs 1 --seconds 5`).
+    #[arg(long, conflicts_with_all = ["runs", "seconds"])]
+    quick: bool,
     /// Runs per cell (each with its own noise, bias, guess direction and tracker seed).
     #[arg(long, default_value_t = 3)]
     runs: usize,
-    /// Simulated seconds per run.
+    /// Simulated seconds per run (a physics run lasts at least its phases).
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     seconds: f32,
     /// Particles of the tracker.
@@ -77,8 +82,22 @@ fn paths(given: &[PathBuf], defaults: &[&str]) -> Vec<PathBuf> {
     }
 }
 
+/// `--quick`'s runs per cell and seconds per scripted run.
+const QUICK: (usize, f32) = (1, 5.0);
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    if args.list_conditions {
+        for name in DEFAULT_CONDITIONS {
+            println!("{name}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (runs, seconds) = if args.quick {
+        QUICK
+    } else {
+        (args.runs, args.seconds)
+    };
     let tracker = match &args.tracker_config {
         Some(path) => read_tracker_config(path)?,
         None => TrackerConfig::default(),
@@ -92,8 +111,8 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         objects: paths(&args.objects, DEFAULT_OBJECTS),
         conditions,
         base: SimConfig {
-            runs: args.runs,
-            seconds: args.seconds,
+            runs,
+            seconds,
             particles: args.particles,
             seed: args.seed,
             tracker,

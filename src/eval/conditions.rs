@@ -4,8 +4,10 @@
 //!
 //! The physics scenarios (`acquire`, `pick-place-physics`, `slip`, `drop`: a rapier3d truth,
 //! [`crate::sim::physics`]) are presets too, composed like the others (`acquire+joint-noise`);
-//! they lengthen the run to their phases when it is shorter. They are not in the default
-//! matrix (each run simulates its own truth): name them.
+//! they lengthen the run to their phases when it is shorter. The default matrix
+//! ([`DEFAULT_CONDITIONS`]) has every scripted preset alone and every physics scenario alone
+//! and with the scripted conditions' joint noise (0.5°) and joint bias (2°): the noise and the
+//! bias leave the truth as it is, so the three cells of a scenario share its simulations.
 
 use crate::sim::{Scenario, SimConfig, TactileMode};
 use crate::{Error, Result};
@@ -16,8 +18,6 @@ pub struct Preset {
     pub name: &'static str,
     /// What it simulates (the simulate flags it stands for).
     pub description: &'static str,
-    /// Whether the default matrix has it ([`Condition::all`]).
-    pub default: bool,
     apply: fn(&mut SimConfig),
 }
 
@@ -38,31 +38,26 @@ impl Preset {
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "perfect",
-        default: true,
         description: "perfect measurements",
         apply: |_| {},
     },
     Preset {
         name: "joint-noise",
-        default: true,
         description: "--joint-noise-deg 0.5",
         apply: |c| c.joint_noise_deg = 0.5,
     },
     Preset {
         name: "joint-noise-1",
-        default: true,
         description: "--joint-noise-deg 1",
         apply: |c| c.joint_noise_deg = 1.0,
     },
     Preset {
         name: "joint-bias",
-        default: true,
         description: "--joint-bias-deg 2",
         apply: |c| c.joint_bias_deg = 2.0,
     },
     Preset {
         name: "noise-and-bias",
-        default: true,
         description: "--joint-noise-deg 0.5 --joint-bias-deg 2",
         apply: |c| {
             c.joint_noise_deg = 0.5;
@@ -72,7 +67,6 @@ pub const PRESETS: &[Preset] = &[
     // Twice the default motion (which is itself a 10° tilt and a 5 mm slide).
     Preset {
         name: "large-motion",
-        default: true,
         description: "--tilt-deg 20 --slide-mm 10",
         apply: |c| {
             c.motion.tilt_deg = 20.0;
@@ -81,7 +75,6 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "init-error",
-        default: true,
         description: "--init-error-mm 10 --init-error-deg 10",
         apply: |c| {
             c.init_error_mm = 10.0;
@@ -90,7 +83,6 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "wide-init",
-        default: true,
         description: "--init-error-mm 20 --init-error-deg 20",
         apply: |c| {
             c.init_error_mm = 20.0;
@@ -99,13 +91,11 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "tactile-faults",
-        default: true,
         description: "--tactile-flip 0.05",
         apply: |c| c.faults.tactile_flip_probability = 0.05,
     },
     Preset {
         name: "dropouts",
-        default: true,
         description: "--dropouts 0.1 --timing-jitter 0.2",
         apply: |c| {
             c.faults.dropout_fraction = 0.1;
@@ -114,34 +104,58 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "fingertip-tactile",
-        default: true,
         description: "--tactile hand (only the hand's fingertip pads sense)",
         apply: |c| c.tactile = TactileMode::Hand,
     },
     Preset {
         name: "acquire",
-        default: false,
         description: "--scenario acquire (physics truth)",
         apply: |c| physics(c, Scenario::Acquire),
     },
     Preset {
         name: "pick-place-physics",
-        default: false,
         description: "--scenario pick-place-physics (physics truth)",
         apply: |c| physics(c, Scenario::PickPlacePhysics),
     },
     Preset {
         name: "slip",
-        default: false,
         description: "--scenario slip (physics truth)",
         apply: |c| physics(c, Scenario::Slip),
     },
     Preset {
         name: "drop",
-        default: false,
         description: "--scenario drop (physics truth)",
         apply: |c| physics(c, Scenario::Drop),
     },
+];
+
+/// The default matrix's conditions, in column order ([`Condition::all`]): every scripted
+/// preset alone, then each physics scenario alone, with the joint noise and with the joint
+/// bias of the scripted `joint-noise` and `joint-bias`.
+pub const DEFAULT_CONDITIONS: &[&str] = &[
+    "perfect",
+    "joint-noise",
+    "joint-noise-1",
+    "joint-bias",
+    "noise-and-bias",
+    "large-motion",
+    "init-error",
+    "wide-init",
+    "tactile-faults",
+    "dropouts",
+    "fingertip-tactile",
+    "acquire",
+    "acquire+joint-noise",
+    "acquire+joint-bias",
+    "pick-place-physics",
+    "pick-place-physics+joint-noise",
+    "pick-place-physics+joint-bias",
+    "slip",
+    "slip+joint-noise",
+    "slip+joint-bias",
+    "drop",
+    "drop+joint-noise",
+    "drop+joint-bias",
 ];
 
 /// A condition: one preset or several joined by `+`.
@@ -181,18 +195,18 @@ impl Condition {
         })
     }
 
-    /// Every preset of the default matrix on its own ([`Preset::default`]), in [`PRESETS`]
-    /// order.
+    /// The default matrix's conditions ([`DEFAULT_CONDITIONS`]), in its order.
     pub fn all() -> Vec<Condition> {
-        PRESETS
+        DEFAULT_CONDITIONS
             .iter()
-            .enumerate()
-            .filter(|(_, p)| p.default)
-            .map(|(i, p)| Condition {
-                name: p.name.to_string(),
-                presets: vec![i],
-            })
+            .map(|name| Condition::parse(name).expect("the default conditions are presets"))
             .collect()
+    }
+
+    /// The scenario this condition simulates (the last preset that sets one wins, as
+    /// [`Condition::apply`] applies them in order).
+    pub fn scenario(&self) -> Scenario {
+        self.apply(&SimConfig::default()).scenario
     }
 
     /// The simulate flags this condition stands for.

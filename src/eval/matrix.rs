@@ -7,6 +7,9 @@
 //! of every cell that has it. Then every (cell, run) is one job of a parallel loop; a run is
 //! deterministic whatever the thread it lands on, so the figures do not depend on the
 //! number of cores, only the steps/s do (they are measured under the matrix's own load).
+//!
+//! A physics cell's runs are judged over their ratio window ([`super::physics`]) as they
+//! finish, and their steps dropped; the cell carries its truths' fidelity.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -15,12 +18,13 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::physics::{windowed, DropJudgement, PhysicsCell, RatioWindow, TruthFidelity};
 use super::spec::MatrixSpec;
 use super::table::{CellResult, MatrixReport};
 use crate::hand::{HandModel, HandOptions};
 use crate::object::ObjectModel;
 use crate::sim::run::{run_once, RunResult, SimBackend, SimSetup};
-use crate::sim::SimConfig;
+use crate::sim::{Scenario, SimConfig};
 use crate::Result;
 
 /// An object's name in the table: its file stem (`bottle`, `mustard_bottle`).
@@ -82,6 +86,7 @@ pub fn run_matrix(
                 &spec.conditions[cell.condition],
                 setup.map(|s| s.truth.len),
                 &runs,
+                setup.and_then(|s| physics_cell(s, &runs)),
             )
         })
         .collect();
@@ -174,6 +179,7 @@ fn run_cells(
             Ok(shared) => shared
                 .sharing_truth(cells[c].config.clone())
                 .and_then(|setup| run_once(&setup, run, &SimBackend::Cpu, &mut || {}))
+                .map(|result| judged(shared, result))
                 .map_err(|e| e.to_string()),
         };
         results.lock().unwrap_or_else(|p| p.into_inner())[k] = Some(outcome);
@@ -187,4 +193,50 @@ fn run_cells(
         }
     }
     per_cell
+}
+
+/// A finished run as its cell judges it: a physics run's accuracy over its ratio window
+/// ([`RatioWindow`]; the whole run when the hand never touched the object); no steps kept.
+fn judged(setup: &SimSetup, mut result: RunResult) -> RunResult {
+    let threshold_mm = setup.config.convergence_threshold_m * 1e3;
+    let facts = setup.truth_of(result.run).physics.as_deref();
+    if let Some(window) = facts.and_then(|f| RatioWindow::of(f, result.steps.len())) {
+        result.figures = windowed(&result.figures, &result.steps, window, threshold_mm);
+    }
+    result.steps = Vec::new();
+    result
+}
+
+/// What a physics cell adds to its figures (`None` for a scripted cell): the mean ratio
+/// window, a drop's judgement and the fidelity of the truths of its finished runs.
+fn physics_cell(setup: &SimSetup, runs: &[Outcome]) -> Option<PhysicsCell> {
+    let scenario = setup.config.scenario;
+    if !scenario.is_physics() {
+        return None;
+    }
+    let ok: Vec<&RunResult> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let facts: Vec<_> = ok
+        .iter()
+        .filter_map(|r| setup.truth_of(r.run).physics.as_deref())
+        .collect();
+    let windows: Vec<(f32, f32)> = facts
+        .iter()
+        .filter_map(|f| {
+            let to = f.release_s.or(f.left_hand_s).unwrap_or(setup.config.seconds);
+            Some((f.first_contact_s?, to))
+        })
+        .collect();
+    let n = windows.len() as f32;
+    let figures: Vec<_> = ok.iter().map(|r| &r.figures).collect();
+    Some(PhysicsCell {
+        scenario,
+        window_s: (!windows.is_empty()).then(|| {
+            (
+                windows.iter().map(|w| w.0).sum::<f32>() / n,
+                windows.iter().map(|w| w.1).sum::<f32>() / n,
+            )
+        }),
+        truth: TruthFidelity::of(&facts),
+        drop: (scenario == Scenario::Drop).then(|| DropJudgement::of(&figures)),
+    })
 }

@@ -4,16 +4,18 @@
 //! - [`conditions`]: the named conditions, each a preset of `inhand simulate`'s flags;
 //! - [`spec`]: what a matrix covers (hands, objects, conditions, the base configuration);
 //! - [`matrix`]: runs the matrix in parallel, one truth per distinct trajectory;
+//! - [`physics`]: a physics cell's ratio window, a drop's judgement, the truth's fidelity;
 //! - [`table`]: per-cell figures, the summary, the table and CSV forms.
 //!
 //! The heat map of the ratios is [`crate::plot::plot_heatmap`].
 
 pub mod conditions;
 pub mod matrix;
+pub mod physics;
 pub mod spec;
 pub mod table;
 
-pub use conditions::{parse_conditions, Condition, PRESETS};
+pub use conditions::{parse_conditions, Condition, DEFAULT_CONDITIONS, PRESETS};
 pub use matrix::run_matrix;
 pub use spec::MatrixSpec;
 pub use table::{CellResult, MatrixReport, CELL_TARGET_RATIO, MEDIAN_TARGET_RATIO};

@@ -9,6 +9,7 @@
 use serde::{Serialize, Serializer};
 
 use super::conditions::Condition;
+use super::physics::PhysicsCell;
 use super::spec::MatrixSpec;
 use crate::sim::figures::{spread, Aggregate, RunFigures, Spread};
 use crate::sim::run::RunResult;
@@ -46,6 +47,10 @@ pub struct CellResult {
     /// Mean detection latency of a removal over the runs that detected it, steps
     /// (grasp-failure cells).
     pub mean_detection_latency_steps: Option<f32>,
+    /// A physics cell's window, drop judgement and truth fidelity (`None` for a scripted
+    /// one). Its `figures` accuracy is over the ratio window
+    /// ([`super::physics::RatioWindow`]).
+    pub physics: Option<PhysicsCell>,
 }
 
 impl Serialize for CellResult {
@@ -76,6 +81,16 @@ impl Serialize for CellResult {
             convergence_s: Option<f32>,
             steps_per_second: f32,
             detection_latency_steps: Option<f32>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            in_median: Option<bool>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            ratio_window_s: Option<(f32, f32)>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            drop: Option<&'a super::physics::DropJudgement>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            truth: Option<&'a super::physics::TruthFidelity>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            truth_failures: Option<Vec<String>>,
         }
         let mean = &self.figures.mean;
         let (tracker, no_filter, flags) = (&mean.tracker, &mean.baseline_static, &mean.flags);
@@ -105,6 +120,11 @@ impl Serialize for CellResult {
             convergence_s: tracker.convergence_s,
             steps_per_second: mean.steps_per_second,
             detection_latency_steps: self.mean_detection_latency_steps,
+            in_median: self.physics.as_ref().map(PhysicsCell::in_median),
+            ratio_window_s: self.physics.as_ref().and_then(|p| p.window_s),
+            drop: self.physics.as_ref().and_then(|p| p.drop.as_ref()),
+            truth: self.physics.as_ref().map(|p| &p.truth),
+            truth_failures: self.truth_failures(),
         }
         .serialize(serializer)
     }
@@ -118,13 +138,15 @@ fn mean(values: impl IntoIterator<Item = f32>) -> Option<f32> {
 }
 
 impl CellResult {
-    /// Aggregates the runs of one cell.
+    /// Aggregates the runs of one cell (a physics cell's runs with their figures over the
+    /// ratio window already, `physics` what it adds).
     pub fn new(
         hand: &str,
         object: &str,
         condition: &Condition,
         steps: Option<usize>,
         runs: &[std::result::Result<RunResult, String>],
+        physics: Option<PhysicsCell>,
     ) -> CellResult {
         let ok: Vec<&RunResult> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
         let error = runs.iter().find_map(|r| r.as_ref().err()).cloned();
@@ -152,12 +174,33 @@ impl CellResult {
                     .map(|s| s as f32),
             ),
             figures: aggregate,
+            physics,
         }
     }
 
-    /// Whether the cell meets the per-cell target (ratio <= [`CELL_TARGET_RATIO`]).
+    /// Whether the cell's ratio counts in the matrix's median and worst (every cell but a
+    /// drop's, which is judged by its flags).
+    pub fn in_median(&self) -> bool {
+        self.physics.as_ref().is_none_or(PhysicsCell::in_median)
+    }
+
+    /// Whether the cell meets its target: the ratio <= [`CELL_TARGET_RATIO`]; a drop cell,
+    /// the loss flagged in every run and no flag before it.
     pub fn passes(&self) -> bool {
-        self.error.is_none() && self.ratio.is_some_and(|r| r <= CELL_TARGET_RATIO)
+        if self.error.is_some() {
+            return false;
+        }
+        match self.physics.as_ref().and_then(|p| p.drop) {
+            Some(drop) => drop.passes(self.runs),
+            None => self.ratio.is_some_and(|r| r <= CELL_TARGET_RATIO),
+        }
+    }
+
+    /// The fidelity targets a physics cell's truths miss (`None` for a scripted cell).
+    pub fn truth_failures(&self) -> Option<Vec<String>> {
+        self.physics
+            .as_ref()
+            .map(|p| p.truth.failures(p.scenario))
     }
 }
 
@@ -188,9 +231,9 @@ pub struct MatrixReport {
     pub wall_seconds: f64,
     /// Cells meeting the per-cell target.
     pub cells_passing: usize,
-    /// Median ratio over the cells that ran.
+    /// Median ratio over the cells that ran, but drop cells (judged by their flags).
     pub median_ratio: Option<f32>,
-    /// Largest ratio (the worst cell).
+    /// Largest ratio of those cells (the worst cell).
     pub worst_ratio: Option<f32>,
 }
 
@@ -203,7 +246,11 @@ impl MatrixReport {
         truth_seconds: f64,
         wall_seconds: f64,
     ) -> MatrixReport {
-        let mut ratios: Vec<f32> = cells.iter().filter_map(|c| c.ratio).collect();
+        let mut ratios: Vec<f32> = cells
+            .iter()
+            .filter(|c| c.in_median())
+            .filter_map(|c| c.ratio)
+            .collect();
         ratios.sort_by(f32::total_cmp);
         let median_ratio = (!ratios.is_empty()).then(|| {
             let n = ratios.len();
@@ -242,7 +289,8 @@ impl MatrixReport {
         }
     }
 
-    /// The readable table: one line per cell, then the summary.
+    /// The readable table: one line per cell (a physics cell's truth, and a drop cell's
+    /// flags, on lines of their own under it), then the summary.
     pub fn table(&self) -> String {
         let mut out = String::new();
         out.push_str(&format!(
@@ -270,31 +318,10 @@ impl MatrixReport {
                 ));
                 continue;
             }
-            let f = &c.figures.mean;
-            let converged = c.figures.converged_runs;
-            let conv = match f.tracker.convergence_s {
-                Some(t) => format!("{converged}/{} {t:.1}s", c.runs),
-                None => format!("{converged}/{}", c.runs),
-            };
-            let mark = if c.passes() { ' ' } else { '*' };
-            out.push_str(&format!(
-                "{:<16} {:<16} {:<30} {:>5.2}±{:<5.2} {:>9.2} {:>8.2} {:>5.2}{} {:>7.2}/{:<7.2} {:>4}({:>3}) {:>9} {:>7.0}\n",
-                c.hand,
-                c.object,
-                c.condition,
-                f.tracker.add_s_mm,
-                c.figures.std.add_s_mm,
-                f.baseline_static.add_s_mm,
-                f.baseline_palm.add_s_mm,
-                c.ratio.unwrap_or(f32::NAN),
-                mark,
-                f.tracker.rms_position_mm,
-                f.tracker.rms_rotation_deg,
-                f.flags.anomaly_steps,
-                f.flags.false_alarm_steps,
-                conv,
-                f.steps_per_second,
-            ));
+            out.push_str(&table_row(c));
+            if let Some(physics) = &c.physics {
+                out.push_str(&physics_lines(c, physics));
+            }
             if let Some(e) = &c.error {
                 out.push_str(&format!("    (some runs failed: {e})\n"));
             }
@@ -303,11 +330,12 @@ impl MatrixReport {
         out
     }
 
-    /// The summary lines: cells passing, median and worst ratio, wall time.
+    /// The summary lines: cells passing, median and worst ratio, the drop cells, the physics
+    /// truths' fidelity, wall time.
     pub fn summary(&self) -> String {
         let ran = self.cells.iter().filter(|c| c.runs > 0).count();
-        let worst = self
-            .cells
+        let judged: Vec<&CellResult> = self.cells.iter().filter(|c| c.in_median()).collect();
+        let worst = judged
             .iter()
             .filter(|c| c.ratio.is_some())
             .max_by(|a, b| a.ratio.unwrap_or(0.0).total_cmp(&b.ratio.unwrap_or(0.0)));
@@ -324,8 +352,8 @@ impl MatrixReport {
         );
         out.push_str(&format!(
             "filter/no-filter ADD-S: {} of {} cells <= {CELL_TARGET_RATIO} (* marks the others); median {}; worst {}\n",
-            self.cells_passing,
-            self.cells.len(),
+            judged.iter().filter(|c| c.passes()).count(),
+            judged.len(),
             self.median_ratio
                 .map_or("-".to_string(), |r| format!("{r:.3}")),
             worst.map_or("-".to_string(), |c| format!(
@@ -336,6 +364,7 @@ impl MatrixReport {
                 c.condition
             )),
         ));
+        out.push_str(&self.physics_summary());
         let flagged: usize = self
             .cells
             .iter()
@@ -348,16 +377,56 @@ impl MatrixReport {
         out
     }
 
-    /// The cells as CSV (a header line, then one line per cell).
+    /// The summary's lines on the drop cells and the physics truths (none without physics
+    /// cells).
+    fn physics_summary(&self) -> String {
+        let mut out = String::new();
+        let drops: Vec<&CellResult> = self.cells.iter().filter(|c| !c.in_median()).collect();
+        if !drops.is_empty() {
+            out.push_str(&format!(
+                "drop (judged by its flags, not in the median): {} of {} cells flagged the loss in every run with no flag before it\n",
+                drops.iter().filter(|c| c.passes()).count(),
+                drops.len()
+            ));
+        }
+        let physics: Vec<(&CellResult, Vec<String>)> = self
+            .cells
+            .iter()
+            .filter_map(|c| Some((c, c.truth_failures()?)))
+            .collect();
+        if !physics.is_empty() {
+            let failing: Vec<String> = physics
+                .iter()
+                .filter(|(_, f)| !f.is_empty())
+                .map(|(c, _)| format!("{} / {} / {}", c.hand, c.object, c.condition))
+                .collect();
+            out.push_str(&format!(
+                "physics truths: {} of {} cells meet the fidelity targets{}\n",
+                physics.len() - failing.len(),
+                physics.len(),
+                if failing.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (failing: {})", failing.join(", "))
+                }
+            ));
+        }
+        out
+    }
+
+    /// The cells as CSV (a header line, then one line per cell; the physics columns are
+    /// empty for a scripted cell).
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "hand,object,condition,runs,steps,add_s_mm,add_s_std_mm,no_filter_add_s_mm,palm_add_s_mm,ratio,rms_position_mm,rms_rotation_deg,no_filter_rms_position_mm,no_filter_rms_rotation_deg,flagged_steps,false_alarm_steps,acquiring_steps,converged_runs,convergence_s,steps_per_second,error\n",
+            "hand,object,condition,runs,steps,add_s_mm,add_s_std_mm,no_filter_add_s_mm,palm_add_s_mm,ratio,rms_position_mm,rms_rotation_deg,no_filter_rms_position_mm,no_filter_rms_rotation_deg,flagged_steps,false_alarm_steps,acquiring_steps,converged_runs,convergence_s,steps_per_second,",
         );
+        out.push_str(PHYSICS_COLUMNS);
+        out.push_str(",error\n");
         let opt = |v: Option<f32>| v.map_or(String::new(), |x| format!("{x}"));
         for c in &self.cells {
             let f = &c.figures.mean;
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
                 c.hand,
                 c.object,
                 c.condition,
@@ -378,9 +447,116 @@ impl MatrixReport {
                 c.figures.converged_runs,
                 opt(f.tracker.convergence_s),
                 f.steps_per_second,
+                physics_csv(c),
                 c.error.as_deref().unwrap_or("").replace('"', "'"),
             ));
         }
         out
     }
+}
+
+/// The CSV columns of a physics cell, in [`physics_csv`]'s order: the ratio window, the
+/// drop judgement, the truth's fidelity (the keys of `truth` in the JSON) and the targets it
+/// misses (`; ` between them).
+const PHYSICS_COLUMNS: &str = "in_median,ratio_from_s,ratio_to_s,detected_runs,detection_latency_steps,flags_before_removal,max_p99_mesh_penetration_mm,max_mesh_penetration_mm,max_object_in_link_mm,min_acquisition_tilt_deg,max_free_joint_error_deg,min_slid_mm,min_real_time_factor,runs_without_lift_off,truth_failures";
+
+/// A cell's values of [`PHYSICS_COLUMNS`], comma separated (empty for a scripted cell).
+fn physics_csv(c: &CellResult) -> String {
+    let opt = |v: Option<f32>| v.map_or(String::new(), |x| format!("{x}"));
+    let Some(p) = &c.physics else {
+        return ",".repeat(PHYSICS_COLUMNS.matches(',').count());
+    };
+    let t = &p.truth;
+    let drop = p.drop.as_ref();
+    [
+        c.in_median().to_string(),
+        opt(p.window_s.map(|w| w.0)),
+        opt(p.window_s.map(|w| w.1)),
+        drop.map_or(String::new(), |d| d.detected_runs.to_string()),
+        opt(drop.and_then(|d| d.detection_latency_steps)),
+        drop.map_or(String::new(), |d| d.flags_before_removal.to_string()),
+        opt(t.max_p99_mesh_penetration_mm),
+        opt(t.max_mesh_penetration_mm),
+        opt(t.max_object_in_link_mm),
+        opt(t.min_acquisition_tilt_deg),
+        t.max_free_joint_error_deg.to_string(),
+        opt(t.min_slid_mm),
+        t.min_real_time_factor.to_string(),
+        t.runs_without_lift_off.to_string(),
+        format!("\"{}\"", p.truth.failures(p.scenario).join("; ")),
+    ]
+    .join(",")
+}
+
+/// A cell's line of the table.
+fn table_row(c: &CellResult) -> String {
+    let f = &c.figures.mean;
+    let converged = c.figures.converged_runs;
+    let conv = match f.tracker.convergence_s {
+        Some(t) => format!("{converged}/{} {t:.1}s", c.runs),
+        None => format!("{converged}/{}", c.runs),
+    };
+    let mark = if c.passes() { ' ' } else { '*' };
+    format!(
+        "{:<16} {:<16} {:<30} {:>5.2}±{:<5.2} {:>9.2} {:>8.2} {:>5.2}{} {:>7.2}/{:<7.2} {:>4}({:>3}) {:>9} {:>7.0}\n",
+        c.hand,
+        c.object,
+        c.condition,
+        f.tracker.add_s_mm,
+        c.figures.std.add_s_mm,
+        f.baseline_static.add_s_mm,
+        f.baseline_palm.add_s_mm,
+        c.ratio.unwrap_or(f32::NAN),
+        mark,
+        f.tracker.rms_position_mm,
+        f.tracker.rms_rotation_deg,
+        f.flags.anomaly_steps,
+        f.flags.false_alarm_steps,
+        conv,
+        f.steps_per_second,
+    )
+}
+
+/// The lines under a physics cell: its ratio window, a drop's flags, its truth's fidelity
+/// and the targets that truth misses.
+fn physics_lines(c: &CellResult, p: &PhysicsCell) -> String {
+    let mm = |v: Option<f32>| v.map_or("n/a".to_string(), |v| format!("{v:.2} mm"));
+    let window = p
+        .window_s
+        .map_or("whole run".to_string(), |(a, b)| format!("{a:.1}-{b:.1} s"));
+    let mut out = String::new();
+    if let Some(d) = &p.drop {
+        out.push_str(&format!(
+            "    drop (not in the median): loss flagged in {}/{} runs, latency {} steps, {} flag(s) before it\n",
+            d.detected_runs,
+            c.runs,
+            d.detection_latency_steps
+                .map_or("n/a".to_string(), |l| format!("{l:.1}")),
+            d.flags_before_removal,
+        ));
+    }
+    let t = &p.truth;
+    let failures = p.truth.failures(p.scenario);
+    out.push_str(&format!(
+        "    truth: mesh penetration p99 {} (max {}), object in link {}, acquisition tilt >= {}, free joints <= {:.2}°, slid >= {}, {:.1}x real time{}; ratio over {window}; {}\n",
+        mm(t.max_p99_mesh_penetration_mm),
+        mm(t.max_mesh_penetration_mm),
+        mm(t.max_object_in_link_mm),
+        t.min_acquisition_tilt_deg
+            .map_or("n/a".to_string(), |v| format!("{v:.1}°")),
+        t.max_free_joint_error_deg,
+        mm(t.min_slid_mm),
+        t.min_real_time_factor,
+        if t.runs_without_lift_off > 0 {
+            format!(", {} run(s) without lift-off", t.runs_without_lift_off)
+        } else {
+            String::new()
+        },
+        if failures.is_empty() {
+            "targets met".to_string()
+        } else {
+            format!("FAILS: {}", failures.join("; "))
+        },
+    ));
+    out
 }
