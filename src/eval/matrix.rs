@@ -222,7 +222,10 @@ fn physics_cell(setup: &SimSetup, runs: &[Outcome]) -> Option<PhysicsCell> {
     let windows: Vec<(f32, f32)> = facts
         .iter()
         .filter_map(|f| {
-            let to = f.release_s.or(f.left_hand_s).unwrap_or(setup.config.seconds);
+            let to = f
+                .release_s
+                .or(f.left_hand_s)
+                .unwrap_or(setup.config.seconds);
             Some((f.first_contact_s?, to))
         })
         .collect();

@@ -160,7 +160,14 @@ fn mesh_penetrations(_facts: &PhysicsFacts) -> Option<[f32; 3]> {
 impl TruthFidelity {
     /// The fidelity of the truths `facts` (one per run).
     pub fn of(facts: &[&PhysicsFacts]) -> TruthFidelity {
-        let mesh = |i: usize| max_of(facts.iter().filter_map(|f| mesh_penetrations(f)).map(|m| m[i]));
+        let mesh = |i: usize| {
+            max_of(
+                facts
+                    .iter()
+                    .filter_map(|f| mesh_penetrations(f))
+                    .map(|m| m[i]),
+            )
+        };
         TruthFidelity {
             max_p99_mesh_penetration_mm: mesh(0),
             max_mesh_penetration_mm: mesh(1),
@@ -214,7 +221,10 @@ impl TruthFidelity {
         );
         // Every scenario starts with an acquisition from the table.
         if self.runs_without_lift_off > 0 {
-            out.push(format!("{} run(s) never lifted off", self.runs_without_lift_off));
+            out.push(format!(
+                "{} run(s) never lifted off",
+                self.runs_without_lift_off
+            ));
         }
         match self.min_acquisition_tilt_deg {
             Some(t) if t < ACQUISITION_TILT_DEG => {

@@ -198,9 +198,7 @@ impl CellResult {
 
     /// The fidelity targets a physics cell's truths miss (`None` for a scripted cell).
     pub fn truth_failures(&self) -> Option<Vec<String>> {
-        self.physics
-            .as_ref()
-            .map(|p| p.truth.failures(p.scenario))
+        self.physics.as_ref().map(|p| p.truth.failures(p.scenario))
     }
 }
 

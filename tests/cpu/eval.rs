@@ -71,12 +71,18 @@ fn conditions_are_presets_of_simulate_flags_and_compose() {
             format!("{name}+joint-noise"),
             format!("{name}+joint-bias"),
         ] {
-            assert!(defaults.contains(&variant), "{variant} not in the default matrix");
+            assert!(
+                defaults.contains(&variant),
+                "{variant} not in the default matrix"
+            );
         }
         let bias = Condition::parse(&format!("{name}+joint-bias")).unwrap();
         let config = bias.apply(&base);
         assert!(config.scenario.is_physics(), "{name}");
-        assert_eq!(config.joint_bias_deg, 2.0, "the scripted joint-bias magnitude");
+        assert_eq!(
+            config.joint_bias_deg, 2.0,
+            "the scripted joint-bias magnitude"
+        );
         assert_eq!(
             Condition::parse(&format!("{name}+joint-noise"))
                 .unwrap()
@@ -251,7 +257,10 @@ fn list_conditions_prints_the_default_matrix_with_the_physics() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines, DEFAULT_CONDITIONS, "one condition a line, the default matrix's");
+    assert_eq!(
+        lines, DEFAULT_CONDITIONS,
+        "one condition a line, the default matrix's"
+    );
     for name in [
         "perfect",
         "fingertip-tactile",
@@ -377,14 +386,23 @@ fn a_physics_cells_ratio_is_the_tracker_over_no_filter_from_first_contact_on() {
     let tracker = mean(&|s| s.error.add_s_mm) as f32;
     let no_filter = mean(&|s| s.baseline_static.add_s_mm) as f32;
     let close = |a: f32, b: f32| (a - b).abs() < 1e-3 * b.max(1.0);
-    assert!(close(cell.figures.mean.tracker.add_s_mm, tracker), "{cell:?}");
+    assert!(
+        close(cell.figures.mean.tracker.add_s_mm, tracker),
+        "{cell:?}"
+    );
     assert!(close(cell.ratio.unwrap(), tracker / no_filter), "{cell:?}");
     // ... which is not the whole run's.
     assert!(!close(run.figures.baseline_static.add_s_mm, no_filter));
     let physics = cell.physics.as_ref().unwrap();
     assert_eq!(physics.window_s.unwrap().0, facts.first_contact_s.unwrap());
-    assert_eq!(physics.truth.max_free_joint_error_deg, facts.free_joint_error_max_deg);
-    assert_eq!(physics.truth.min_acquisition_tilt_deg, facts.acquisition_tilt_deg);
+    assert_eq!(
+        physics.truth.max_free_joint_error_deg,
+        facts.free_joint_error_max_deg
+    );
+    assert_eq!(
+        physics.truth.min_acquisition_tilt_deg,
+        facts.acquisition_tilt_deg
+    );
 }
 
 /// A finished run whose figures give `ratio` (tracker 1 mm over no-filter `1 / ratio` mm);
@@ -458,7 +476,10 @@ fn drop_cells_are_judged_by_their_flags_and_left_out_of_the_median() {
         cell("drop+joint-noise", 6.0, Some(Scenario::Drop)),
     ]);
     // Median and worst over perfect and acquire only: a drop's 5 and 6 would move both.
-    assert!((report.median_ratio.unwrap() - 0.3).abs() < 1e-6, "{report:?}");
+    assert!(
+        (report.median_ratio.unwrap() - 0.3).abs() < 1e-6,
+        "{report:?}"
+    );
     assert!((report.worst_ratio.unwrap() - 0.4).abs() < 1e-6);
     // The drop cells pass on their flags (loss flagged, nothing before it), not their ratio.
     assert!(report.cells[2].passes() && !report.cells[2].in_median());
@@ -474,13 +495,19 @@ fn drop_cells_are_judged_by_their_flags_and_left_out_of_the_median() {
         &[Ok(flagged_early)],
         Some(physics),
     );
-    assert!(!early.passes(), "flags before the loss fail a drop cell, whatever its ratio");
+    assert!(
+        !early.passes(),
+        "flags before the loss fail a drop cell, whatever its ratio"
+    );
     let missed = run_with_ratio(0.1, None, 0);
     assert!(!DropJudgement::of(&[&missed.figures]).passes(1));
     let table = report.table();
     assert!(table.contains("not in the median"), "{table}");
     // The drop cells' ratios are shown.
-    assert!(table.contains(" 5.00") && table.contains(" 6.00"), "{table}");
+    assert!(
+        table.contains(" 5.00") && table.contains(" 6.00"),
+        "{table}"
+    );
 }
 
 #[test]
@@ -513,11 +540,17 @@ fn a_physics_cell_carries_its_truths_fidelity_in_csv_and_json() {
     assert_eq!(rows[1].len(), rows[0].len(), "{csv}");
     assert_eq!(rows[2].len(), rows[0].len(), "{csv}");
     // The free joints miss their 2° target: named in the cell.
-    assert!(rows[2][column("truth_failures")].contains("free joint error"), "{csv}");
+    assert!(
+        rows[2][column("truth_failures")].contains("free joint error"),
+        "{csv}"
+    );
     let json = serde_json::to_value(&report).unwrap();
     let truth = &json["cells"][1]["truth"];
     assert_eq!(truth["max_p99_mesh_penetration_mm"], 0.25);
     assert_eq!(truth["min_acquisition_tilt_deg"], 6.5);
     assert!(truth["min_slid_mm"].is_null());
-    assert!(json["cells"][0].get("truth").is_none(), "scripted cells have none");
+    assert!(
+        json["cells"][0].get("truth").is_none(),
+        "scripted cells have none"
+    );
 }
