@@ -126,8 +126,8 @@ impl DropJudgement {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct TruthFidelity {
     /// Largest over the runs of the 99th percentile (over the steps with a hand-object
-    /// contact) of the deepest link sample inside the tracker's object mesh, mm (`None`
-    /// while the truth does not report it).
+    /// contact) of the deepest link sample inside the tracker's object mesh, mm
+    /// ([`crate::sim::physics::fidelity::Fidelity`]; `None` without runs).
     pub max_p99_mesh_penetration_mm: Option<f32>,
     /// Deepest link sample inside the object mesh over the runs, mm.
     pub max_mesh_penetration_mm: Option<f32>,
@@ -150,28 +150,14 @@ fn max_of(values: impl Iterator<Item = f32>) -> Option<f32> {
     values.reduce(f32::max)
 }
 
-/// A truth's penetrations through the tracker's meshes, mm: the 99th percentile and the
-/// largest link-in-object depth, the largest object-in-link depth (`None` while the truth
-/// does not report them).
-fn mesh_penetrations(_facts: &PhysicsFacts) -> Option<[f32; 3]> {
-    None
-}
-
 impl TruthFidelity {
     /// The fidelity of the truths `facts` (one per run).
     pub fn of(facts: &[&PhysicsFacts]) -> TruthFidelity {
-        let mesh = |i: usize| {
-            max_of(
-                facts
-                    .iter()
-                    .filter_map(|f| mesh_penetrations(f))
-                    .map(|m| m[i]),
-            )
-        };
+        let mesh = |f: &dyn Fn(&PhysicsFacts) -> f32| max_of(facts.iter().map(|&x| f(x)));
         TruthFidelity {
-            max_p99_mesh_penetration_mm: mesh(0),
-            max_mesh_penetration_mm: mesh(1),
-            max_object_in_link_mm: mesh(2),
+            max_p99_mesh_penetration_mm: mesh(&|f| f.fidelity.p99_mesh_penetration_mm),
+            max_mesh_penetration_mm: mesh(&|f| f.fidelity.max_mesh_penetration_mm),
+            max_object_in_link_mm: mesh(&|f| f.fidelity.max_object_in_link_mm),
             min_acquisition_tilt_deg: facts
                 .iter()
                 .filter_map(|f| f.acquisition_tilt_deg)
@@ -188,55 +174,61 @@ impl TruthFidelity {
         }
     }
 
-    /// The targets of issue 22 these truths of `scenario` miss, named with the figure (empty
-    /// when every one holds). The speed is not judged here: the matrix's truths run beside
-    /// its trackers (the target is measured alone, with `simulate`).
+    /// The targets of issue 22 these truths of `scenario` miss, each `target: detail`
+    /// (`free joint error: 8.43° > 2°`; empty when every one holds). The speed is not judged
+    /// here: the matrix's truths run beside its trackers (the target is measured alone, with
+    /// `simulate`). Every scenario starts with an acquisition from the table.
     pub fn failures(&self, scenario: Scenario) -> Vec<String> {
         use targets::*;
         let mut out = Vec::new();
-        let mut above = |name: &str, value: Option<f32>, max: f32| {
+        let mut above = |name: &str, value: Option<f32>, max: f32, unit: &str| {
             if let Some(v) = value.filter(|&v| v > max) {
-                out.push(format!("{name} {v:.2} > {max}"));
+                out.push(format!("{name}: {v:.2}{unit} > {max}{unit}"));
             }
         };
         above(
             "p99 mesh penetration",
             self.max_p99_mesh_penetration_mm,
             P99_MESH_PENETRATION_MM,
+            " mm",
         );
         above(
             "mesh penetration",
             self.max_mesh_penetration_mm,
             MAX_MESH_PENETRATION_MM,
+            " mm",
         );
         above(
             "object in link",
             self.max_object_in_link_mm,
             MAX_MESH_PENETRATION_MM,
+            " mm",
         );
         above(
             "free joint error",
             Some(self.max_free_joint_error_deg),
             FREE_JOINT_ERROR_DEG,
+            "°",
         );
-        // Every scenario starts with an acquisition from the table.
         if self.runs_without_lift_off > 0 {
             out.push(format!(
-                "{} run(s) never lifted off",
+                "lift-off: {} run(s) never lifted off",
                 self.runs_without_lift_off
             ));
         }
         match self.min_acquisition_tilt_deg {
             Some(t) if t < ACQUISITION_TILT_DEG => {
-                out.push(format!("acquisition tilt {t:.2} < {ACQUISITION_TILT_DEG}"));
+                out.push(format!(
+                    "acquisition tilt: {t:.2}° < {ACQUISITION_TILT_DEG}°"
+                ));
             }
-            None => out.push("no acquisition tilt".to_string()),
+            None => out.push("acquisition tilt: none".to_string()),
             _ => {}
         }
         if scenario == Scenario::Slip {
             match self.min_slid_mm {
-                Some(s) if s < SLID_MM => out.push(format!("slid {s:.2} < {SLID_MM}")),
-                None => out.push("no slide".to_string()),
+                Some(s) if s < SLID_MM => out.push(format!("slide: {s:.2} mm < {SLID_MM} mm")),
+                None => out.push("slide: none".to_string()),
                 _ => {}
             }
         }

@@ -392,21 +392,54 @@ impl MatrixReport {
             .iter()
             .filter_map(|c| Some((c, c.truth_failures()?)))
             .collect();
-        if !physics.is_empty() {
-            let failing: Vec<String> = physics
-                .iter()
-                .filter(|(_, f)| !f.is_empty())
-                .map(|(c, _)| format!("{} / {} / {}", c.hand, c.object, c.condition))
-                .collect();
-            out.push_str(&format!(
-                "physics truths: {} of {} cells meet the fidelity targets{}\n",
-                physics.len() - failing.len(),
-                physics.len(),
-                if failing.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (failing: {})", failing.join(", "))
+        if physics.is_empty() {
+            return out;
+        }
+        let failing: Vec<&(&CellResult, Vec<String>)> =
+            physics.iter().filter(|(_, f)| !f.is_empty()).collect();
+        out.push_str(&format!(
+            "physics truths: {} of {} cells meet the fidelity targets\n",
+            physics.len() - failing.len(),
+            physics.len(),
+        ));
+        // Per target missed, the cells; then the truths that miss one (a scenario's cells
+        // share its truths), per hand and object.
+        let mut targets: Vec<(String, usize)> = Vec::new();
+        let mut truths: Vec<(String, Vec<String>)> = Vec::new();
+        for (cell, failures) in &failing {
+            for failure in failures {
+                let target = failure.split(':').next().unwrap_or(failure).to_string();
+                match targets.iter_mut().find(|(t, _)| *t == target) {
+                    Some((_, n)) => *n += 1,
+                    None => targets.push((target, 1)),
                 }
+            }
+            let pair = format!("{} / {}", cell.hand, cell.object);
+            let scenario = cell.physics.as_ref().map_or("", |p| p.scenario.name());
+            match truths.iter_mut().find(|(p, _)| *p == pair) {
+                Some((_, s)) if s.iter().any(|x| x == scenario) => {}
+                Some((_, s)) => s.push(scenario.to_string()),
+                None => truths.push((pair, vec![scenario.to_string()])),
+            }
+        }
+        if !failing.is_empty() {
+            let list = |v: Vec<String>, sep: &str| v.join(sep);
+            out.push_str(&format!(
+                "  targets missed (cells): {}\n  truths that miss one: {}\n",
+                list(
+                    targets
+                        .into_iter()
+                        .map(|(t, n)| format!("{t} {n}"))
+                        .collect(),
+                    ", "
+                ),
+                list(
+                    truths
+                        .into_iter()
+                        .map(|(p, s)| format!("{p}: {}", s.join(", ")))
+                        .collect(),
+                    "; "
+                ),
             ));
         }
         out

@@ -139,9 +139,7 @@ impl PhysicsReport {
             max_mesh_penetration_mm: fmax(&|f| f.fidelity.max_mesh_penetration_mm),
             max_object_in_link_mm: fmax(&|f| f.fidelity.max_object_in_link_mm),
             max_tactile_false_fire_fraction: fmax(&|f| f.fidelity.tactile_false_fire_fraction),
-            max_tactile_missed_touch_fraction: fmax(&|f| {
-                f.fidelity.tactile_missed_touch_fraction
-            }),
+            max_tactile_missed_touch_fraction: fmax(&|f| f.fidelity.tactile_missed_touch_fraction),
             free_joint_error_rms_deg: mean_of(facts().map(|f| f.free_joint_error_rms_deg))
                 .unwrap_or(0.0),
             free_joint_error_max_deg: fmax(&|f| f.free_joint_error_max_deg),

@@ -117,6 +117,17 @@ fn truths_are_shared_exactly_when_the_trajectory_is_the_same() {
     for other in ["large-motion", "dropouts", "fingertip-tactile"] {
         assert_ne!(key(other), key("perfect"), "{other}");
     }
+    // A physics scenario's three cells of the default matrix share its truths.
+    for scenario in ["acquire", "pick-place-physics", "slip", "drop"] {
+        for variant in ["joint-noise", "joint-bias"] {
+            assert_eq!(
+                key(&format!("{scenario}+{variant}")),
+                key(scenario),
+                "{scenario}"
+            );
+        }
+        assert_ne!(key(scenario), key("perfect"), "{scenario}");
+    }
 }
 
 #[test]

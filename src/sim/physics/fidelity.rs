@@ -28,13 +28,13 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glam::Vec3;
 use serde::Serialize;
 
+use super::facts::percentile;
 use crate::distance::{box_distance_squared, DistanceField, PairDistance, SetKind};
 use crate::hand::HandModel;
 use crate::mesh::TriMesh;
 use crate::object::ObjectModel;
 use crate::pose::Pose;
 use crate::weigh::WeighScene;
-use super::facts::percentile;
 use crate::Result;
 
 /// A pad that fires while the nearest sample of its patch is farther than this from the
@@ -106,7 +106,8 @@ impl LinkSolid {
     }
 
     fn of(solid: &ObjectModel, hull: bool) -> Option<LinkSolid> {
-        let field = DistanceField::build_with_cell(solid, LINK_FIELD_CUTOFF, Some(LINK_GRID_CELL)).ok()?;
+        let field =
+            DistanceField::build_with_cell(solid, LINK_FIELD_CUTOFF, Some(LINK_GRID_CELL)).ok()?;
         let centre = 0.5 * (field.aabb_min + field.aabb_max);
         let radius = 0.5 * (field.aabb_max - field.aabb_min).length();
         Some(LinkSolid {
@@ -315,7 +316,9 @@ impl FidelityMeter {
     pub fn new(hand: &HandModel, object: &ObjectModel, scene: &WeighScene) -> FidelityMeter {
         let sets_of = |kind: SetKind| -> Vec<usize> {
             let sets = scene.sets.iter().enumerate();
-            sets.filter(|(_, s)| s.kind == kind).map(|(i, _)| i).collect()
+            sets.filter(|(_, s)| s.kind == kind)
+                .map(|(i, _)| i)
+                .collect()
         };
         FidelityMeter {
             solids: LinkSolids::cached(hand),
