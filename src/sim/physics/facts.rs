@@ -6,7 +6,7 @@
 use glam::Vec3;
 use serde::Serialize;
 
-use super::fidelity::Fidelity;
+use super::fidelity::{percentile, Fidelity};
 use super::plan::Timeline;
 use super::record::PhysicsRecord;
 use crate::hand::HandModel;
@@ -239,17 +239,6 @@ fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32
         free_max,
         blocked_max,
     )
-}
-
-/// The `q` quantile of `values` (nearest rank; 0 when empty).
-pub(crate) fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
-    let mut v: Vec<f32> = values.collect();
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f32::total_cmp);
-    let rank = ((q * v.len() as f32).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
 }
 
 /// Per actuated joint (documented order), the links its motion moves.

@@ -28,7 +28,6 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glam::Vec3;
 use serde::Serialize;
 
-use super::facts::percentile;
 use crate::distance::{box_distance_squared, DistanceField, PairDistance, SetKind};
 use crate::hand::HandModel;
 use crate::mesh::TriMesh;
@@ -393,4 +392,15 @@ impl FidelityMeter {
             tactile_touch_steps: self.touches,
         }
     }
+}
+
+/// The `q` quantile of `values` (nearest rank; 0 when empty).
+pub(crate) fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
+    let mut v: Vec<f32> = values.collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f32::total_cmp);
+    let rank = ((q * v.len() as f32).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
 }
