@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the whole filter step (`inhand bench --step` prints the same per
-//! phase): groups `step/cpu/converged/N` and `step/cpu/wide/N` on the simulated power grasp of
-//! the bundled hand and bottle ([`inhand::sim::step_bench`]). Each sample steps one tracker
+//! phase): groups `step/cpu/MODEL/converged/N` and `step/cpu/MODEL/wide/N` on the simulated
+//! power grasp ([`inhand::sim::step_bench`]) of the bundled hand and bottle (`bundled`) and of
+//! the Allegro hand with the YCB mustard bottle (`allegro-mustard`), at the particle counts of
+//! the real-time targets (2,000 and 10,000). Each sample steps one tracker
 //! through consecutive measurements; when they run out, a fresh tracker is built and warmed
 //! up outside the timed region.
 //!
@@ -14,9 +16,20 @@ use inhand::filter::{Measurement, Tracker};
 use inhand::sim::run::{SimBackend, SimSetup};
 use inhand::sim::step_bench::{bench_setup, bench_tracker, measurements, StepCase};
 
-const HAND: &str = "assets/hands/inhand_hand/inhand_hand.urdf";
-const OBJECT: &str = "assets/objects/bottle.obj";
-const PARTICLES: [usize; 2] = [1_000, 10_000];
+/// (name, hand, object) of each model benchmarked.
+const MODELS: [(&str, &str, &str); 2] = [
+    (
+        "bundled",
+        "assets/hands/inhand_hand/inhand_hand.urdf",
+        "assets/objects/bottle.obj",
+    ),
+    (
+        "allegro-mustard",
+        "assets/third_party/allegro_hand/allegro_hand_right.urdf",
+        "assets/third_party/ycb/mustard_bottle.obj",
+    ),
+];
+const PARTICLES: [usize; 2] = [2_000, 10_000];
 /// Measurements of the simulated run (5 s at 20 Hz).
 const MEASUREMENTS: usize = 100;
 /// Untimed steps of a fresh converged tracker.
@@ -81,20 +94,22 @@ impl<'a> Stepper<'a> {
 }
 
 fn step(c: &mut Criterion) {
-    let setup = bench_setup(Path::new(HAND), Path::new(OBJECT), MEASUREMENTS).expect("setup");
-    let measured = measurements(&setup).expect("measurements");
-    for case in [StepCase::Converged, StepCase::Wide] {
-        let mut g = c.benchmark_group(format!("step/cpu/{}", case.name()));
-        g.sample_size(10)
-            .warm_up_time(Duration::from_secs(1))
-            .measurement_time(Duration::from_secs(5));
-        for n in PARTICLES {
-            let mut stepper = Stepper::new(&setup, &measured, case, n);
-            g.bench_function(BenchmarkId::from_parameter(n), |b| {
-                b.iter_custom(|iters| stepper.time(iters))
-            });
+    for (model, hand, object) in MODELS {
+        let setup = bench_setup(Path::new(hand), Path::new(object), MEASUREMENTS).expect("setup");
+        let measured = measurements(&setup).expect("measurements");
+        for case in [StepCase::Converged, StepCase::Wide] {
+            let mut g = c.benchmark_group(format!("step/cpu/{model}/{}", case.name()));
+            g.sample_size(10)
+                .warm_up_time(Duration::from_secs(1))
+                .measurement_time(Duration::from_secs(5));
+            for n in PARTICLES {
+                let mut stepper = Stepper::new(&setup, &measured, case, n);
+                g.bench_function(BenchmarkId::from_parameter(n), |b| {
+                    b.iter_custom(|iters| stepper.time(iters))
+                });
+            }
+            g.finish();
         }
-        g.finish();
     }
 }
 

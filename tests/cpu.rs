@@ -18,5 +18,6 @@ mod cpu {
     pub mod physics;
     pub mod robust;
     pub mod sim;
+    pub mod step_unchanged;
     pub mod unchanged;
 }

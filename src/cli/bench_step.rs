@@ -1,12 +1,16 @@
 //! `inhand bench --step`: the whole tracker step on the simulated power grasp
 //! ([`inhand::sim::step_bench`]), per phase, for each case, backend and particle count, in
-//! one run: the median milliseconds of each phase and its share of the step; on the GPU
-//! backend also the step without the wait for the device (what the host's CPU pays).
+//! one run: the median and the 95th percentile of the step, the median milliseconds of each
+//! phase and its share of the step; on the GPU backend also the step without the wait for the
+//! device (what the host's CPU pays). The load average is printed (and kept in the JSON)
+//! before the run: on a shared machine it says how much the numbers can be trusted.
 
 use std::process::ExitCode;
 
 use inhand::sim::run::SimBackend;
-use inhand::sim::step_bench::{bench_setup, measurements, run_case, StepCase, StepSummary};
+use inhand::sim::step_bench::{
+    bench_setup, measurements, run_case_measured, StepCase, StepSummary,
+};
 use inhand::weigh::gpu::GpuContext;
 use inhand::{Error, Result};
 
@@ -17,6 +21,8 @@ struct Row {
     case: StepCase,
     backend: String,
     particles: usize,
+    /// The process's CPU seconds per timed step, all threads (`null` without `/proc`).
+    cpu_seconds_per_step: Option<f64>,
     #[serde(flatten)]
     summary: StepSummary,
 }
@@ -26,6 +32,9 @@ struct Report {
     hand: String,
     object: String,
     threads: usize,
+    /// `/proc/loadavg`'s 1, 5 and 15 minute load averages before the run (empty where
+    /// there is none).
+    load_average: Vec<f64>,
     adapter: String,
     results: Vec<Row>,
 }
@@ -35,14 +44,19 @@ fn line(row: &Row) -> String {
     let s = &row.summary;
     let ms = |x: f64| x * 1e3;
     let mut text = format!(
-        "step {:<9} {:<4} N = {:>7}  step {:>9.2} ms ({:>6.1} steps/s, {:>6.2} µs/particle)",
+        "step {:<9} {:<4} N = {:>7}  step {:>9.2} ms ({:>6.1} steps/s, {:>6.2} µs/particle)  \
+         p95 {:>9.2} ms",
         row.case.name(),
         row.backend,
         row.particles,
         ms(s.step_seconds),
         1.0 / s.step_seconds.max(1e-12),
         s.step_seconds * 1e6 / row.particles as f64,
+        ms(s.p95_step_seconds),
     );
+    if let Some(cpu) = row.cpu_seconds_per_step {
+        text += &format!("  cpu {:.1} ms/step", ms(cpu));
+    }
     for ((phase, seconds), (_, share)) in s.phases.iter().zip(s.shares()) {
         text += &format!(
             "  {} {:.2} ({:.0}%)",
@@ -59,6 +73,18 @@ fn line(row: &Row) -> String {
         );
     }
     text
+}
+
+/// The 1, 5 and 15 minute load averages of `/proc/loadavg` (empty where it cannot be read).
+fn load_average() -> Vec<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|text| {
+            text.split_whitespace()
+                .take(3)
+                .filter_map(|v| v.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// Runs `inhand bench --step`.
@@ -106,7 +132,17 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         };
         choices.push((name.clone(), backend));
     }
+    let load = load_average();
     if !args.json {
+        let shown: Vec<String> = load.iter().map(|l| format!("{l:.2}")).collect();
+        println!(
+            "load average before the run (1, 5, 15 min): {}",
+            if shown.is_empty() {
+                "unknown".to_owned()
+            } else {
+                shown.join(" ")
+            }
+        );
         println!(
             "step bench: hand {}, object {}, {} sets; {} threads; adapter {adapter}; median of {} \
              steps (ms, share of the step)",
@@ -121,12 +157,21 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     for &case in &cases {
         for &n in &args.particles {
             for (name, backend) in &choices {
-                let times = run_case(&setup, &measured, case, n, backend, args.warmup, args.steps)?;
+                let run = run_case_measured(
+                    &setup,
+                    &measured,
+                    case,
+                    n,
+                    backend,
+                    args.warmup,
+                    args.steps,
+                )?;
                 let row = Row {
                     case,
                     backend: name.clone(),
                     particles: n,
-                    summary: StepSummary::of(&times),
+                    cpu_seconds_per_step: run.cpu_seconds_per_step,
+                    summary: StepSummary::of(&run.times),
                 };
                 if !args.json {
                     println!("{}", line(&row));
@@ -140,6 +185,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
             hand: args.hand.display().to_string(),
             object: args.object.display().to_string(),
             threads: rayon::current_num_threads(),
+            load_average: load,
             adapter,
             results,
         };

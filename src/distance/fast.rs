@@ -10,6 +10,7 @@ use glam::{Quat, Vec3, Vec3A};
 
 use super::box_distance_squared;
 use super::coherent::ReferenceView;
+use super::fine::FineGrid;
 use super::layout::PairDistance;
 use super::query::QueryStats;
 use super::samples::SampleSet;
@@ -23,6 +24,8 @@ pub struct Coherence<'a> {
     pub warm: Option<u32>,
     /// The cloud's reference bounds of this set, as this particle sees them.
     pub reference: Option<ReferenceView<'a>>,
+    /// The lazily filled fine bounds grid of the field (`super::fine`).
+    pub fine: Option<&'a FineGrid>,
 }
 
 /// A pose that places link points in the object frame as SIMD vectors (the same bits as
@@ -160,6 +163,7 @@ pub(crate) fn pair_distance_fast(
         placement,
         reference,
         warm: coherence.warm.filter(|&k| (k as usize) < set.points.len()),
+        fine: coherence.fine,
     };
     let mut min = Minimum {
         m: d_max,
@@ -228,6 +232,8 @@ struct Pair<'a> {
     reference: Option<(ReferenceView<'a>, f32)>,
     /// The warm-start sample (an index into the set's points), if valid.
     warm: Option<u32>,
+    /// The fine bounds grid, if the caller keeps one.
+    fine: Option<&'a FineGrid>,
 }
 
 impl Pair<'_> {
@@ -239,8 +245,11 @@ impl Pair<'_> {
             let p = self.placement.apply(self.set.points[k as usize]);
             let (lo, hi) = self.field.bounds_a(p);
             if lo < min.m {
+                let (lo, hi) = self.refine(p, (lo, hi));
                 min.m = min.m.min(hi);
-                min.search(self.field, p, (lo, hi), k, stats);
+                if lo < min.m {
+                    min.search(self.field, p, (lo, hi), k, stats);
+                }
             }
         }
     }
@@ -334,16 +343,26 @@ impl Pair<'_> {
                 break;
             }
             let k = key as u32;
+            let p = self.placement.apply(self.set.points[k as usize]);
+            let (lo, hi) = self.refine(p, (lo, hi));
+            min.m = min.m.min(hi);
+            if lo >= min.m {
+                continue;
+            }
             searched += 1;
-            min.search(
-                self.field,
-                self.placement.apply(self.set.points[k as usize]),
-                (lo, hi),
-                k,
-                stats,
-            );
+            min.search(self.field, p, (lo, hi), k, stats);
         }
         searched
+    }
+
+    /// Bounds `lo..hi` of the sample at `p`, tightened by the fine grid where there is one
+    /// (a sample that reaches this point is one its other bounds could not rule out).
+    #[inline(always)]
+    fn refine(&self, p: Vec3A, (lo, hi): (f32, f32)) -> (f32, f32) {
+        match self.fine.and_then(|f| f.bounds_a(self.field, p)) {
+            Some((fine_lo, fine_hi)) => (lo.max(fine_lo), hi.min(fine_hi)),
+            None => (lo, hi),
+        }
     }
 }
 

@@ -28,11 +28,13 @@
 //! - `samples.rs`: the sample sets ([`SampleSet`]) whose minimum a pair distance is;
 //! - `pair_distance.rs`: the pair algorithm, its port of the shader and the entry points of
 //!   the fast loop; `fast.rs`: the fast loop;
-//! - `coherent.rs`: bounds from a reference placement of a coherent cloud.
+//! - `coherent.rs`: bounds from a reference placement of a coherent cloud;
+//! - `fine.rs`: a finer bounds grid near the surface, filled lazily, cube by cube.
 
 mod build;
 mod coherent;
 mod fast;
+mod fine;
 mod grid;
 mod layout;
 mod pair_distance;
@@ -43,6 +45,7 @@ mod triangle;
 pub use build::MAX_STACK;
 pub use coherent::{ReferenceBounds, ReferenceView, SetReference};
 pub use fast::Coherence as PairCoherence;
+pub use fine::{FineGrid, FINE_SUBDIVISION};
 pub use grid::{grid_cell_default, GRID_NODES_LONGEST_SIDE};
 pub use layout::{BvhNode, GridHeader, PairDistance, TriangleRecord};
 pub use pair_distance::{

@@ -205,6 +205,22 @@ impl DistanceField {
     /// [`DistanceField::bounds`] on a SIMD point (the same arithmetic lane by lane).
     #[inline]
     pub(crate) fn bounds_a(&self, p: Vec3A) -> (f32, f32) {
+        let Some(([i, j, k], index, _)) = self.grid_node_a(p) else {
+            let lo = box_distance_squared_a(p, self.aabb_min.into(), self.aabb_max.into()).sqrt();
+            return (lo, f32::INFINITY);
+        };
+        let grid = &self.grid;
+        let origin = Vec3A::from_array(grid.origin);
+        let node = Vec3A::new(i as f32, j as f32, k as f32);
+        let g = self.grid_values[index];
+        let e = (p - (origin + node * grid.cell)).length();
+        (g - e - BOUNDS_EPS, g + e + BOUNDS_EPS)
+    }
+
+    /// The grid node nearest to `p` (`floor((p − origin)/cell + ½)`, clamped) as
+    /// `((i, j, k), index into grid_values, (p − origin)/cell)`; `None` outside the grid box.
+    #[inline(always)]
+    pub(crate) fn grid_node_a(&self, p: Vec3A) -> Option<([u32; 3], usize, Vec3A)> {
         let grid = &self.grid;
         let origin = Vec3A::from_array(grid.origin);
         let dims = grid.dims;
@@ -216,8 +232,7 @@ impl DistanceField {
         );
         // Written so that NaN coordinates take the outside branch too.
         if !(rel.cmpge(Vec3A::ZERO) & rel.cmple(top)).all() {
-            let lo = box_distance_squared_a(p, self.aabb_min.into(), self.aabb_max.into()).sqrt();
-            return (lo, f32::INFINITY);
+            return None;
         }
         // 0 <= rel <= top here, so truncation is floor; the shader's floor(rel + 0.5) picks
         // the same node.
@@ -230,10 +245,7 @@ impl DistanceField {
                 r.z.to_int_unchecked::<i32>(),
             )
         };
-        let node = Vec3A::new(i as f32, j as f32, k as f32);
         let index = i as usize + dims[0] as usize * (j as usize + dims[1] as usize * k as usize);
-        let g = self.grid_values[index];
-        let e = (p - (origin + node * grid.cell)).length();
-        (g - e - BOUNDS_EPS, g + e + BOUNDS_EPS)
+        Some(([i as u32, j as u32, k as u32], index, rel))
     }
 }

@@ -21,7 +21,7 @@ use super::config::SimConfig;
 use super::measure::{JointSensor, SimMeasurement};
 use super::run::{SimBackend, SimSetup};
 use super::track::{initial_guess, to_measurement, tracker_config};
-use crate::filter::{Measurement, Phase, StepTimes, Tracker};
+use crate::filter::{BackendChoice, Measurement, Phase, StepTimes, Tracker};
 use crate::{Error, Result};
 
 /// The cloud a benchmark steps (module docs).
@@ -106,6 +106,16 @@ pub fn bench_tracker(
     particles: usize,
     backend: &SimBackend,
 ) -> Result<Tracker> {
+    bench_tracker_with(setup, case, particles, backend.choice())
+}
+
+/// [`bench_tracker`] on any backend (a test's own weigher among them).
+pub fn bench_tracker_with(
+    setup: &SimSetup,
+    case: StepCase,
+    particles: usize,
+    backend: BackendChoice,
+) -> Result<Tracker> {
     let mut config = setup.config.clone();
     (config.init_error_mm, config.init_error_deg) = case.init_error();
     config.particles = particles;
@@ -119,8 +129,30 @@ pub fn bench_tracker(
         setup.object.clone(),
         setup.scene.clone(),
         tracker_config(&config, guess, seed),
-        backend.choice(),
+        backend,
     )
+}
+
+/// CPU time this process has used so far, all threads, user and system, seconds (Linux's
+/// `/proc/self/stat`, in ticks of 1/100 s); `None` where it cannot be read. On a shared
+/// machine a step's CPU time varies far less than its wall time, which waits while other
+/// processes run.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name (which may hold spaces) start at field 3, state.
+    let fields: Vec<&str> = text.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks = |field: usize| fields.get(field - 3)?.parse::<u64>().ok();
+    Some((ticks(14)? + ticks(15)?) as f64 / 100.0)
+}
+
+/// The timed steps of one case: their times, and the process's CPU seconds per timed step
+/// (all threads; `None` without `/proc`).
+#[derive(Clone, Debug)]
+pub struct CaseRun {
+    /// Each timed step's phases.
+    pub times: Vec<StepTimes>,
+    /// Process CPU seconds over the timed steps, per step.
+    pub cpu_seconds_per_step: Option<f64>,
 }
 
 /// Steps a fresh tracker through `warmup` untimed and then `timed` timed measurements of
@@ -134,6 +166,20 @@ pub fn run_case(
     warmup: usize,
     timed: usize,
 ) -> Result<Vec<StepTimes>> {
+    run_case_measured(setup, measurements, case, particles, backend, warmup, timed)
+        .map(|run| run.times)
+}
+
+/// [`run_case`] that also measures the process's CPU time over the timed steps.
+pub fn run_case_measured(
+    setup: &SimSetup,
+    measurements: &[Measurement],
+    case: StepCase,
+    particles: usize,
+    backend: &SimBackend,
+    warmup: usize,
+    timed: usize,
+) -> Result<CaseRun> {
     let warmup = case.warmup(warmup);
     if warmup + timed > measurements.len() {
         return Err(Error::invalid(
@@ -146,22 +192,34 @@ pub fn run_case(
     }
     let mut tracker = bench_tracker(setup, case, particles, backend)?;
     let mut times = Vec::with_capacity(timed);
+    let mut cpu = Some(0.0);
     for (k, m) in measurements[..warmup + timed].iter().enumerate() {
+        let before = process_cpu_seconds();
         tracker.step(m)?;
         if k >= warmup {
             times.push(tracker.last_step_times());
+            cpu = cpu
+                .zip(before.zip(process_cpu_seconds()))
+                .map(|(sum, (a, b))| sum + (b - a));
         }
     }
-    Ok(times)
+    Ok(CaseRun {
+        cpu_seconds_per_step: cpu.map(|c| c / times.len().max(1) as f64),
+        times,
+    })
 }
 
-/// Medians over the timed steps of one (case, backend, N).
+/// Medians over the timed steps of one (case, backend, N), and the whole step's 95th
+/// percentile.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StepSummary {
     /// Timed steps.
     pub steps: usize,
     /// Median whole step, seconds.
     pub step_seconds: f64,
+    /// 95th percentile of the whole step (nearest rank: the slowest of up to 20 steps),
+    /// seconds: what a real-time loop must budget for, not only the typical step.
+    pub p95_step_seconds: f64,
     /// Median step without the device wait, seconds.
     pub host_seconds: f64,
     /// Median device wait, seconds (0 on the CPU).
@@ -177,6 +235,16 @@ fn median(mut values: Vec<Duration>) -> f64 {
         .map_or(0.0, Duration::as_secs_f64)
 }
 
+/// The nearest-rank 95th percentile: the smallest value with at least 95% of the values at
+/// or below it (0 for no values).
+fn p95(mut values: Vec<Duration>) -> f64 {
+    values.sort();
+    let rank = (values.len() * 95).div_ceil(100);
+    values
+        .get(rank.saturating_sub(1))
+        .map_or(0.0, Duration::as_secs_f64)
+}
+
 impl StepSummary {
     /// The medians of `times` (each phase on its own).
     pub fn of(times: &[StepTimes]) -> Self {
@@ -184,6 +252,7 @@ impl StepSummary {
         StepSummary {
             steps: times.len(),
             step_seconds: of(&|t| t.total()),
+            p95_step_seconds: p95(times.iter().map(|t| t.total()).collect()),
             host_seconds: of(&|t| t.host()),
             device_wait_seconds: of(&|t| t.device_wait),
             phases: Phase::ALL

@@ -15,7 +15,9 @@
 //! [`Weigh::weigh_hinted`] starts each pair's search at the particle's closest sample of the
 //! last weighing, and a weighing of at least 64 particles first places the cloud's reference
 //! ([`crate::distance::ReferenceBounds`]), whose bounds rule out most samples
-//! ([`crate::distance::pair_distance_coherent`]): the same results, sooner.
+//! ([`crate::distance::pair_distance_coherent`]); the samples they leave undecided get the
+//! tighter bounds of a fine grid near the surface ([`crate::distance::FineGrid`]), filled
+//! as weighings need it and kept for the weigher's life: the same results, sooner.
 
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -24,7 +26,8 @@ use rayon::prelude::*;
 
 use super::{PairDistance, PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::distance::{
-    pair_distance_coherent, pair_distance_counted, PairCoherence, QueryStats, ReferenceBounds,
+    pair_distance_coherent, pair_distance_counted, FineGrid, PairCoherence, QueryStats,
+    ReferenceBounds,
 };
 use crate::model::SensorMixture;
 use crate::pose::Pose;
@@ -47,6 +50,8 @@ pub struct FastCpuWeigher {
     sigmas: Vec<f32>,
     /// The cloud's reference bounds of the current weighing (`crate::distance::coherent`).
     reference: ReferenceBounds,
+    /// The fine bounds grid, filled as weighings need it (shared by clones).
+    fine: Arc<FineGrid>,
 }
 
 /// For each set of `scene`, the first earlier set with the same link and identical points.
@@ -62,10 +67,11 @@ impl FastCpuWeigher {
     pub fn new(scene: Arc<WeighScene>) -> FastCpuWeigher {
         let same_as = duplicate_sets(&scene);
         FastCpuWeigher {
-            scene,
             same_as,
             sigmas: Vec::new(),
             reference: ReferenceBounds::default(),
+            fine: Arc::new(FineGrid::new(&scene.field)),
+            scene,
         }
     }
 
@@ -111,6 +117,8 @@ struct Step<'a> {
     /// The cloud's reference bounds of this weighing (`crate::distance::coherent`), for
     /// clouds of at least [`REFERENCE_MIN_PARTICLES`].
     reference: Option<&'a ReferenceBounds>,
+    /// The fine bounds grid.
+    fine: Option<&'a FineGrid>,
 }
 
 /// The log-weight of one particle; with `pairs`, also its pair distances (one per set).
@@ -168,6 +176,7 @@ fn weigh_into(
                         .reference
                         .zip(spin)
                         .and_then(|(r, spin)| r.view(j, spin)),
+                    fine: step.fine,
                 };
                 let mut stats = QueryStats::default();
                 pair_distance_coherent(&scene.field, &t, set, params.d_max, &coherence, &mut stats)
@@ -232,6 +241,7 @@ impl Weigh for FastCpuWeigher {
             mixture: scene.mixture(),
             hints,
             reference,
+            fine: Some(&self.fine),
         };
         let step = &step;
         let sets = scene.sets.len();

@@ -6,8 +6,8 @@
 use std::time::Instant;
 
 use inhand::distance::{
-    pair_distance_coherent, pair_distance_counted, pair_distance_reference, PairCoherence,
-    QueryStats, ReferenceBounds, ReferenceView,
+    pair_distance_coherent, pair_distance_counted, pair_distance_reference, FineGrid,
+    PairCoherence, QueryStats, ReferenceBounds, ReferenceView, FINE_SUBDIVISION,
 };
 use std::path::Path;
 
@@ -150,6 +150,7 @@ fn warm_started_pairs_give_the_reference_distances() {
             let coherence = PairCoherence {
                 warm,
                 reference: None,
+                fine: None,
             };
             let fast =
                 pair_distance_coherent(&s.scene.field, &t, set, d_max, &coherence, &mut work);
@@ -206,6 +207,7 @@ fn reference_bounded_pairs_give_the_reference_distances() {
                 let coherence = PairCoherence {
                     warm,
                     reference: bounds.view(j, spin),
+                    fine: None,
                 };
                 assert!(coherence.reference.is_some(), "{name}: set {j} not placed");
                 let fast = pair_distance_coherent(
@@ -226,6 +228,7 @@ fn reference_bounded_pairs_give_the_reference_distances() {
                 reference: bounds
                     .view(j, 0.0)
                     .map(|v| ReferenceView { spin: 0.0, ..v }),
+                fine: None,
             };
             let fast = pair_distance_coherent(
                 &s.scene.field,
@@ -250,6 +253,75 @@ fn reference_bounded_pairs_give_the_reference_distances() {
             );
         }
         assert!(understated > 0, "{name}: an understated δ went unnoticed");
+    }
+}
+
+/// The fine grid near the surface (`src/distance/fine.rs`) changes no distance on real and
+/// bundled models, wide and filter-like clouds, and saves searches; its bounds bracket the
+/// exact signed distance within half a sub-cube's diagonal.
+#[test]
+fn fine_grid_pairs_give_the_reference_distances() {
+    for (hand, object) in [(ALLEGRO, MUSTARD), (BUNDLED_HAND, BUNDLED_BOTTLE)] {
+        let s = setup(hand, object, 300, 12);
+        let cloud = filter_like(&s, 3);
+        let field = &s.scene.field;
+        let fine = FineGrid::new(field);
+        let sets = s.scene.sets.len();
+        let links = s.scene.link_sets().len();
+        let d_max = s.scene.params.d_max;
+        for (name, particles) in [("wide", &s.particles[..]), ("filter-like", &cloud[..300])] {
+            let (reference, _) = all_pairs(&s, particles, pair_distance_reference);
+            let (_, cold) = all_pairs(&s, particles, pair_distance_counted);
+            let mut work = QueryStats::default();
+            for (k, r) in reference.iter().enumerate() {
+                let (i, j) = (k / sets, k % sets);
+                if j >= links && !s.active[j - links] {
+                    continue;
+                }
+                let set = &s.scene.sets[j];
+                let t = particles[i].inverse() * s.link_poses[set.link];
+                let coherence = PairCoherence {
+                    warm: None,
+                    reference: None,
+                    fine: Some(&fine),
+                };
+                let fast = pair_distance_coherent(field, &t, set, d_max, &coherence, &mut work);
+                assert_eq!(
+                    fast.distance, r.distance,
+                    "{object} {name}: particle {i} set {j}"
+                );
+            }
+            assert!(
+                work.searches < cold.searches,
+                "{object} {name}: with the fine grid {} searches, without {}",
+                work.searches,
+                cold.searches
+            );
+        }
+        assert!(fine.filled() > 0, "{object}: no fine value computed");
+        let half_diagonal = 0.5 * 3f32.sqrt() * field.grid.cell / FINE_SUBDIVISION as f32;
+        let mut g = super::rng(5);
+        let pad = glam::Vec3::splat(0.01);
+        let mut inside_grid = 0;
+        for _ in 0..3000 {
+            let p = super::random_in_box(&mut g, field.aabb_min - pad, field.aabb_max + pad);
+            if let Some((lo, hi)) = fine.bounds(field, p) {
+                inside_grid += 1;
+                let sd = field.signed_distance(p);
+                assert!(
+                    lo <= sd && sd <= hi,
+                    "{object}: {lo} <= {sd} <= {hi} at {p}"
+                );
+                assert!(
+                    hi - lo <= 2.0 * half_diagonal + 1e-5,
+                    "{object}: bounds {lo}..{hi} wider than a sub-cube"
+                );
+            }
+        }
+        assert!(
+            inside_grid > 2500,
+            "{object}: {inside_grid} points in the grid"
+        );
     }
 }
 
