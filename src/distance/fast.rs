@@ -245,9 +245,9 @@ impl Pair<'_> {
             let p = self.placement.apply(self.set.points[k as usize]);
             let (lo, hi) = self.field.bounds_a(p);
             if lo < min.m {
-                let (lo, hi) = self.refine(p, (lo, hi));
-                min.m = min.m.min(hi);
-                if lo < min.m {
+                let (fine_lo, fine_hi) = self.refine(p, (lo, hi));
+                min.m = min.m.min(fine_hi);
+                if fine_lo < min.m {
                     min.search(self.field, p, (lo, hi), k, stats);
                 }
             }
@@ -344,9 +344,9 @@ impl Pair<'_> {
             }
             let k = key as u32;
             let p = self.placement.apply(self.set.points[k as usize]);
-            let (lo, hi) = self.refine(p, (lo, hi));
-            min.m = min.m.min(hi);
-            if lo >= min.m {
+            let (fine_lo, fine_hi) = self.refine(p, (lo, hi));
+            min.m = min.m.min(fine_hi);
+            if fine_lo >= min.m {
                 continue;
             }
             searched += 1;
@@ -357,6 +357,15 @@ impl Pair<'_> {
 
     /// Bounds `lo..hi` of the sample at `p`, tightened by the fine grid where there is one
     /// (a sample that reaches this point is one its other bounds could not rule out).
+    ///
+    /// They only skip samples and cap the minimum; the search radius stays the one of the
+    /// other bounds. Which of two samples at bit-equal distances wins depends on whether the
+    /// later one's search sees the tie (a triangle at exactly the running minimum lies
+    /// within its radius only when `−lo` exceeds it), so a radius from tighter bounds would
+    /// change the sample index of such ties (common on flat faces: the box) and with it the
+    /// prediction's contact points. A skipped sample cannot tie (`lo` is strictly below the
+    /// distance), and a cap stays strictly above the minimum, so the samples that reach the
+    /// minimum are searched in the same order with the same radii as without the fine grid.
     #[inline(always)]
     fn refine(&self, p: Vec3A, (lo, hi): (f32, f32)) -> (f32, f32) {
         match self.fine.and_then(|f| f.bounds_a(self.field, p)) {
