@@ -87,6 +87,26 @@ fn load_average() -> Vec<f64> {
         .unwrap_or_default()
 }
 
+/// The backends named in `--backends`, and the GPU adapter's description ("none" without).
+fn backend_choices(backends: &[String]) -> Result<(Vec<(String, SimBackend)>, String)> {
+    let mut adapter = "none".to_owned();
+    let mut choices = Vec::new();
+    for name in backends {
+        let backend = if name == "gpu" {
+            let ctx = GpuContext::new_default()?;
+            adapter = ctx.adapter_description();
+            SimBackend::Gpu {
+                device: ctx.device,
+                queue: ctx.queue,
+            }
+        } else {
+            SimBackend::Cpu
+        };
+        choices.push((name.clone(), backend));
+    }
+    Ok((choices, adapter))
+}
+
 /// Runs `inhand bench --step`.
 pub fn run(args: &Args) -> Result<ExitCode> {
     if args.steps == 0 {
@@ -117,21 +137,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         .unwrap_or(0);
     let setup = bench_setup(&args.hand, &args.object, longest)?;
     let measured = measurements(&setup)?;
-    let mut adapter = "none".to_owned();
-    let mut choices = Vec::new();
-    for name in &backends {
-        let backend = if name == "gpu" {
-            let ctx = GpuContext::new_default()?;
-            adapter = ctx.adapter_description();
-            SimBackend::Gpu {
-                device: ctx.device,
-                queue: ctx.queue,
-            }
-        } else {
-            SimBackend::Cpu
-        };
-        choices.push((name.clone(), backend));
-    }
+    let (choices, adapter) = backend_choices(&backends)?;
     let load = load_average();
     if !args.json {
         let shown: Vec<String> = load.iter().map(|l| format!("{l:.2}")).collect();
