@@ -20,5 +20,6 @@ mod cpu {
     pub mod robust;
     pub mod scripted_truth;
     pub mod sim;
+    pub mod step_unchanged;
     pub mod unchanged;
 }

@@ -10,6 +10,7 @@ use glam::{Quat, Vec3, Vec3A};
 
 use super::box_distance_squared;
 use super::coherent::ReferenceView;
+use super::fine::FineGrid;
 use super::layout::PairDistance;
 use super::query::QueryStats;
 use super::samples::SampleSet;
@@ -23,6 +24,8 @@ pub struct Coherence<'a> {
     pub warm: Option<u32>,
     /// The cloud's reference bounds of this set, as this particle sees them.
     pub reference: Option<ReferenceView<'a>>,
+    /// The lazily filled fine bounds grid of the field (`super::fine`).
+    pub fine: Option<&'a FineGrid>,
 }
 
 /// A pose that places link points in the object frame as SIMD vectors (the same bits as
@@ -160,6 +163,7 @@ pub(crate) fn pair_distance_fast(
         placement,
         reference,
         warm: coherence.warm.filter(|&k| (k as usize) < set.points.len()),
+        fine: coherence.fine,
     };
     let mut min = Minimum {
         m: d_max,
@@ -228,6 +232,8 @@ struct Pair<'a> {
     reference: Option<(ReferenceView<'a>, f32)>,
     /// The warm-start sample (an index into the set's points), if valid.
     warm: Option<u32>,
+    /// The fine bounds grid, if the caller keeps one.
+    fine: Option<&'a FineGrid>,
 }
 
 impl Pair<'_> {
@@ -239,8 +245,11 @@ impl Pair<'_> {
             let p = self.placement.apply(self.set.points[k as usize]);
             let (lo, hi) = self.field.bounds_a(p);
             if lo < min.m {
-                min.m = min.m.min(hi);
-                min.search(self.field, p, (lo, hi), k, stats);
+                let (fine_lo, fine_hi) = self.refine(p, (lo, hi));
+                min.m = min.m.min(fine_hi);
+                if fine_lo < min.m {
+                    min.search(self.field, p, (lo, hi), k, stats);
+                }
             }
         }
     }
@@ -334,16 +343,35 @@ impl Pair<'_> {
                 break;
             }
             let k = key as u32;
+            let p = self.placement.apply(self.set.points[k as usize]);
+            let (fine_lo, fine_hi) = self.refine(p, (lo, hi));
+            min.m = min.m.min(fine_hi);
+            if fine_lo >= min.m {
+                continue;
+            }
             searched += 1;
-            min.search(
-                self.field,
-                self.placement.apply(self.set.points[k as usize]),
-                (lo, hi),
-                k,
-                stats,
-            );
+            min.search(self.field, p, (lo, hi), k, stats);
         }
         searched
+    }
+
+    /// Bounds `lo..hi` of the sample at `p`, tightened by the fine grid where there is one
+    /// (a sample that reaches this point is one its other bounds could not rule out).
+    ///
+    /// They only skip samples and cap the minimum; the search radius stays the one of the
+    /// other bounds. Which of two samples at bit-equal distances wins depends on whether the
+    /// later one's search sees the tie (a triangle at exactly the running minimum lies
+    /// within its radius only when `−lo` exceeds it), so a radius from tighter bounds would
+    /// change the sample index of such ties (common on flat faces: the box) and with it the
+    /// prediction's contact points. A skipped sample cannot tie (`lo` is strictly below the
+    /// distance), and a cap stays strictly above the minimum, so the samples that reach the
+    /// minimum are searched in the same order with the same radii as without the fine grid.
+    #[inline(always)]
+    fn refine(&self, p: Vec3A, (lo, hi): (f32, f32)) -> (f32, f32) {
+        match self.fine.and_then(|f| f.bounds_a(self.field, p)) {
+            Some((fine_lo, fine_hi)) => (lo.max(fine_lo), hi.min(fine_hi)),
+            None => (lo, hi),
+        }
     }
 }
 
