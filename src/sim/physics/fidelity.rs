@@ -394,3 +394,14 @@ impl FidelityMeter {
         }
     }
 }
+
+/// The `q` quantile of `values` (nearest rank; 0 when empty).
+pub(crate) fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
+    let mut v: Vec<f32> = values.collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f32::total_cmp);
+    let rank = ((q * v.len() as f32).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
