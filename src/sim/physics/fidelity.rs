@@ -28,7 +28,6 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glam::Vec3;
 use serde::Serialize;
 
-use super::facts::percentile;
 use crate::distance::{box_distance_squared, DistanceField, PairDistance, SetKind};
 use crate::hand::HandModel;
 use crate::mesh::TriMesh;
