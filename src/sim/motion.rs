@@ -124,7 +124,8 @@ impl Script {
             | Scenario::Acquire
             | Scenario::PickPlacePhysics
             | Scenario::Slip
-            | Scenario::Drop => TrueState {
+            | Scenario::Drop
+            | Scenario::Hold => TrueState {
                 palm_world: self.grasp_palm_world,
                 object_world: held_pose(
                     self.grasp_palm_world,

@@ -7,6 +7,8 @@
 //!   both baselines;
 //! - `pick-place-physics`: after the release, the ADD-S against the object where it was put;
 //! - `slip`: the ADD-S once the slide has settled;
+//! - `hold`: the mean ADD-S over the push (from its start until it has faded out, see
+//!   [`super::physics::hold`]);
 //! - `drop`: flags raised before the object left the hand (the detection latency after it is
 //!   in [`super::metrics::AnomalySummary`]).
 
@@ -47,6 +49,9 @@ pub struct PhaseFigures {
     pub after_slide: Option<Triple>,
     /// drop: steps flagged implausible before the object left the hand.
     pub flags_before_removal: Option<usize>,
+    /// hold: mean ADD-S over the push (the object turning and sliding in the grasp).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold: Option<Triple>,
 }
 
 fn triple(step: &TrackedStep) -> Triple {
@@ -90,6 +95,10 @@ pub fn phase_figures(
             .filter(|s| !s.is_empty())
             .map(|s| s.iter().map(|s| s.error.add_s_mm).fold(0.0, f32::max)),
         after_slide: after(e.slide_settled).and_then(mean),
+        hold: facts.hold.and_then(|h| {
+            let (a, b) = h.steps;
+            mean(&steps[a.min(steps.len())..b.min(steps.len())])
+        }),
         flags_before_removal: removal_step.map(|r| {
             steps[..r.min(steps.len())]
                 .iter()

@@ -64,6 +64,19 @@ pub struct PhysicsReport {
     pub after_slide: Option<Triple>,
     /// Mean slide in the hand, mm (slip).
     pub slid_mm: Option<f32>,
+    /// hold: smallest turn of the object in the grasp over the runs, degrees (issue 22: at
+    /// least 5 in every run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_hold_turn_deg: Option<f32>,
+    /// hold: smallest slide in the grasp over the runs, mm (at least 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_hold_slide_mm: Option<f32>,
+    /// hold: largest fraction of a push's physics steps without a link touching the object.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_hold_untouched_fraction: Option<f32>,
+    /// hold: tracker and baselines over the push (mean over the runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold: Option<Triple>,
     /// Flags before the object left the hand, summed over the runs (drop).
     pub flags_before_removal: Option<usize>,
     /// Runs whose truth never lifted the object off the table.
@@ -138,6 +151,13 @@ impl PhysicsReport {
             flags_before_removal: tracker()
                 .filter_map(|t| t.flags_before_removal)
                 .reduce(|a, b| a + b),
+            min_hold_turn_deg: facts().filter_map(|f| f.hold).map(|h| h.hold_turn_deg).reduce(f32::min),
+            min_hold_slide_mm: facts().filter_map(|f| f.hold).map(|h| h.hold_slide_mm).reduce(f32::min),
+            max_hold_untouched_fraction: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_untouched_fraction)
+                .reduce(f32::max),
+            hold: mean_triple(tracker().filter_map(|t| t.hold.as_ref())),
             runs_without_lift_off: facts().filter(|f| f.lift_off_s.is_none()).count(),
             per_run,
         })
@@ -192,6 +212,13 @@ impl PhysicsReport {
                 "  slide in the hand {}; ADD-S after it settled: tracker {}\n",
                 opt(self.slid_mm, "mm"),
                 triple(&self.after_slide)
+            );
+        }
+        if let (Some(turn), Some(slide)) = (self.min_hold_turn_deg, self.min_hold_slide_mm) {
+            s += &format!(
+                "  hold: the push turned the object {turn:.1}° and slid it {slide:.1} mm in the grasp (least over the runs; untouched {:.1} % of the push at most); ADD-S over the push: tracker {}\n",
+                100.0 * self.max_hold_untouched_fraction.unwrap_or(0.0),
+                triple(&self.hold)
             );
         }
         if let Some(flags) = self.flags_before_removal {

@@ -37,6 +37,11 @@ pub enum Scenario {
     /// Physics truth: acquire and carry; mid-carry the fingers open, the object falls out of
     /// the hand, and the fingers close again on nothing, which the tracker must flag.
     Drop,
+    /// Physics truth: acquire (lifted, the grasp settled); then an external push, a torque
+    /// about the palm normal and a force along the object's long axis scaled with its weight
+    /// and size ([`crate::sim::physics::hold`]), turns and slides the object in the grasp
+    /// while the compliant fingers follow; the grasp holds it where it ends up.
+    Hold,
 }
 
 impl Scenario {
@@ -51,6 +56,7 @@ impl Scenario {
             Scenario::PickPlacePhysics => "pick-place-physics",
             Scenario::Slip => "slip",
             Scenario::Drop => "drop",
+            Scenario::Hold => "hold",
         }
     }
 
@@ -59,7 +65,11 @@ impl Scenario {
     pub fn is_physics(&self) -> bool {
         matches!(
             self,
-            Scenario::Acquire | Scenario::PickPlacePhysics | Scenario::Slip | Scenario::Drop
+            Scenario::Acquire
+                | Scenario::PickPlacePhysics
+                | Scenario::Slip
+                | Scenario::Drop
+                | Scenario::Hold
         )
     }
 

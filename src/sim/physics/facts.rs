@@ -6,6 +6,7 @@
 use glam::Vec3;
 use serde::Serialize;
 
+use super::hold::HoldFacts;
 use super::plan::Timeline;
 use super::record::PhysicsRecord;
 use crate::hand::HandModel;
@@ -86,6 +87,9 @@ pub struct PhysicsFacts {
     pub slide_settled_s: Option<f32>,
     /// See `first_contact_s`.
     pub left_hand_s: Option<f32>,
+    /// hold: the push's figures (absent in the other scenarios).
+    #[serde(flatten)]
+    pub hold: Option<HoldFacts>,
     /// Simulated seconds per wall-clock second of the physics.
     pub real_time_factor: f32,
     /// The event steps.
@@ -193,6 +197,9 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         acquisition_tilt_deg,
         acquisition_translation_mm,
         slid_mm: (input.scenario == Scenario::Slip).then_some(record.slid_m * 1e3),
+        hold: record
+            .hold
+            .map(|h| HoldFacts::new(&h, steps.iter().map(|s| s.t))),
         first_contact_s: time(first_contact),
         lift_off_s: time(lift_off),
         release_s: time(release),

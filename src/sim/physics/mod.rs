@@ -15,6 +15,7 @@
 //! - [`world`]: table, gravity, stepping, contacts;
 //! - [`plan`]: what the robot does in each scenario, planned for vision's guess;
 //! - [`slip`]: slip's grip controller;
+//! - [`hold`]: hold's disturbance (a push that turns and slides the held object) and its figures;
 //! - [`record`]: one simulation, recorded at the measurement instants;
 //! - [`cache`]: records shared by every run of a configuration;
 //! - [`facts`]: events and checks of the truth;
@@ -25,6 +26,7 @@ pub mod cache;
 pub mod config;
 pub mod facts;
 pub mod hand_body;
+pub mod hold;
 pub mod hull;
 pub mod object_body;
 pub mod plan;

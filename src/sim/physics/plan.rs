@@ -17,6 +17,7 @@
 //! | `pick-place-physics` | acquire's, then carry 20 cm, lower by the lift, open, retreat, rest |
 //! | `slip` | acquire's, then carry; mid-carry the grip's effort limit ramps down until the object slides, then closes again ([`super::slip::SlipControl`]) |
 //! | `drop` | acquire's, then carry 20 cm while rising 15 cm; mid-carry the fingers open, the object falls, the fingers close again on nothing |
+//! | `hold` | acquire's, then the grip relaxes to a holding grip, a push on the held object for [`super::hold::PUSH_S`] (and its fade-out), hold ([`super::hold::HoldDisturbance`]) |
 //!
 //! The carry goes horizontally, away from the palm's side of the object (the arm pulls the
 //! object back towards itself).
@@ -24,6 +25,7 @@
 use glam::Vec3;
 
 use super::config::Phases;
+use super::hold::{PUSH_S, RELAX_S, RELEASE_S};
 use crate::hand::HandModel;
 use crate::pose::Pose;
 use crate::sim::grasp::Grasp;
@@ -99,7 +101,8 @@ pub struct Timeline {
     pub opened: f32,
     /// The retreat ends (pick-place-physics).
     pub retreated: f32,
-    /// slip: the grip starts to weaken; drop: the fingers start to open (mid-carry).
+    /// slip: the grip starts to weaken; drop: the fingers start to open (mid-carry); hold:
+    /// the grip starts to relax (after acquire's last hold; the push follows).
     pub event: f32,
     /// The least run length that holds every phase, seconds.
     pub end: f32,
@@ -117,11 +120,15 @@ impl Timeline {
         let lowered = carried + p.lower_s;
         let opened = lowered + p.open_s;
         let retreated = opened + p.retreat_s;
-        let event = lifted + 0.5 * p.carry_s;
+        let event = match scenario {
+            Scenario::Hold => lifted + p.hold_s,
+            _ => lifted + 0.5 * p.carry_s,
+        };
         let end = match scenario {
             Scenario::PickPlacePhysics => retreated + p.hold_s,
             Scenario::Slip => (event + p.slip_ramp_s + 2.0 * p.hold_s).max(carried),
             Scenario::Drop => (event + 2.0 * p.drop_open_s + p.hold_s).max(carried),
+            Scenario::Hold => event + RELAX_S + PUSH_S + RELEASE_S + p.hold_s,
             _ => lifted + p.hold_s,
         };
         Timeline {
@@ -175,6 +182,8 @@ pub struct Plan {
     grip_torque: f32,
     /// Horizontal unit direction of the carry, world.
     pub carry_dir: Vec3,
+    /// The palm normal of the grasp, world (the palm only translates).
+    pub normal_world: Vec3,
 }
 
 impl Plan {
@@ -232,6 +241,7 @@ impl Plan {
             closing,
             grip_torque,
             carry_dir,
+            normal_world,
             grasp: chosen,
         })
     }
@@ -253,7 +263,7 @@ impl Plan {
         }
         let up = Vec3::Z * p.lift_m * smoothstep((t - tl.lift) / p.lift_s);
         let mut shift = up;
-        if self.scenario != Scenario::Acquire {
+        if !matches!(self.scenario, Scenario::Acquire | Scenario::Hold) {
             let s = smoothstep((t - tl.lifted) / p.carry_s);
             shift += self.carry_dir * p.carry_m * s;
             if self.scenario == Scenario::Drop {

@@ -7,6 +7,7 @@
 use std::time::Instant;
 
 use super::config::PhysicsConfig;
+use super::hold::{HoldDisturbance, HoldOutcome};
 use super::plan::Plan;
 use super::slip::SlipControl;
 use super::world::{LinkContact, SimWorld};
@@ -57,6 +58,8 @@ pub struct PhysicsRecord {
     pub regrip_start: Option<f32>,
     /// slip: how far the object slid in the hand, metres.
     pub slid_m: f32,
+    /// hold: what the push did.
+    pub hold: Option<HoldOutcome>,
     /// Wall-clock seconds the physics took.
     pub wall_s: f64,
 }
@@ -76,6 +79,8 @@ pub fn simulate(
     let dt = world.dt;
     let mut slip = (scenario == Scenario::Slip)
         .then(|| SlipControl::new(plan.timeline.event, &config.phases, plan.grip_torque()));
+    let mut hold = (scenario == Scenario::Hold)
+        .then(|| HoldDisturbance::new(plan.timeline.event, plan.grip_torque(), plan.normal_world));
     let mut physics_steps = 0u64;
     let mut out = Vec::with_capacity(steps);
     for k in 0..steps {
@@ -84,21 +89,25 @@ pub fn simulate(
         while (physics_steps as f32) * dt < t_measure - 0.5 * dt {
             let t = physics_steps as f32 * dt;
             let command = plan.command(t);
-            let caps = match slip.as_mut() {
-                Some(control) => {
+            let caps = match (slip.as_mut(), hold.as_mut()) {
+                (_, Some(push)) => plan.caps(push.grip_cap(t, world)),
+                (Some(control), _) => {
                     let palm = world.hand.palm_world(&world.world);
                     let in_palm = palm
                         .inverse()
                         .transform_point(world.object_world().translation);
                     plan.caps(control.cap(t, in_palm))
                 }
-                None => command.caps,
+                (None, None) => command.caps,
             };
             world
                 .hand
                 .set_targets(&mut world.world, &command.targets, &caps);
             let next = plan.palm_world(t + dt);
             world.hand.drive_palm(&mut world.world, &next, dt);
+            if let Some(push) = hold.as_mut() {
+                push.apply(t, world);
+            }
             world.step();
             physics_steps += 1;
         }
@@ -138,6 +147,7 @@ pub fn simulate(
         slide_start: slip.as_ref().and_then(|s| s.slide_start),
         regrip_start: slip.as_ref().and_then(|s| s.regrip_start),
         slid_m: slip.as_ref().map_or(0.0, |s| s.slid_m),
+        hold: hold.as_ref().map(HoldDisturbance::outcome),
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
