@@ -4,14 +4,14 @@
 //! holds the object where it ended up (see [`HoldDisturbance`]).
 //!
 //! First the hand relaxes to a holding grip, as a grip-force controller does once an object
-//! is up: the closing joints' torque cap ramps down from the grasp's over [`RELAX_RAMP_S`]
-//! until the object starts to slip under its own weight ([`SLIP_SPEED_M_S`] relative to
-//! the palm), and holds at [`GRIP_MARGIN`] times the cap at which it slipped (never below
-//! [`MIN_GRIP_FRACTION`] of the grasp's): the least grip that carries this object, with a
-//! safety factor, whatever the hand and the object. The push starts [`RELAX_S`] after the
-//! relaxing did. (At the full grasp grip, 0.5 N·m per joint with friction 1.5, three weights
-//! of force and three weights times the radius of gyration of torque moved the bundled bottle
-//! by 0.1 mm and 0.1°: a grasp no push of a few N·cm could move.)
+//! is up: the closing joints' torque cap ramps down over [`RELAX_RAMP_S`] from the grasp's
+//! to [`HOLDING_GRIP_FRACTION`] of it, the same fraction for every hand and object, and the
+//! push starts [`RELAX_S`] after the relaxing did. (At the full grasp grip, 0.5 N·m per joint
+//! with friction 1.5, three weights of force and three weights times the radius of gyration
+//! of torque moved the bundled bottle by 0.1 mm and 0.1°, and the YCB mustard bottle in the
+//! Allegro hand by 2°, locked at 1.8 N·m: a grasp that no push of a few N·cm moves. A relaxing
+//! that stopped where the object began to slip, tried too, stopped too early on the Allegro:
+//! the bottle settles by 1-2 mm, then holds at a fifth of the grip.)
 //!
 //! The push is a compliant pusher, as a person's hand or an impedance-controlled arm pushes:
 //! a spring-damper on the object's pose relative to the palm pulls it towards a target that
@@ -26,7 +26,9 @@
 //! [`FORCE_CAP_WEIGHTS`] · m·g, the torque at [`TORQUE_CAP_WEIGHT_RADII`] · m·g·r (r its
 //! largest radius of gyration). The largest force and torque the push took are reported.
 //! (An open-loop push ramped until the goal was met, tried first, overshot: the grip's
-//! friction breaks away at once and the object turned 33° for an 8° goal.)
+//! friction breaks away at once and the object turned 33° for an 8° goal. A softer pusher,
+//! 15 Hz, stopped 5 mm short of the slide's goal on the bundled bottle: the goals lie beyond
+//! the targets, 5° and 3 mm, because the friction leaves the spring short of them.)
 
 use glam::{Quat, Vec3};
 use serde::Serialize;
@@ -39,17 +41,8 @@ use crate::pose::Pose;
 pub const RELAX_RAMP_S: f32 = 2.0;
 /// From the start of the relaxing to the start of the push, seconds.
 pub const RELAX_S: f32 = 3.0;
-/// How fast the object must move relative to the palm, on average over [`SLIP_WINDOW_S`],
-/// to count as slipping, m/s (the relaxing fingers let it settle by a millimetre or so,
-/// slowly, before it slips; the contacts' jitter moves it at a few mm/s from one physics
-/// step to the next, not over a window).
-pub const SLIP_SPEED_M_S: f32 = 0.005;
-/// The window over which the slipping speed is averaged, seconds.
-pub const SLIP_WINDOW_S: f32 = 0.1;
-/// The holding grip in multiples of the torque cap at which the object slipped.
-pub const GRIP_MARGIN: f32 = 2.0;
-/// The least holding grip, as a fraction of the grasp's.
-pub const MIN_GRIP_FRACTION: f32 = 0.1;
+/// The holding grip, as a fraction of the grasp's: where the relaxing ends.
+pub const HOLDING_GRIP_FRACTION: f32 = 0.2;
 /// Length of the push window (the disturbance phase until the fade-out), seconds.
 pub const PUSH_S: f32 = 3.0;
 /// Time the pusher's target takes to move from the start to the goal, seconds.
@@ -59,13 +52,13 @@ pub const RELEASE_S: f32 = 0.2;
 /// The turn of the pusher's goal about the palm normal, degrees.
 pub const TURN_GOAL_DEG: f32 = 10.0;
 /// The slide of the pusher's goal along the object's long axis, metres.
-pub const SLIDE_GOAL_M: f32 = 0.006;
+pub const SLIDE_GOAL_M: f32 = 0.008;
 /// The pusher's natural frequency (its stiffness: mass or inertia times its square), Hz.
-pub const PUSH_FREQUENCY_HZ: f32 = 15.0;
+pub const PUSH_FREQUENCY_HZ: f32 = 25.0;
 /// The force's cap in object weights (m·g).
-pub const FORCE_CAP_WEIGHTS: f32 = 3.0;
+pub const FORCE_CAP_WEIGHTS: f32 = 10.0;
 /// The torque's cap in object weights times its largest radius of gyration (m·g·r).
-pub const TORQUE_CAP_WEIGHT_RADII: f32 = 3.0;
+pub const TORQUE_CAP_WEIGHT_RADII: f32 = 6.0;
 
 fn smoothstep(x: f32) -> f32 {
     let x = x.clamp(0.0, 1.0);
@@ -134,17 +127,13 @@ impl Pusher {
         let to_palm = world.hand.palm_world(&world.world).rotation.conjugate();
         Pusher {
             origin: in_palm(world),
-            turn_axis: match std::env::var("HOLD_TAX").ok().and_then(|v| v.parse::<usize>().ok()).unwrap_or(0) {
-                0 => to_palm * normal_world,
-                1 => to_palm * long_world,
-                _ => to_palm * normal_world.cross(long_world).normalize(),
-            },
+            turn_axis: to_palm * normal_world,
             slide_dir: to_palm * long_world,
             mass,
             inertia,
             inertia_frame: frame,
-            force_cap: std::env::var("HOLD_CAP").ok().and_then(|v| v.parse().ok()).unwrap_or(FORCE_CAP_WEIGHTS) * weight,
-            torque_cap: std::env::var("HOLD_CAP").ok().and_then(|v| v.parse().ok()).unwrap_or(TORQUE_CAP_WEIGHT_RADII) * weight * radius,
+            force_cap: FORCE_CAP_WEIGHTS * weight,
+            torque_cap: TORQUE_CAP_WEIGHT_RADII * weight * radius,
         }
     }
 
@@ -224,11 +213,6 @@ pub struct HoldDisturbance {
     /// When the relaxing starts, seconds.
     relax_start: f32,
     grip_torque: f32,
-    /// The holding grip, once the object has slipped (or the ramp has ended).
-    holding_cap: Option<f32>,
-    /// The start of the current slip window (seconds) and the object's centre of mass in
-    /// the palm frame then.
-    window: Option<(f32, Vec3)>,
     normal_world: Vec3,
     pusher: Option<Pusher>,
     outcome: HoldOutcome,
@@ -243,46 +227,21 @@ impl HoldDisturbance {
         HoldDisturbance {
             relax_start: start,
             grip_torque,
-            holding_cap: None,
-            window: None,
             normal_world: normal_world.normalize_or(Vec3::X),
             pusher: None,
             outcome: HoldOutcome {
                 start_s: start + RELAX_S,
+                holding_cap_nm: HOLDING_GRIP_FRACTION * grip_torque,
                 ..HoldOutcome::default()
             },
         }
     }
 
     /// The closing joints' torque cap at `t` seconds: the grasp's until the relaxing, then
-    /// ramping down until the object slips, then the holding grip.
-    pub fn grip_cap(&mut self, t: f32, world: &SimWorld) -> f32 {
-        let s = t - self.relax_start;
-        if s < 0.0 {
-            return self.grip_torque;
-        }
-        if let Some(cap) = self.holding_cap {
-            return cap;
-        }
-        let cap = self.grip_torque * (1.0 - s / RELAX_RAMP_S).max(0.0);
-        let now = in_palm(world).translation;
-        let (since, from) = *self.window.get_or_insert((t, now));
-        let mut slipping = false;
-        if t - since >= SLIP_WINDOW_S {
-            slipping = now.distance(from) > SLIP_SPEED_M_S * (t - since);
-            if std::env::var("HOLD_DEBUG").is_ok() {
-                eprintln!("relax s={s:.3} cap={cap:.3} moved={:.3}mm", now.distance(from) * 1e3);
-            }
-            self.window = Some((t, now));
-        }
-        if slipping || s >= RELAX_RAMP_S {
-            let holding =
-                (GRIP_MARGIN * cap).clamp(MIN_GRIP_FRACTION * self.grip_torque, self.grip_torque);
-            self.holding_cap = Some(holding);
-            self.outcome.holding_cap_nm = holding;
-            return holding;
-        }
-        cap
+    /// ramping down to the holding grip.
+    pub fn grip_cap(&self, t: f32) -> f32 {
+        let s = ((t - self.relax_start) / RELAX_RAMP_S).clamp(0.0, 1.0);
+        self.grip_torque * (1.0 - s * (1.0 - HOLDING_GRIP_FRACTION))
     }
 
     /// Sets the object's external wrench for the physics step at `t` seconds (none before
@@ -311,15 +270,6 @@ impl HoldDisturbance {
             (force, torque) = pusher.wrench(smoothstep(s / RAMP_S), fade, now, world);
             o.peak_force_n = o.peak_force_n.max(force.length());
             o.peak_torque_nm = o.peak_torque_nm.max(torque.length());
-            if std::env::var("HOLD_DEBUG").is_ok() && o.steps % 40 == 0 {
-                eprintln!(
-                    "push s={s:.2} F={:.2} T={:.3} turn={:.2} slide={:.2}mm",
-                    force.length(),
-                    torque.length(),
-                    angle_deg(pusher.origin.rotation, now.rotation),
-                    now.translation.distance(pusher.origin.translation) * 1e3
-                );
-            }
         }
         let body = &mut world.world.bodies[world.object];
         body.reset_forces(true);

@@ -90,7 +90,7 @@ pub fn simulate(
             let t = physics_steps as f32 * dt;
             let command = plan.command(t);
             let caps = match (slip.as_mut(), hold.as_mut()) {
-                (_, Some(push)) => plan.caps(push.grip_cap(t, world)),
+                (_, Some(push)) => plan.caps(push.grip_cap(t)),
                 (Some(control), _) => {
                     let palm = world.hand.palm_world(&world.world);
                     let in_palm = palm
