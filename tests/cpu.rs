@@ -10,6 +10,7 @@ mod cpu {
     pub mod eval;
     pub mod filter;
     pub mod hand;
+    pub mod hold;
     pub mod house;
     pub mod io;
     pub mod mesh;

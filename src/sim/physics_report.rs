@@ -151,8 +151,14 @@ impl PhysicsReport {
             flags_before_removal: tracker()
                 .filter_map(|t| t.flags_before_removal)
                 .reduce(|a, b| a + b),
-            min_hold_turn_deg: facts().filter_map(|f| f.hold).map(|h| h.hold_turn_deg).reduce(f32::min),
-            min_hold_slide_mm: facts().filter_map(|f| f.hold).map(|h| h.hold_slide_mm).reduce(f32::min),
+            min_hold_turn_deg: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_turn_deg)
+                .reduce(f32::min),
+            min_hold_slide_mm: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_slide_mm)
+                .reduce(f32::min),
             max_hold_untouched_fraction: facts()
                 .filter_map(|f| f.hold)
                 .map(|h| h.hold_untouched_fraction)
