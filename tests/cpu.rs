@@ -11,6 +11,7 @@ mod cpu {
     pub mod fidelity;
     pub mod filter;
     pub mod hand;
+    pub mod hold;
     pub mod house;
     pub mod io;
     pub mod mesh;

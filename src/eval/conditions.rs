@@ -113,6 +113,11 @@ pub const PRESETS: &[Preset] = &[
         apply: |c| physics(c, Scenario::Acquire),
     },
     Preset {
+        name: "hold",
+        description: "--scenario hold (physics truth: the held object pushed, turning and sliding in the grasp)",
+        apply: |c| physics(c, Scenario::Hold),
+    },
+    Preset {
         name: "pick-place-physics",
         description: "--scenario pick-place-physics (physics truth)",
         apply: |c| physics(c, Scenario::PickPlacePhysics),
@@ -147,6 +152,9 @@ pub const DEFAULT_CONDITIONS: &[&str] = &[
     "acquire",
     "acquire+joint-noise",
     "acquire+joint-bias",
+    "hold",
+    "hold+joint-noise",
+    "hold+joint-bias",
     "pick-place-physics",
     "pick-place-physics+joint-noise",
     "pick-place-physics+joint-bias",

@@ -63,7 +63,7 @@ fn conditions_are_presets_of_simulate_flags_and_compose() {
     // The default matrix: every scripted condition, and each physics scenario alone, with
     // the scripted joint noise and with the scripted joint bias.
     let defaults: Vec<String> = Condition::all().into_iter().map(|c| c.name).collect();
-    assert_eq!(defaults.len(), 11 + 4 * 3, "{defaults:?}");
+    assert_eq!(defaults.len(), 11 + 5 * 3, "{defaults:?}");
     for name in ["acquire", "pick-place-physics", "slip", "drop"] {
         assert!(names.contains(&name), "{name} missing");
         for variant in [
@@ -278,6 +278,8 @@ fn list_conditions_prints_the_default_matrix_with_the_physics() {
         "acquire",
         "acquire+joint-noise",
         "acquire+joint-bias",
+        "hold",
+        "hold+joint-bias",
         "pick-place-physics+joint-bias",
         "slip+joint-noise",
         "drop",
