@@ -95,7 +95,8 @@ impl FineGrid {
             .collect()
     }
 
-    /// [`FineGrid::bounds_a`] of a plain point (tests, reports).
+    /// The fine bounds (lower, upper) of the distance at a plain point, as the weighing reads
+    /// them (tests, reports); `None` outside the grid.
     pub fn bounds(&self, field: &DistanceField, p: glam::Vec3) -> Option<(f32, f32)> {
         self.bounds_a(field, p.into())
     }
