@@ -4,6 +4,7 @@
 //! the mesh or touch it silently, and the figures of a short physics run in `simulate
 //! --json`, rechecked from its `--trajectory` file's true joints.
 
+use crate::cpu::common::inhand_json;
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
@@ -308,28 +309,22 @@ fn a_physics_run_reports_the_fidelity_figures_and_its_trajectory_rechecks_them()
     let phases = serde_json::json!({ "phases": {
         "settle_s": 0.2, "approach_s": 1.0, "close_s": 1.0, "hold_s": 0.5, "lift_s": 0.8 } });
     std::fs::write(&physics, phases.to_string()).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_inhand"))
-        .args(["simulate", "--scenario", "acquire", "--seconds", "4.1"])
-        .args([
-            "--particles",
-            "10",
-            "--runs",
-            "2",
-            "--json",
-            "--physics-config",
-        ])
-        .arg(&physics)
-        .arg("--trajectory")
-        .arg(&trajectory)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = inhand_json([
+        "simulate",
+        "--scenario",
+        "acquire",
+        "--seconds",
+        "4.1",
+        "--particles",
+        "10",
+        "--runs",
+        "2",
+        "--json",
+        "--physics-config",
+        physics.to_str().unwrap(),
+        "--trajectory",
+        trajectory.to_str().unwrap(),
+    ]);
     let p = &json["physics"];
     let runs = p["per_run"].as_array().unwrap();
     assert_eq!(runs.len(), 2);

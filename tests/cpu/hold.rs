@@ -4,6 +4,7 @@
 //! truth's hold figures and the tracker's over the push. Short acquisition phases (CI's
 //! budget); the push keeps its own length.
 
+use crate::cpu::common::inhand_json;
 use std::path::Path;
 
 use glam::Vec3;
@@ -212,20 +213,19 @@ fn simulate_hold_reports_the_push_and_the_tracker_over_it() {
         serde_json::json!({ "phases": config.physics.phases }).to_string(),
     )
     .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_inhand"))
-        .args(["simulate", "--scenario", "hold", "--seconds"])
-        .arg(format!("{}", config.seconds))
-        .args(["--particles", "20", "--json", "--physics-config"])
-        .arg(&physics)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let seconds = format!("{}", config.seconds);
+    let json = inhand_json([
+        "simulate",
+        "--scenario",
+        "hold",
+        "--seconds",
+        &seconds,
+        "--particles",
+        "20",
+        "--json",
+        "--physics-config",
+        physics.to_str().unwrap(),
+    ]);
     let p = &json["physics"];
     let truth = &p["per_run"][0]["truth"];
     // (This run's short acquisition leaves the bottle wedged: 3.2° and 1.8 mm at the push's

@@ -3,6 +3,7 @@
 //! cache, refused settings, truth sharing, and a tracked run on its own truth. Simulated
 //! durations are short (CI's budget).
 
+use crate::cpu::common::inhand_json;
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
@@ -381,21 +382,20 @@ fn simulate_acquire_prints_the_usual_keys_the_physics_facts_and_palm_poses() {
         serde_json::json!({ "phases": config.physics.phases }).to_string(),
     )
     .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_inhand"))
-        .args(["simulate", "--scenario", "acquire", "--seconds", "4.1"])
-        .args(["--particles", "20", "--json", "--physics-config"])
-        .arg(&physics)
-        .arg("--trajectory")
-        .arg(&trajectory)
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = inhand_json([
+        "simulate",
+        "--scenario",
+        "acquire",
+        "--seconds",
+        "4.1",
+        "--particles",
+        "20",
+        "--json",
+        "--physics-config",
+        physics.to_str().unwrap(),
+        "--trajectory",
+        trajectory.to_str().unwrap(),
+    ]);
     for key in [
         "add_s_mm",
         "baseline_static_add_s_mm",
