@@ -53,6 +53,25 @@ struct Node {
     leaf: bool,
 }
 
+/// A self-intersection measured for the tolerance of [`TriMesh::self_intersection`]: the pair
+/// that decides whether the mesh is accepted (the first refused pair, else the deepest
+/// accepted one).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SelfIntersection {
+    /// The two triangles (indices of the welded mesh, the smaller first).
+    pub triangles: [usize; 2],
+    /// How far the farthest corner of either triangle lies behind the other's plane, metres
+    /// (0 for a coplanar overlap or a fold).
+    pub depth_m: f64,
+    /// Length of the segment the two triangles cross along, metres; `None` for a coplanar
+    /// overlap, a fold or a repeated triangle, which have no such segment (always refused).
+    pub segment_m: Option<f64>,
+    /// Within the tolerance: the segment is no longer and no corner deeper than it.
+    pub accepted: bool,
+    /// Intersecting pairs in the mesh, all of them, refused or not.
+    pub pairs: usize,
+}
+
 impl TriMesh {
     /// The first pair of triangles (indices, the smaller first) that intersect other than
     /// along their shared corners and edges, or `None`: a BVH over the triangles traversed
@@ -61,6 +80,63 @@ impl TriMesh {
     /// Welded meshes only (neighbours must share vertex indices). About 0.1 s for the
     /// 16,384-triangle YCB scans on one core.
     pub fn find_self_intersection(&self) -> Option<[usize; 2]> {
+        let mut found: Option<[usize; 2]> = None;
+        self.for_each_intersecting_pair(|s, t, _| {
+            let pair = [s.index.min(t.index), s.index.max(t.index)];
+            // The smallest pair, so the answer does not depend on the tree.
+            if found.is_none_or(|f| pair < f) {
+                found = Some(pair);
+            }
+        });
+        found
+    }
+
+    /// The self-intersection that decides whether the mesh is usable at `tolerance_m`
+    /// metres, or `None` when no two triangles intersect ([`TriMesh::find_self_intersection`]'s
+    /// test).
+    ///
+    /// A pair is accepted when the segment it crosses along is at most `tolerance_m` long and
+    /// no corner of either triangle lies more than `tolerance_m` behind the other's plane
+    /// (behind: against its outward normal): a scanned surface that touches itself that
+    /// little moves no signed distance by more than the tolerance. Coplanar overlaps, folds
+    /// and repeated triangles are never accepted. The answer is the refused pair with the
+    /// smallest indices when there is one (`accepted` false), else the accepted pair with
+    /// the largest depth; `pairs` counts every intersecting pair.
+    pub fn self_intersection(&self, tolerance_m: f64) -> Option<SelfIntersection> {
+        let mut refused: Option<SelfIntersection> = None;
+        let mut deepest: Option<SelfIntersection> = None;
+        let mut pairs = 0;
+        self.for_each_intersecting_pair(|s, t, eps| {
+            pairs += 1;
+            let (s, t) = if s.index < t.index { (s, t) } else { (t, s) };
+            let (depth_m, segment_m) = crossing_measure(s, t, eps);
+            let accepted = segment_m.is_some_and(|l| l <= tolerance_m) && depth_m <= tolerance_m;
+            let found = SelfIntersection {
+                triangles: [s.index, t.index],
+                depth_m,
+                segment_m,
+                accepted,
+                pairs: 0,
+            };
+            if !accepted {
+                if refused.is_none_or(|r| found.triangles < r.triangles) {
+                    refused = Some(found);
+                }
+            } else if deepest.is_none_or(|d| {
+                (found.depth_m, std::cmp::Reverse(found.triangles))
+                    > (d.depth_m, std::cmp::Reverse(d.triangles))
+            }) {
+                deepest = Some(found);
+            }
+        });
+        refused
+            .or(deepest)
+            .map(|found| SelfIntersection { pairs, ..found })
+    }
+
+    /// Calls `visit` on every pair of (non zero-area) triangles that intersect (module docs),
+    /// each pair once, in an order that depends on the tree.
+    fn for_each_intersecting_pair(&self, mut visit: impl FnMut(&Tri, &Tri, f64)) {
         let (lo, hi) = self.aabb();
         let eps = SELF_INTERSECTION_RELATIVE * (hi.as_dvec3() - lo.as_dvec3()).length();
         let tris: Vec<Tri> = (0..self.triangles.len())
@@ -79,12 +155,11 @@ impl TriMesh {
             })
             .collect();
         if tris.len() < 2 {
-            return None;
+            return;
         }
         let mut order: Vec<usize> = (0..tris.len()).collect();
         let mut nodes = Vec::new();
         build(&tris, &mut order, 0, tris.len(), eps, &mut nodes);
-        let mut found: Option<[usize; 2]> = None;
         let mut stack = vec![(0usize, 0usize)];
         while let Some((a, b)) = stack.pop() {
             let (na, nb) = (&nodes[a], &nodes[b]);
@@ -99,11 +174,7 @@ impl TriMesh {
                             let (s, t) = (&tris[order[x]], &tris[order[y]]);
                             let apart = s.lo.cmpgt(t.hi).any() || t.lo.cmpgt(s.hi).any();
                             if !apart && intersect(s, t, eps) {
-                                let pair = [s.index.min(t.index), s.index.max(t.index)];
-                                // The smallest pair, so the answer does not depend on the tree.
-                                if found.is_none_or(|f| pair < f) {
-                                    found = Some(pair);
-                                }
+                                visit(s, t, eps);
                             }
                         }
                     }
@@ -120,8 +191,32 @@ impl TriMesh {
                 }
             }
         }
-        found
     }
+}
+
+/// Depth and crossing segment of two intersecting triangles: how far the farthest corner of
+/// either lies behind the other's plane, and the length of the overlap of their intervals on
+/// the planes' common line (`None` for a coplanar overlap within `eps`, a fold onto a shared
+/// edge or the same triangle twice: no crossing line there).
+fn crossing_measure(a: &Tri, b: &Tri, eps: f64) -> (f64, Option<f64>) {
+    let da = plane_distances(b, &a.p);
+    let db = plane_distances(a, &b.p);
+    let depth = da.iter().chain(&db).fold(0.0f64, |m, &d| m.max(-d));
+    let shared = a.ids.iter().filter(|i| b.ids.contains(i)).count();
+    let coplanar = db.iter().all(|d| d.abs() <= eps) || da.iter().all(|d| d.abs() <= eps);
+    let direction = a.n.cross(b.n);
+    if shared >= 2 || coplanar || direction.length() <= 1e-12 {
+        return (depth, None);
+    }
+    let direction = direction.normalize();
+    let segment = match (
+        interval(&a.p, &da, direction),
+        interval(&b.p, &db, direction),
+    ) {
+        (Some(ia), Some(ib)) => Some((ia.1.min(ib.1) - ia.0.max(ib.0)).max(0.0)),
+        _ => None,
+    };
+    (depth, segment)
 }
 
 /// Builds the subtree of `order[start..end]`; returns its node index.

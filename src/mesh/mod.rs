@@ -23,8 +23,9 @@ mod validate;
 mod weld;
 mod write;
 
-pub use intersect::SELF_INTERSECTION_RELATIVE;
+pub use intersect::{SelfIntersection, SELF_INTERSECTION_RELATIVE};
 pub use polygon::FACE_PLANARITY_RELATIVE;
+pub use validate::{SharpEdge, Thickness};
 
 /// An indexed triangle mesh in its own frame, metres.
 #[derive(Clone, Debug, Default, PartialEq)]

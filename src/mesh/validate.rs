@@ -111,3 +111,121 @@ fn edge_uses(mesh: &TriMesh) -> HashMap<(u32, u32), EdgeUse> {
     }
     uses
 }
+
+/// The thinnest closed piece of a mesh (see [`TriMesh::thinnest_component`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Thickness {
+    /// Mean thickness `2·V/A` of the piece, metres.
+    pub thickness_m: f64,
+    /// Its enclosed volume, m³.
+    pub volume_m3: f64,
+    /// Its surface area, m².
+    pub area_m2: f64,
+    /// Its triangle count.
+    pub triangles: usize,
+    /// One of its vertices (welded index), to find it by.
+    pub vertex: u32,
+}
+
+/// The edge whose two triangles are closest to folded flat onto each other (see
+/// [`TriMesh::sharpest_edge`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SharpEdge {
+    /// The edge's two vertices (welded indices).
+    pub edge: [u32; 2],
+    /// The angle between one triangle and the other folded back: π minus the angle between
+    /// their normals, radians (0: the two lie on each other).
+    pub angle_rad: f64,
+}
+
+impl TriMesh {
+    /// The edge-connected piece with the smallest mean thickness `2·V/A` (enclosed volume
+    /// over half its area: exact for a thin slab, whose two sides each have half the area,
+    /// the mean height of a thin wedge or sliver, and at least a third of the smallest
+    /// extent of any thicker solid), or `None` for a mesh without triangles. Meaningful for
+    /// closed pieces; `V` is taken positive.
+    pub fn thinnest_component(&self) -> Option<Thickness> {
+        let mut parent: Vec<u32> = (0..self.positions.len() as u32).collect();
+        fn root(parent: &mut [u32], mut v: u32) -> u32 {
+            while parent[v as usize] != v {
+                parent[v as usize] = parent[parent[v as usize] as usize];
+                v = parent[v as usize];
+            }
+            v
+        }
+        for &[a, b, c] in &self.triangles {
+            for (x, y) in [(a, b), (b, c)] {
+                let (rx, ry) = (root(&mut parent, x), root(&mut parent, y));
+                parent[rx.max(ry) as usize] = rx.min(ry);
+            }
+        }
+        // Per piece: a reference corner (volume sums about it, for precision), V, A, count.
+        let mut pieces: HashMap<u32, (glam::DVec3, f64, f64, usize)> = HashMap::new();
+        for tri in &self.triangles {
+            let piece = root(&mut parent, tri[0]);
+            let [a, b, c] = tri.map(|i| self.positions[i as usize].as_dvec3());
+            let entry = pieces.entry(piece).or_insert((a, 0.0, 0.0, 0));
+            let o = entry.0;
+            entry.1 += (a - o).dot((b - o).cross(c - o)) / 6.0;
+            entry.2 += 0.5 * (b - a).cross(c - a).length();
+            entry.3 += 1;
+        }
+        pieces
+            .into_iter()
+            .map(|(vertex, (_, volume, area, triangles))| Thickness {
+                thickness_m: if area > 0.0 {
+                    2.0 * volume.abs() / area
+                } else {
+                    0.0
+                },
+                volume_m3: volume.abs(),
+                area_m2: area,
+                triangles,
+                vertex,
+            })
+            .min_by(|x, y| {
+                (x.thickness_m, x.vertex)
+                    .partial_cmp(&(y.thickness_m, y.vertex))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+    }
+
+    /// The edge (shared by exactly two proper, non zero-area triangles) whose triangles come
+    /// closest to lying on each other: the knife edge of a thin solid, or the slit of a thin
+    /// gap. `None` when no edge has two such triangles. Computed in f64.
+    pub fn sharpest_edge(&self) -> Option<SharpEdge> {
+        let mut first: HashMap<(u32, u32), (usize, u32)> = HashMap::new();
+        let mut best: Option<SharpEdge> = None;
+        for (t, &[a, b, c]) in self.triangles.iter().enumerate() {
+            if self.is_zero_area(t) {
+                continue;
+            }
+            for (from, to) in [(a, b), (b, c), (c, a)] {
+                let key = (from.min(to), from.max(to));
+                let Some(&(other, count)) = first.get(&key) else {
+                    first.insert(key, (t, 1));
+                    continue;
+                };
+                first.insert(key, (other, count + 1));
+                if count != 1 {
+                    continue;
+                }
+                let (n1, n2) = (self.normal_f64(other), self.normal_f64(t));
+                let angle = n1.cross(n2).length().atan2(-n1.dot(n2));
+                if best.is_none_or(|e| angle < e.angle_rad) {
+                    best = Some(SharpEdge {
+                        edge: [key.0, key.1],
+                        angle_rad: angle,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// Unit normal of triangle `t`, f64.
+    fn normal_f64(&self, t: usize) -> glam::DVec3 {
+        let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize].as_dvec3());
+        (b - a).cross(c - a).normalize_or_zero()
+    }
+}
