@@ -296,7 +296,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return super::bench_step::run(&args);
     }
     let backend_names = backend_names(&args)?;
-    let models = load_models(&args.hand, &args.object)?;
+    let models = load_models(&args.hand, &args.object, &args.mesh)?;
     let links = models.scene.sets.len();
     check_counts(&args.particles, links)?;
     let gpu = Gpu::open(backend_names.iter().any(|b| b == "gpu"))?;

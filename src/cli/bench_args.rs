@@ -13,6 +13,8 @@ pub struct Args {
     /// Object mesh (.obj or .stl, metres).
     #[arg(long, default_value = "assets/objects/bottle.obj")]
     pub object: PathBuf,
+    #[command(flatten)]
+    pub mesh: super::common::MeshArgs,
     /// Particle counts, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
     pub particles: Vec<usize>,

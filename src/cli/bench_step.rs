@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use inhand::sim::run::SimBackend;
 use inhand::sim::step_bench::{
-    bench_setup, measurements, run_case_measured, StepCase, StepSummary,
+    bench_setup_with, measurements, run_case_measured, StepCase, StepSummary,
 };
 use inhand::weigh::gpu::GpuContext;
 use inhand::{Error, Result};
@@ -135,7 +135,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         .map(|c| c.warmup(args.warmup) + args.steps)
         .max()
         .unwrap_or(0);
-    let setup = bench_setup(&args.hand, &args.object, longest)?;
+    let setup = bench_setup_with(&args.hand, &args.object, longest, &args.mesh.options()?)?;
     let measured = measurements(&setup)?;
     let (choices, adapter) = backend_choices(&backends)?;
     let load = load_average();

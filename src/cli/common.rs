@@ -1,6 +1,7 @@
 //! What the subcommands share: where the bundled assets are, how a JSON configuration file is
 //! read (errors that name the flag, the file, the line and the column), the weighing backend
-//! flag, the hand-object-scene triple of the weighing commands, and the progress bar.
+//! flag, the object mesh checks (`--mesh-tolerance-mm`, flattened into every command taking
+//! `--object`), the hand-object-scene triple of the weighing commands, and the progress bar.
 //!
 //! Every subcommand imports these from here and from nowhere else, so no subcommand depends
 //! on another one's module.
@@ -14,7 +15,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use inhand::filter::TrackerConfig;
 use inhand::hand::{HandModel, HandOptions};
 use inhand::model::ModelParams;
-use inhand::object::ObjectModel;
+use inhand::object::{MeshOptions, ObjectModel};
 use inhand::sim::Scenario;
 use inhand::weigh::WeighScene;
 use inhand::{Error, Result};
@@ -32,6 +33,26 @@ pub enum BackendArg {
     Gpu,
     /// The fast CPU backend.
     Cpu,
+}
+
+/// The object mesh checks, flattened into every command that takes `--object`.
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct MeshArgs {
+    /// Self-intersection tolerance of the object mesh, millimetres: a crossing whose segment
+    /// is at most this long and whose triangles reach at most this far behind each other is
+    /// accepted with a warning (scans touch themselves by micrometres); 0 refuses every one.
+    #[arg(long = "mesh-tolerance-mm", default_value_t = 0.05)]
+    pub mesh_tolerance_mm: f64,
+}
+
+impl MeshArgs {
+    /// The load options these flags give.
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] naming `--mesh-tolerance-mm` for a value outside 0..=1 mm.
+    pub fn options(&self) -> Result<MeshOptions> {
+        MeshOptions::from_tolerance_mm("--mesh-tolerance-mm", self.mesh_tolerance_mm)
+    }
 }
 
 /// The bundled object of a scenario: the box for the precision grasp, else the bottle.
@@ -85,10 +106,11 @@ pub struct Models {
     pub scene: Arc<WeighScene>,
 }
 
-/// Loads the hand (default options) and the object (unit scale) and builds the scene.
-pub fn load_models(hand: &Path, object: &Path) -> Result<Models> {
+/// Loads the hand (default options) and the object (unit scale, checked as `mesh` says) and
+/// builds the scene.
+pub fn load_models(hand: &Path, object: &Path, mesh: &MeshArgs) -> Result<Models> {
     let hand = HandModel::load_urdf(hand, &HandOptions::default())?;
-    let object = ObjectModel::load(object, Vec3::ONE)?;
+    let object = ObjectModel::load_with(object, Vec3::ONE, &mesh.options()?)?;
     let scene = Arc::new(WeighScene::new(&hand, &object, ModelParams::default())?);
     Ok(Models {
         hand,

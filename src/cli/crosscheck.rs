@@ -32,6 +32,8 @@ pub struct Args {
     /// Object mesh (.obj or .stl, metres).
     #[arg(long)]
     pub object: PathBuf,
+    #[command(flatten)]
+    pub mesh: super::common::MeshArgs,
     /// Number of (particle, set) pairs to compare at least (particles = pairs / sets, rounded up).
     #[arg(long, default_value_t = 100_000)]
     pub pairs: usize,
@@ -107,7 +109,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .as_deref()
         .map(inhand::output::create)
         .transpose()?;
-    let models = load_models(&args.hand, &args.object)?;
+    let models = load_models(&args.hand, &args.object, &args.mesh)?;
     let sets = models.scene.sets.len();
     let particles = particles_for(args.pairs, sets)?;
     let scenario = random_scenario(

@@ -38,6 +38,8 @@ struct Common {
     /// Object mesh (OBJ or STL, metres).
     #[arg(long, default_value = BUNDLED_BOTTLE)]
     object: PathBuf,
+    #[command(flatten)]
+    mesh: super::common::MeshArgs,
     /// Output PNG.
     #[arg(long)]
     out: PathBuf,
@@ -126,7 +128,12 @@ fn step_time(args: StepTimeArgs) -> Result<ExitCode> {
         seed: args.common.seed,
         ..SimConfig::default()
     };
-    let base = SimSetup::load(&args.common.hand, &args.common.object, config)?;
+    let base = SimSetup::load_with(
+        &args.common.hand,
+        &args.common.object,
+        config,
+        &args.common.mesh.options()?,
+    )?;
     let mut backends = Vec::new();
     if !args.cpu_particles.is_empty() {
         backends.push((
@@ -201,7 +208,12 @@ fn cloud(args: CloudArgs) -> Result<ExitCode> {
         seed: args.common.seed,
         ..SimConfig::default()
     };
-    let setup = SimSetup::load(&args.common.hand, &args.common.object, config)?;
+    let setup = SimSetup::load_with(
+        &args.common.hand,
+        &args.common.object,
+        config,
+        &args.common.mesh.options()?,
+    )?;
     let steps = record_cloud(&setup)?;
     for s in steps.iter().step_by(5) {
         println!(

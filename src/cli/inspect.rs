@@ -1,8 +1,10 @@
 //! `inhand inspect`: loads a URDF hand (and optionally an object mesh) and reports its links,
 //! joints and meshes, as a table or as one JSON object (`--json`).
 //!
-//! The object is loaded with `TriMesh::load` + `weld` + `validate`, not `ObjectModel::load`,
-//! so a mesh that is not closed is still reported (with its open edges) instead of refused.
+//! The object is loaded with `TriMesh::load` + `weld` and reported whatever it is (open edges,
+//! self-intersection, thinnest piece, sharpest edge); then the checks `ObjectModel` makes
+//! decide the exit status: an object the tracker would refuse gives its error (exit status
+//! 2) after the report.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -11,7 +13,8 @@ use std::process::ExitCode;
 
 use glam::Vec3;
 use inhand::hand::{HandModel, HandOptions, JointKind};
-use inhand::mesh::{TriMesh, DEFAULT_WELD_TOLERANCE};
+use inhand::mesh::{SharpEdge, Thickness, TriMesh, DEFAULT_WELD_TOLERANCE};
+use inhand::object::{checked_report, MeshOptions, ObjectModel};
 use serde::Serialize;
 
 /// Arguments of `inhand inspect`.
@@ -23,6 +26,8 @@ pub struct Args {
     /// Object mesh (.obj or .stl, metres) to report as well.
     #[arg(long)]
     pub object: Option<PathBuf>,
+    #[command(flatten)]
+    pub mesh: super::common::MeshArgs,
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -91,12 +96,35 @@ struct ObjectReport {
     open_edges: usize,
     non_manifold_edges: usize,
     inconsistent_edges: usize,
-    /// The first two triangles that intersect each other (welded mesh), `null` if none.
-    self_intersection: Option<[usize; 2]>,
+    /// The self-intersection that decides (the first refused pair, else the deepest
+    /// accepted one; welded mesh), `null` when the surface has none (or is open).
+    self_intersection: Option<SelfIntersectionReport>,
+    /// The thinnest edge-connected piece (mean thickness `2·V/A`).
+    thinnest_piece: Option<Thickness>,
+    /// The sharpest edge (angle between its triangles, one folded back).
+    sharpest_edge: Option<SharpEdge>,
+    /// Why the tracker would refuse this object (`inspect` then exits with status 2),
+    /// `null` when it would track it.
+    refused: Option<String>,
     /// Signed volume, m³ (positive: outward).
     volume_m3: f64,
     aabb_min: [f32; 3],
     aabb_max: [f32; 3],
+}
+
+/// A self-intersection in the report, millimetres.
+#[derive(Serialize)]
+struct SelfIntersectionReport {
+    /// The two triangles (welded mesh).
+    triangles: [usize; 2],
+    /// How far the farthest corner of either lies behind the other's plane.
+    depth_mm: f64,
+    /// Length of the crossing segment; `null` for a coplanar overlap or a fold.
+    segment_mm: Option<f64>,
+    /// Within `--mesh-tolerance-mm` (loaded with a warning) or not (refused).
+    accepted: bool,
+    /// Intersecting pairs in all.
+    pairs: usize,
 }
 
 /// Runs the subcommand.
@@ -112,7 +140,14 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         ..HandOptions::default()
     };
     let hand = HandModel::load_urdf(&args.hand, &options)?;
-    let object = args.object.as_deref().map(inspect_object).transpose()?;
+    let mesh_options = args.mesh.options()?;
+    let (object, refusal) = match args.object.as_deref() {
+        Some(path) => {
+            let (report, refusal) = inspect_object(path, &mesh_options)?;
+            (Some(report), refusal)
+        }
+        None => (None, None),
+    };
     let report = hand_report(&hand, object);
     let text = if args.json {
         let mut text = serde_json::to_string_pretty(&report)
@@ -131,7 +166,10 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
             Err(inhand::Error::io("<stdout>", e))
         }
-        _ => Ok(ExitCode::SUCCESS),
+        _ => match refusal {
+            Some(error) => Err(error),
+            None => Ok(ExitCode::SUCCESS),
+        },
     }
 }
 
@@ -199,23 +237,42 @@ fn hand_report(hand: &HandModel, object: Option<ObjectReport>) -> Report {
     }
 }
 
-fn inspect_object(path: &std::path::Path) -> inhand::Result<ObjectReport> {
-    let mesh = TriMesh::load(path, Vec3::ONE)?.weld(DEFAULT_WELD_TOLERANCE);
-    let report = mesh.validate();
+/// The report of an object mesh, and the error the tracker's loading would give for it.
+fn inspect_object(
+    path: &std::path::Path,
+    options: &MeshOptions,
+) -> inhand::Result<(ObjectReport, Option<inhand::Error>)> {
+    let raw = TriMesh::load(path, Vec3::ONE)?;
+    let mesh = raw.weld(DEFAULT_WELD_TOLERANCE);
+    let (report, found) = checked_report(&mesh, options);
     let (lo, hi) = mesh.aabb();
-    Ok(ObjectReport {
-        path: path.display().to_string(),
-        triangles: mesh.triangles.len(),
-        welded_vertices: mesh.positions.len(),
-        closed: report.closed(),
-        open_edges: report.open_edges,
-        non_manifold_edges: report.non_manifold_edges,
-        inconsistent_edges: report.inconsistent_edges,
-        self_intersection: report.self_intersection,
-        volume_m3: report.signed_volume,
-        aabb_min: lo.to_array(),
-        aabb_max: hi.to_array(),
-    })
+    // What `ObjectModel` says decides: the report above is what it is built from.
+    let refusal = ObjectModel::from_mesh_with(raw, options).err();
+    Ok((
+        ObjectReport {
+            path: path.display().to_string(),
+            triangles: mesh.triangles.len(),
+            welded_vertices: mesh.positions.len(),
+            closed: report.closed(),
+            open_edges: report.open_edges,
+            non_manifold_edges: report.non_manifold_edges,
+            inconsistent_edges: report.inconsistent_edges,
+            self_intersection: found.map(|f| SelfIntersectionReport {
+                triangles: f.triangles,
+                depth_mm: f.depth_m * 1e3,
+                segment_mm: f.segment_m.map(|l| l * 1e3),
+                accepted: f.accepted,
+                pairs: f.pairs,
+            }),
+            thinnest_piece: mesh.thinnest_component(),
+            sharpest_edge: mesh.sharpest_edge(),
+            refused: refusal.as_ref().map(ToString::to_string),
+            volume_m3: report.signed_volume,
+            aabb_min: lo.to_array(),
+            aabb_max: hi.to_array(),
+        },
+        refusal,
+    ))
 }
 
 fn tables(r: &Report) -> String {
@@ -281,8 +338,13 @@ fn tables(r: &Report) -> String {
             o.non_manifold_edges,
             o.inconsistent_edges,
             o.self_intersection
-                .map_or("none".to_string(), |[a, b]| format!(
-                    "triangles {a} and {b}"
+                .as_ref()
+                .map_or("none".to_string(), |s| format!(
+                    "triangles {} and {} ({:.4} mm deep, {})",
+                    s.triangles[0],
+                    s.triangles[1],
+                    s.depth_mm,
+                    if s.accepted { "accepted" } else { "refused" }
                 )),
             o.volume_m3 * 1e6,
             mm(o.aabb_min),

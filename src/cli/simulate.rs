@@ -50,6 +50,8 @@ struct ScenarioArgs {
     /// precision-grasp).
     #[arg(long)]
     object: Option<PathBuf>,
+    #[command(flatten)]
+    mesh: super::common::MeshArgs,
     /// Experiment.
     #[arg(long, value_enum, default_value = "power-grasp")]
     scenario: Scenario,
@@ -338,7 +340,7 @@ fn simulate(
         .object
         .clone()
         .unwrap_or_else(|| bundled(bundled_object(args.scenario.scenario)));
-    let setup = SimSetup::load(&hand, &object, config)?;
+    let setup = SimSetup::load_with(&hand, &object, config, &args.scenario.mesh.options()?)?;
     let (backend, backend_name) = match args.tracker.backend {
         BackendArg::Cpu => (SimBackend::Cpu, "cpu".to_string()),
         BackendArg::Gpu => {

@@ -80,6 +80,8 @@ pub struct Args {
     /// Object mesh, OBJ or STL in metres (default: the bundled bottle).
     #[arg(long)]
     object: Option<PathBuf>,
+    #[command(flatten)]
+    mesh: super::common::MeshArgs,
     /// The recording (.mcap: a ROS 2 bag), JSON lines (any other name), or - for JSON lines
     /// on stdin.
     #[arg(long)]
@@ -281,7 +283,11 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         .unwrap_or_else(|| bundled(BUNDLED_BOTTLE));
     let hand = HandModel::load_urdf(&hand_path, &HandOptions::default())?;
     let hand = Arc::new(SimSetup::with_tactile(hand, args.sensors)?);
-    let object = Arc::new(ObjectModel::load(&object_path, Vec3::ONE)?);
+    let object = Arc::new(ObjectModel::load_with(
+        &object_path,
+        Vec3::ONE,
+        &args.mesh.options()?,
+    )?);
     let config = tracker_config(&args)?;
     let backend = match args.backend {
         BackendArg::Cpu => BackendChoice::Cpu,

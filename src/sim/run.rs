@@ -41,7 +41,7 @@ use super::truth_run::{TrueStep, TruthPlan};
 use crate::filter::memory::{available_memory, MemoryEstimate};
 use crate::filter::{BackendChoice, Tracker, TrackerConfig};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
-use crate::object::ObjectModel;
+use crate::object::{MeshOptions, ObjectModel};
 use crate::pose::Pose;
 use crate::weigh::WeighScene;
 use crate::Result;
@@ -70,9 +70,19 @@ pub struct SimSetup {
 impl SimSetup {
     /// Loads the hand and object files and computes the truth.
     pub fn load(hand_path: &Path, object_path: &Path, config: SimConfig) -> Result<SimSetup> {
+        Self::load_with(hand_path, object_path, config, &MeshOptions::default())
+    }
+
+    /// [`SimSetup::load`], the object checked as `mesh` says.
+    pub fn load_with(
+        hand_path: &Path,
+        object_path: &Path,
+        config: SimConfig,
+        mesh: &MeshOptions,
+    ) -> Result<SimSetup> {
         config.validate()?;
         let hand = HandModel::load_urdf(hand_path, &HandOptions::default())?;
-        let object = ObjectModel::load(object_path, glam::Vec3::ONE)?;
+        let object = ObjectModel::load_with(object_path, glam::Vec3::ONE, mesh)?;
         Self::new(Arc::new(hand), Arc::new(object), config)
     }
 

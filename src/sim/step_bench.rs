@@ -22,6 +22,7 @@ use super::measure::{JointSensor, SimMeasurement};
 use super::run::{SimBackend, SimSetup};
 use super::track::{initial_guess, to_measurement, tracker_config};
 use crate::filter::{BackendChoice, Measurement, Phase, StepTimes, Tracker};
+use crate::object::MeshOptions;
 use crate::{Error, Result};
 
 /// The cloud a benchmark steps (module docs).
@@ -75,9 +76,19 @@ impl StepCase {
 /// Loads the hand and object and simulates a power grasp long enough for `steps`
 /// measurements (at the default 20 Hz).
 pub fn bench_setup(hand: &Path, object: &Path, steps: usize) -> Result<SimSetup> {
+    bench_setup_with(hand, object, steps, &MeshOptions::default())
+}
+
+/// [`bench_setup`], the object checked as `mesh` says.
+pub fn bench_setup_with(
+    hand: &Path,
+    object: &Path,
+    steps: usize,
+    mesh: &MeshOptions,
+) -> Result<SimSetup> {
     let mut config = SimConfig::default();
     config.seconds = steps.max(2) as f32 / config.rate_hz;
-    SimSetup::load(hand, object, config)
+    SimSetup::load_with(hand, object, config, mesh)
 }
 
 /// The truth's measurements of `setup` (exact joints, palm and tactile readings).

@@ -1,7 +1,8 @@
 //! Tests: mesh, by concern: `load` (OBJ, STL ASCII and binary, every malformed-file refusal
 //! naming the file and cause, round trips), `topology` (welding, validation counts,
 //! pseudo-normals, the real Allegro and YCB models, ObjectModel refusals) and `shapes`
-//! (surface sampling guarantees, primitives against analytic volumes, transforms).
+//! (surface sampling guarantees, primitives against analytic volumes, transforms), `scanned`
+//! (issue 25: self-intersection tolerance, thin solids, holes, `inspect`).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -11,6 +12,7 @@ use inhand::mesh::TriMesh;
 use inhand::Error;
 
 mod load;
+mod scanned;
 mod shapes;
 mod topology;
 
