@@ -128,12 +128,8 @@ fn step_time(args: StepTimeArgs) -> Result<ExitCode> {
         seed: args.common.seed,
         ..SimConfig::default()
     };
-    let base = SimSetup::load_with(
-        &args.common.hand,
-        &args.common.object,
-        config,
-        &args.common.mesh.options()?,
-    )?;
+    let mesh = args.common.mesh.options()?;
+    let base = SimSetup::load_with(&args.common.hand, &args.common.object, config, &mesh)?;
     let mut backends = Vec::new();
     if !args.cpu_particles.is_empty() {
         backends.push((
@@ -208,12 +204,8 @@ fn cloud(args: CloudArgs) -> Result<ExitCode> {
         seed: args.common.seed,
         ..SimConfig::default()
     };
-    let setup = SimSetup::load_with(
-        &args.common.hand,
-        &args.common.object,
-        config,
-        &args.common.mesh.options()?,
-    )?;
+    let mesh = args.common.mesh.options()?;
+    let setup = SimSetup::load_with(&args.common.hand, &args.common.object, config, &mesh)?;
     let steps = record_cloud(&setup)?;
     for s in steps.iter().step_by(5) {
         println!(

@@ -283,11 +283,8 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         .unwrap_or_else(|| bundled(BUNDLED_BOTTLE));
     let hand = HandModel::load_urdf(&hand_path, &HandOptions::default())?;
     let hand = Arc::new(SimSetup::with_tactile(hand, args.sensors)?);
-    let object = Arc::new(ObjectModel::load_with(
-        &object_path,
-        Vec3::ONE,
-        &args.mesh.options()?,
-    )?);
+    let mesh = args.mesh.options()?;
+    let object = Arc::new(ObjectModel::load_with(&object_path, Vec3::ONE, &mesh)?);
     let config = tracker_config(&args)?;
     let backend = match args.backend {
         BackendArg::Cpu => BackendChoice::Cpu,

@@ -5,7 +5,8 @@
 use std::process::Command;
 
 /// Today's long flags of `inhand simulate` (without `--help`), sorted; recorded from
-/// `inhand simulate --help` before the flags were grouped.
+/// `inhand simulate --help` before the flags were grouped, plus `--mesh-tolerance-mm` (issue
+/// 25, shared by every command taking `--object`).
 const FLAGS: &[&str] = &[
     "--backend",
     "--dropouts",
@@ -19,6 +20,7 @@ const FLAGS: &[&str] = &[
     "--joint-noise-deg",
     "--json",
     "--lift-mm",
+    "--mesh-tolerance-mm",
     "--motion-period",
     "--no-self-calibration",
     "--normal-offset-mm",
