@@ -155,7 +155,18 @@ fn inspect_reports_an_open_object_and_infinite_limits_as_null() {
          f 1 3 2\nf 1 4 3\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
     )
     .unwrap();
-    let report = inspect_json(urdf.to_str().unwrap(), Some(open.to_str().unwrap()));
+    // Reported in full, then refused as the tracker would (exit status 2, issue 25).
+    let out = inhand(&[
+        "inspect",
+        "--json",
+        "--hand",
+        urdf.to_str().unwrap(),
+        "--object",
+        open.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("hole"));
+    let report: Value = serde_json::from_slice(&out.stdout).expect("the report still comes");
     let spin = &array(&report, "joints")[0];
     assert_eq!(spin["kind"], "continuous");
     assert!(spin["lower"].is_null() && spin["upper"].is_null(), "{spin}");

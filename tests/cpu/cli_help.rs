@@ -133,5 +133,5 @@ fn simulate_long_flags_are_unchanged() {
     flags.sort();
     let before: Vec<String> = FLAGS.iter().map(|f| f.to_string()).collect();
     assert_eq!(flags, before);
-    assert_eq!(flags.len(), 44);
+    assert_eq!(flags.len(), 45);
 }

@@ -205,7 +205,8 @@ fn meshes_under(dir: &Path) -> Vec<PathBuf> {
     found
 }
 
-/// Every object (bundled, third-party, `../shared/data` when present) loads as before, with
+/// Every object (bundled and third-party: the YCB and Allegro copies are those of the shared
+/// data folder, byte for byte) loads as before, with
 /// no self-intersection at all; every hand link mesh, welded, passes the thickness rules
 /// with a margin; the thinnest piece and sharpest edge of each are printed.
 #[test]
@@ -215,10 +216,6 @@ fn every_real_mesh_passes_the_thickness_rules() {
     objects.extend(meshes_under(&root.join("assets/third_party/ycb")));
     let mut links = meshes_under(&root.join("assets/hands"));
     links.extend(meshes_under(&root.join("assets/third_party/allegro_hand")));
-    for shared in ["../shared/data", "../../shared/data"] {
-        objects.extend(meshes_under(&root.join(shared).join("objects")));
-        links.extend(meshes_under(&root.join(shared).join("hands")));
-    }
     assert!(
         objects.len() >= 5 && links.len() >= 24,
         "{objects:?} {links:?}"

@@ -282,7 +282,9 @@ fn an_empty_welded_mesh_is_not_closed_and_a_far_mesh_is_out_of_range() {
         "--object",
         path.to_str().unwrap(),
     ]);
-    assert_eq!(code, Some(0), "{err}");
+    // Reported, then refused as the tracker would (exit status 2, issue 25).
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("no triangles left"), "{err}");
     assert!(out.contains("closed: NO"), "{out}");
     // The bottle 10 km from its origin: refused as out of range, not called non-manifold.
     let bottle = TriMesh::load(Path::new("assets/objects/bottle.obj"), Vec3::ONE).unwrap();
