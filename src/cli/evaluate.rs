@@ -1,10 +1,14 @@
 //! `inhand evaluate`: the tracker over a matrix of hands x objects x conditions x runs,
-//! against the no-filter and palm-attached baselines (see `inhand::eval`).
+//! against the no-filter and palm-attached baselines (see `inhand::eval`); `--shard K/N` runs
+//! one share of it, `inhand evaluate merge` ([`super::evaluate_merge`]) joins the shares.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use inhand::eval::{parse_conditions, run_matrix, Condition, MatrixSpec, DEFAULT_CONDITIONS};
+use inhand::eval::{
+    parse_conditions, run_matrix, run_shard, Condition, MatrixReport, MatrixSpec, Shard,
+    DEFAULT_CONDITIONS,
+};
 use inhand::filter::TrackerConfig;
 use inhand::sim::SimConfig;
 use inhand::Error;
@@ -28,7 +32,10 @@ const DEFAULT_OBJECTS: &[&str] = &[
 
 /// Arguments of `inhand evaluate`.
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Args {
+    #[command(subcommand)]
+    command: Option<EvaluateCommand>,
     /// URDF hands, comma separated (default: the bundled hand and the Allegro).
     #[arg(long, value_delimiter = ',')]
     hands: Vec<PathBuf>,
@@ -72,6 +79,21 @@ pub struct Args {
     /// Also draw the heat map of the ratio filter / no-filter ADD-S (PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Run only shard K of N (K from 0 to N-1: Slurm's $SLURM_ARRAY_TASK_ID with
+    /// --array=0-(N-1), Kubernetes' JOB_COMPLETION_INDEX): a deterministic share of the
+    /// truths and their cells; write it with --json and join the N files with
+    /// `inhand evaluate merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+}
+
+/// The subcommands of `inhand evaluate`.
+#[derive(clap::Subcommand, Debug)]
+enum EvaluateCommand {
+    /// Join the shards of one matrix (`inhand evaluate --shard K/N --json` files) into the
+    /// whole matrix's table, JSON, CSV and heat map; refuses missing, overlapping and
+    /// mismatched shards.
+    Merge(super::evaluate_merge::Args),
 }
 
 fn paths(given: &[PathBuf], defaults: &[&str]) -> Vec<PathBuf> {
@@ -87,12 +109,42 @@ const QUICK: (usize, f32) = (1, 5.0);
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    if let Some(EvaluateCommand::Merge(merge)) = args.command {
+        return super::evaluate_merge::run(merge);
+    }
     if args.list_conditions {
         for name in DEFAULT_CONDITIONS {
             println!("{name}");
         }
         return Ok(ExitCode::SUCCESS);
     }
+    let shard = args.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    if shard.is_some() && (args.plot.is_some() || args.csv.is_some()) {
+        return Err(Error::invalid(
+            "--shard",
+            "--plot and --csv show the whole matrix: give them to `inhand evaluate merge` with the shards' --json files",
+        ));
+    }
+    let spec = matrix_spec(&args)?;
+    let outputs = Outputs {
+        json: args.json,
+        csv: args.csv,
+        plot: args.plot,
+    };
+    outputs.refuse_unwritable()?;
+    // A bar on stderr, drawn only for a person watching (not in pipes or tests).
+    let bar = progress_bar(0, "runs");
+    let progress = |done, total| advance(&bar, done, total);
+    let report = match shard {
+        Some(shard) => run_shard(&spec, shard, &progress)?,
+        None => run_matrix(&spec, &progress)?,
+    };
+    outputs.write(&report)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The matrix the flags describe.
+fn matrix_spec(args: &Args) -> inhand::Result<MatrixSpec> {
     let (runs, seconds) = if args.quick {
         QUICK
     } else {
@@ -106,7 +158,7 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         Some(list) => parse_conditions(list)?,
         None => Condition::all(),
     };
-    let spec = MatrixSpec {
+    Ok(MatrixSpec {
         hands: paths(&args.hands, DEFAULT_HANDS),
         objects: paths(&args.objects, DEFAULT_OBJECTS),
         conditions,
@@ -118,32 +170,62 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
             tracker,
             ..SimConfig::default()
         },
-    };
-    // Refuse unwritable outputs before the matrix runs, not after.
-    for path in [&args.csv, &args.plot].into_iter().flatten() {
-        std::fs::File::create(path).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
+    })
+}
+
+/// Where a report goes: stdout as JSON or as the table, and the CSV and heat map files
+/// (`inhand evaluate` and `inhand evaluate merge` alike).
+pub struct Outputs {
+    /// One JSON object on stdout instead of the table.
+    pub json: bool,
+    /// The cells as CSV to this file.
+    pub csv: Option<PathBuf>,
+    /// The heat map to this file (PNG).
+    pub plot: Option<PathBuf>,
+}
+
+impl Outputs {
+    /// Refuses unwritable output files before the work, not after.
+    pub fn refuse_unwritable(&self) -> inhand::Result<()> {
+        for path in [&self.csv, &self.plot].into_iter().flatten() {
+            std::fs::File::create(path).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
+        }
+        Ok(())
     }
-    // A bar on stderr, drawn only for a person watching (not in pipes or tests).
-    let bar = progress_bar(0, "runs");
-    let report = run_matrix(&spec, &|done, total| advance(&bar, done, total))?;
-    if let Some(path) = &args.csv {
-        std::fs::write(path, report.csv()).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
+
+    /// Writes `report`: the CSV and the heat map if asked, then the JSON or the table (a
+    /// shard's table says which share it is).
+    pub fn write(&self, report: &MatrixReport) -> inhand::Result<()> {
+        if let Some(path) = &self.csv {
+            std::fs::write(path, report.csv()).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
+        }
+        if let Some(path) = &self.plot {
+            inhand::plot::plot_heatmap(path, report)?;
+        }
+        if self.json {
+            let text = serde_json::to_string_pretty(report)
+                .map_err(|e| Error::invalid("--json", e.to_string()))?;
+            println!("{text}");
+        } else {
+            print!("{}", report.table());
+            if let Some(shard) = &report.shard {
+                println!(
+                    "shard {}/{}: {} of {} truths, {} of {} cells (--json writes it for `inhand evaluate merge`)",
+                    shard.index,
+                    shard.count,
+                    shard.truths.len(),
+                    shard.total_truths,
+                    shard.cells.len(),
+                    shard.total_cells
+                );
+            }
+        }
+        Ok(())
     }
-    if let Some(path) = &args.plot {
-        inhand::plot::plot_heatmap(path, &report)?;
-    }
-    if args.json {
-        let text = serde_json::to_string_pretty(&report)
-            .map_err(|e| Error::invalid("--json", e.to_string()))?;
-        println!("{text}");
-    } else {
-        print!("{}", report.table());
-    }
-    Ok(ExitCode::SUCCESS)
 }

@@ -10,6 +10,9 @@
 //!
 //! A physics cell's runs are judged over their ratio window ([`super::physics`]) as they
 //! finish, and their steps dropped; the cell carries its truths' fidelity.
+//!
+//! A shard ([`run_shard`]) runs the cells of its truths only ([`ShardPlan`]): the same jobs
+//! on the same truths, so each of its cells has the figures it has in the whole matrix.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -19,6 +22,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::physics::{windowed, DropJudgement, PhysicsCell, RatioWindow, TruthFidelity};
+use super::shard::{assign, MatrixRecord, Shard, ShardInfo};
 use super::spec::MatrixSpec;
 use super::table::{CellResult, MatrixReport};
 use crate::hand::{HandModel, HandOptions};
@@ -58,6 +62,26 @@ pub fn run_matrix(
     spec: &MatrixSpec,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<MatrixReport> {
+    run_share(spec, None, progress)
+}
+
+/// Runs shard `shard` of the matrix ([`super::shard`]): the cells of its truths, every run
+/// of each, with their figures as the whole matrix has them; the report holds those cells
+/// (in the matrix's order) and says which they are ([`MatrixReport::shard`]).
+pub fn run_shard(
+    spec: &MatrixSpec,
+    shard: Shard,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<MatrixReport> {
+    run_share(spec, Some(shard), progress)
+}
+
+/// Runs the cells of `shard` (all of them for `None`).
+fn run_share(
+    spec: &MatrixSpec,
+    shard: Option<Shard>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<MatrixReport> {
     let start = Instant::now();
     spec.base.validate()?;
     let hands: Vec<Arc<HandModel>> = spec
@@ -70,7 +94,10 @@ pub fn run_matrix(
         .iter()
         .map(|p| ObjectModel::load(p, glam::Vec3::ONE).map(Arc::new))
         .collect::<Result<_>>()?;
-    let cells = matrix_cells(spec, hands.len(), objects.len())?;
+    let all = matrix_cells(spec, hands.len(), objects.len())?;
+    let plan = ShardPlan::of(&all, shard.map_or(1, |s| s.count));
+    let held = plan.cells_of(shard.map_or(0, |s| s.index));
+    let cells: Vec<Cell> = held.iter().map(|&c| all[c].clone()).collect();
     let (truths, truth_of_cell) = shared_truths(&cells, &hands, &objects);
     let truth_seconds = start.elapsed().as_secs_f64();
     let per_cell = run_cells(&cells, &truths, &truth_of_cell, progress);
@@ -90,13 +117,86 @@ pub fn run_matrix(
             )
         })
         .collect();
-    Ok(MatrixReport::new(
+    let mut report = MatrixReport::new(
         spec,
         cell_results,
         truths.len(),
         truth_seconds,
         start.elapsed().as_secs_f64(),
-    ))
+    );
+    if let Some(shard) = shard {
+        let matrix = MatrixRecord::of(spec)?;
+        report.shard = Some(ShardInfo {
+            index: shard.index,
+            count: shard.count,
+            fingerprint: matrix.fingerprint(),
+            matrix,
+            truths: plan.truths_of(shard.index),
+            total_truths: plan.shard_of_truth.len(),
+            cells: held,
+            total_cells: all.len(),
+        });
+    }
+    Ok(report)
+}
+
+/// How a matrix splits into shards ([`super::shard`]): the truth of every cell and the
+/// shard of every truth.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardPlan {
+    /// Every cell's truth (hand-major, then object, then condition): its index among the
+    /// matrix's truths, numbered in the order of their first cell.
+    pub truth_of_cell: Vec<usize>,
+    /// Every truth's shard.
+    pub shard_of_truth: Vec<usize>,
+}
+
+impl ShardPlan {
+    /// The plan of `spec` in `count` shards, from the matrix alone (nothing is loaded or
+    /// simulated; every configuration is validated).
+    pub fn new(spec: &MatrixSpec, count: usize) -> Result<ShardPlan> {
+        spec.base.validate()?;
+        let cells = matrix_cells(spec, spec.hands.len(), spec.objects.len())?;
+        Ok(ShardPlan::of(&cells, count))
+    }
+
+    /// The plan of `cells` in `count` shards: whole truths dealt by [`assign`] on their
+    /// estimated work.
+    fn of(cells: &[Cell], count: usize) -> ShardPlan {
+        let truth_of_cell = truth_groups(cells);
+        let truths = truth_of_cell.iter().max().map_or(0, |&t| t + 1);
+        // The work of a truth, in tracked steps: every run of every cell sharing it, and a
+        // physics truth's own simulation (one per run), about one tracked run's worth.
+        let mut costs = vec![0u64; truths];
+        let mut simulated = vec![false; truths];
+        for (cell, &t) in cells.iter().zip(&truth_of_cell) {
+            let steps = cell.config.steps() as u64;
+            let runs = cell.config.runs as u64;
+            costs[t] += runs * steps;
+            if cell.config.scenario.is_physics() && !simulated[t] {
+                simulated[t] = true;
+                costs[t] += runs * steps;
+            }
+        }
+        ShardPlan {
+            shard_of_truth: assign(&costs, count),
+            truth_of_cell,
+        }
+    }
+
+    /// The truths of shard `index`, in order.
+    pub fn truths_of(&self, index: usize) -> Vec<usize> {
+        (0..self.shard_of_truth.len())
+            .filter(|&t| self.shard_of_truth[t] == index)
+            .collect()
+    }
+
+    /// The cells of shard `index`, in the matrix's order.
+    pub fn cells_of(&self, index: usize) -> Vec<usize> {
+        (0..self.truth_of_cell.len())
+            .filter(|&c| self.shard_of_truth[self.truth_of_cell[c]] == index)
+            .collect()
+    }
 }
 
 /// Every cell, hand-major, then object, then condition, each configuration validated.
@@ -126,14 +226,9 @@ fn shared_truths(
     hands: &[Arc<HandModel>],
     objects: &[Arc<ObjectModel>],
 ) -> (Vec<SharedTruth>, Vec<usize>) {
-    let mut keys: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
-    let mut truth_of_cell = Vec::with_capacity(cells.len());
-    for cell in cells {
-        let next = keys.len();
-        let key = (cell.hand, cell.object, cell.config.truth_key());
-        truth_of_cell.push(*keys.entry(key).or_insert(next));
-    }
-    let mut first_cell = vec![0usize; keys.len()];
+    let truth_of_cell = truth_groups(cells);
+    let truths = truth_of_cell.iter().max().map_or(0, |&t| t + 1);
+    let mut first_cell = vec![0usize; truths];
     for (c, &t) in truth_of_cell.iter().enumerate().rev() {
         first_cell[t] = c;
     }
@@ -155,6 +250,20 @@ fn shared_truths(
         })
         .collect();
     (truths, truth_of_cell)
+}
+
+/// The truth of each cell: one per distinct (hand, object, truth key), numbered in the order
+/// of their first cell.
+fn truth_groups(cells: &[Cell]) -> Vec<usize> {
+    let mut keys: BTreeMap<(usize, usize, String), usize> = BTreeMap::new();
+    cells
+        .iter()
+        .map(|cell| {
+            let next = keys.len();
+            let key = (cell.hand, cell.object, cell.config.truth_key());
+            *keys.entry(key).or_insert(next)
+        })
+        .collect()
 }
 
 /// Every (cell, run) as one job of a parallel loop; the outcomes gathered per cell, in run

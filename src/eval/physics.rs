@@ -14,7 +14,7 @@
 //!   tracker's own mesh, the acquisition's tilt, the free joints, the slide, the speed) and the
 //!   targets of issue 22 they miss ([`TruthFidelity::failures`]).
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::sim::figures::RunFigures;
 use crate::sim::metrics::ErrorAccumulator;
@@ -34,6 +34,12 @@ pub mod targets {
     pub const ACQUISITION_TILT_DEG: f32 = 5.0;
     /// Least slide in the hand (slip), mm.
     pub const SLID_MM: f32 = 5.0;
+}
+
+/// An f32 figure that the JSON wrote as `null` (a NaN or an infinity) read back as NaN (the
+/// plain figures of [`TruthFidelity`] here, of a cell in [`super::read_back`]).
+pub fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    Ok(Option::<f32>::deserialize(d)?.unwrap_or(f32::NAN))
 }
 
 /// The tracked steps `[from, to)` a physics run's ratio is taken over.
@@ -86,7 +92,8 @@ pub fn windowed(
 }
 
 /// How the tracker did on a drop cell: the loss flagged in every run, no flag before it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DropJudgement {
     /// Runs that flagged the loss after the object left the hand.
     pub detected_runs: usize,
@@ -123,7 +130,8 @@ impl DropJudgement {
 }
 
 /// The fidelity of a cell's truths: the worst of its runs for each figure.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TruthFidelity {
     /// Largest over the runs of the 99th percentile (over the steps with a hand-object
     /// contact) of the deepest link sample inside the tracker's object mesh, mm
@@ -136,10 +144,12 @@ pub struct TruthFidelity {
     /// Least tilt of the object in the palm from first contact to lift-off, degrees.
     pub min_acquisition_tilt_deg: Option<f32>,
     /// Largest free-joint tracking error, degrees.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_free_joint_error_deg: f32,
     /// Least slide in the hand, mm (slip).
     pub min_slid_mm: Option<f32>,
     /// Slowest truth, simulated seconds per wall-clock second (under the matrix's load).
+    #[serde(deserialize_with = "nan_if_null")]
     pub min_real_time_factor: f32,
     /// Runs whose truth never lifted the object off the table.
     pub runs_without_lift_off: usize,

@@ -4,12 +4,15 @@
 //!
 //! The JSON and CSV keys stay those of before the figures were one struct (an interface):
 //! [`CellResult`]'s `Serialize` and [`MatrixReport::csv`] name them (`no_filter_add_s_mm`
-//! for the "no filter" baseline's ADD-S, `flagged_steps` for the flags, ...).
+//! for the "no filter" baseline's ADD-S, `flagged_steps` for the flags, ...). The JSON reads
+//! back into the same report ([`super::read_back`]: how `inhand evaluate merge` reads the
+//! shards).
 
-use serde::{Serialize, Serializer};
+use serde::{Deserialize, Serialize, Serializer};
 
 use super::conditions::Condition;
 use super::physics::PhysicsCell;
+use super::shard::ShardInfo;
 use super::spec::MatrixSpec;
 use crate::sim::figures::{spread, Aggregate, RunFigures, Spread};
 use crate::sim::run::RunResult;
@@ -202,8 +205,8 @@ impl CellResult {
     }
 }
 
-/// The whole matrix.
-#[derive(Clone, Debug, Serialize)]
+/// The whole matrix (or a shard's share of it: then `shard` says which).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct MatrixReport {
     /// Hands (names), in row order.
     pub hands: Vec<String>,
@@ -233,12 +236,74 @@ pub struct MatrixReport {
     pub median_ratio: Option<f32>,
     /// Largest ratio of those cells (the worst cell).
     pub worst_ratio: Option<f32>,
+    /// A shard's share of the matrix (`inhand evaluate --shard K/N`); `None`, and no key in
+    /// the JSON, for a whole matrix.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardInfo>,
+}
+
+/// What a report says of its matrix besides its cells: from its spec, or read back from a
+/// shard's report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MatrixHeader {
+    /// Conditions (names), in column order.
+    pub conditions: Vec<String>,
+    /// Runs per cell.
+    pub runs: usize,
+    /// Simulated seconds per run.
+    pub seconds: f32,
+    /// Particles of the tracker.
+    pub particles: usize,
+    /// Master seed.
+    pub seed: u64,
+}
+
+impl MatrixHeader {
+    /// The header of `spec`'s matrix.
+    pub fn of(spec: &MatrixSpec) -> MatrixHeader {
+        MatrixHeader {
+            conditions: spec.conditions.iter().map(|c| c.name.clone()).collect(),
+            runs: spec.base.runs,
+            seconds: spec.base.seconds,
+            particles: spec.base.particles,
+            seed: spec.base.seed,
+        }
+    }
 }
 
 impl MatrixReport {
     /// Collects the cells and their summary.
     pub fn new(
         spec: &MatrixSpec,
+        cells: Vec<CellResult>,
+        truths: usize,
+        truth_seconds: f64,
+        wall_seconds: f64,
+    ) -> MatrixReport {
+        MatrixReport::assemble(
+            MatrixHeader::of(spec),
+            cells,
+            truths,
+            truth_seconds,
+            wall_seconds,
+        )
+    }
+
+    /// What the report says of its matrix besides its cells.
+    pub fn header(&self) -> MatrixHeader {
+        MatrixHeader {
+            conditions: self.conditions.clone(),
+            runs: self.runs,
+            seconds: self.seconds,
+            particles: self.particles,
+            seed: self.seed,
+        }
+    }
+
+    /// Collects the cells of the matrix `header` describes and their summary (a whole
+    /// matrix: no shard).
+    pub fn assemble(
+        header: MatrixHeader,
         cells: Vec<CellResult>,
         truths: usize,
         truth_seconds: f64,
@@ -272,11 +337,11 @@ impl MatrixReport {
         MatrixReport {
             hands,
             objects,
-            conditions: spec.conditions.iter().map(|c| c.name.clone()).collect(),
-            runs: spec.base.runs,
-            seconds: spec.base.seconds,
-            particles: spec.base.particles,
-            seed: spec.base.seed,
+            conditions: header.conditions,
+            runs: header.runs,
+            seconds: header.seconds,
+            particles: header.particles,
+            seed: header.seed,
             cells_passing: cells.iter().filter(|c| c.passes()).count(),
             worst_ratio: ratios.last().copied(),
             median_ratio,
@@ -284,6 +349,7 @@ impl MatrixReport {
             truths,
             truth_seconds,
             wall_seconds,
+            shard: None,
         }
     }
 
