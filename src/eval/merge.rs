@@ -145,12 +145,11 @@ fn check_same_matrix(files: &[ShardFile]) -> Result<()> {
             return Err(refused(
                 &file.path,
                 format!(
-                    "a shard of another matrix than {} (fingerprint {} vs {}; {} vs this file: {})",
-                    first.path.display(),
-                    b.fingerprint,
+                    "a shard of another matrix than {first} (fingerprints {} in {first}, {} here); {first} vs this file: {}",
                     a.fingerprint,
-                    first.path.display(),
-                    diffs.join("; ")
+                    b.fingerprint,
+                    diffs.join("; "),
+                    first = first.path.display(),
                 ),
             ));
         }
