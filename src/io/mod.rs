@@ -9,7 +9,8 @@
 //! - [`reading`]: the common input form, joints matched by name;
 //! - [`bag`]: MCAP input; [`jsonl`]: JSON-lines input;
 //! - [`replay`]: the loop from readings to the tracker to the sinks;
-//! - [`sink`]: the JSON-lines output; [`scene`], [`foxglove`]: the MCAP output;
+//! - [`sink`]: the JSON-lines output; [`scene`], [`rosbag2_out`], [`foxglove`]: the MCAP
+//!   output (a ROS 2 bag and a Foxglove scene beside it);
 //! - [`record`]: a simulated run written as a ROS 2 bag or JSON lines.
 //!
 //! Tests: `tests/cpu/io/`.
@@ -22,6 +23,7 @@ pub mod reading;
 pub mod record;
 pub mod replay;
 pub mod ros;
+pub mod rosbag2_out;
 pub mod scene;
 pub mod sink;
 pub mod tf;

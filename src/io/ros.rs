@@ -4,8 +4,9 @@
 //!
 //! Read: `sensor_msgs/msg/JointState`, `tf2_msgs/msg/TFMessage`, `std_msgs/msg/Bool`,
 //! `std_msgs/msg/Float32`, `std_msgs/msg/Float64`, `geometry_msgs/msg/WrenchStamped`,
-//! `geometry_msgs/msg/PoseStamped`. Written: the same (a recording) and `PoseStamped` (the
-//! estimates).
+//! `geometry_msgs/msg/PoseStamped`. Written: the same (a recording), and for the estimates
+//! `PoseStamped`, `geometry_msgs/msg/PoseWithCovarianceStamped`, `geometry_msgs/msg/PoseArray`
+//! and `TFMessage` ([`super::scene`]).
 
 use super::cdr::{CdrReader, CdrResult, CdrWriter};
 
@@ -27,6 +28,8 @@ const TRANSFORM: &str = "MSG: geometry_msgs/Transform\nVector3 translation\nQuat
 const TRANSFORM_STAMPED: &str = "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\n\
      string child_frame_id\nTransform transform\n";
 const POSE: &str = "MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n";
+const POSE_WITH_COVARIANCE: &str =
+    "MSG: geometry_msgs/PoseWithCovariance\nPose pose\nfloat64[36] covariance\n";
 const WRENCH: &str = "MSG: geometry_msgs/Wrench\nVector3 force\nVector3 torque\n";
 
 /// A message definition: the main text followed by its dependencies.
@@ -56,11 +59,15 @@ pub enum RosType {
     WrenchStamped,
     /// `geometry_msgs/msg/PoseStamped`.
     PoseStamped,
+    /// `geometry_msgs/msg/PoseWithCovarianceStamped` (written: the estimate and its spread).
+    PoseWithCovarianceStamped,
+    /// `geometry_msgs/msg/PoseArray` (written: the particles).
+    PoseArray,
 }
 
 impl RosType {
     /// Every type, for lookups by name.
-    pub const ALL: [RosType; 7] = [
+    pub const ALL: [RosType; 9] = [
         RosType::JointState,
         RosType::TfMessage,
         RosType::Bool,
@@ -68,6 +75,8 @@ impl RosType {
         RosType::Float64,
         RosType::WrenchStamped,
         RosType::PoseStamped,
+        RosType::PoseWithCovarianceStamped,
+        RosType::PoseArray,
     ];
 
     /// The schema name, e.g. `sensor_msgs/msg/JointState`.
@@ -80,6 +89,8 @@ impl RosType {
             RosType::Float64 => "std_msgs/msg/Float64",
             RosType::WrenchStamped => "geometry_msgs/msg/WrenchStamped",
             RosType::PoseStamped => "geometry_msgs/msg/PoseStamped",
+            RosType::PoseWithCovarianceStamped => "geometry_msgs/msg/PoseWithCovarianceStamped",
+            RosType::PoseArray => "geometry_msgs/msg/PoseArray",
         }
     }
 
@@ -117,6 +128,14 @@ impl RosType {
             ),
             RosType::PoseStamped => definition(
                 "std_msgs/Header header\nPose pose\n",
+                &[HEADER, TIME, POSE, POINT, QUATERNION],
+            ),
+            RosType::PoseWithCovarianceStamped => definition(
+                "std_msgs/Header header\nPoseWithCovariance pose\n",
+                &[HEADER, TIME, POSE_WITH_COVARIANCE, POSE, POINT, QUATERNION],
+            ),
+            RosType::PoseArray => definition(
+                "std_msgs/Header header\nPose[] poses\n",
                 &[HEADER, TIME, POSE, POINT, QUATERNION],
             ),
         }
@@ -296,6 +315,91 @@ impl PoseStamped {
         self.header.write(&mut w);
         write_all(&mut w, &self.position);
         write_all(&mut w, &self.orientation);
+        w.finish()
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovarianceStamped`: a pose and the covariance of its error,
+/// row-major 6x6 over `x, y, z` (metres) and the rotations about the `X, Y, Z` axes of
+/// `header.frame_id` (radians). [`super::scene::ros_covariance`] maps the tracker's covariance
+/// to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseWithCovarianceStamped {
+    /// Header: the frame the pose and the covariance are in, and the stamp.
+    pub header: Header,
+    /// Position, metres.
+    pub position: [f64; 3],
+    /// Orientation `[x, y, z, w]`.
+    pub orientation: [f64; 4],
+    /// Row-major 6x6 covariance.
+    pub covariance: [f64; 36],
+}
+
+impl PoseWithCovarianceStamped {
+    /// Decodes a CDR payload.
+    pub fn decode(bytes: &[u8]) -> CdrResult<Self> {
+        let mut r = CdrReader::new(bytes)?;
+        let header = Header::read(&mut r)?;
+        let position = read3(&mut r, "pose.pose.position")?;
+        let orientation = read4(&mut r, "pose.pose.orientation")?;
+        let mut covariance = [0.0; 36];
+        for (i, c) in covariance.iter_mut().enumerate() {
+            // A fixed-size array: no count, the elements only.
+            *c = r.f64(&format!("pose.covariance[{i}]"))?;
+        }
+        Ok(Self {
+            header,
+            position,
+            orientation,
+            covariance,
+        })
+    }
+
+    /// Encodes as CDR.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        self.header.write(&mut w);
+        write_all(&mut w, &self.position);
+        write_all(&mut w, &self.orientation);
+        write_all(&mut w, &self.covariance);
+        w.finish()
+    }
+}
+
+/// `geometry_msgs/msg/PoseArray`: poses in `header.frame_id`, each `(position, [x, y, z, w])`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PoseArray {
+    /// Header: the frame of the poses, and the stamp.
+    pub header: Header,
+    /// The poses: position (metres) and orientation `[x, y, z, w]`.
+    pub poses: Vec<([f64; 3], [f64; 4])>,
+}
+
+impl PoseArray {
+    /// Decodes a CDR payload.
+    pub fn decode(bytes: &[u8]) -> CdrResult<Self> {
+        let mut r = CdrReader::new(bytes)?;
+        let header = Header::read(&mut r)?;
+        // A Pose is 7 float64s.
+        let n = r.count("poses", 56)?;
+        let mut poses = Vec::with_capacity(n);
+        for i in 0..n {
+            let position = read3(&mut r, &format!("poses[{i}].position"))?;
+            let orientation = read4(&mut r, &format!("poses[{i}].orientation"))?;
+            poses.push((position, orientation));
+        }
+        Ok(Self { header, poses })
+    }
+
+    /// Encodes as CDR.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::new();
+        self.header.write(&mut w);
+        w.count(self.poses.len());
+        for (position, orientation) in &self.poses {
+            write_all(&mut w, position);
+            write_all(&mut w, orientation);
+        }
         w.finish()
     }
 }

@@ -1,6 +1,22 @@
-//! The MCAP output: the estimate as `geometry_msgs/msg/PoseStamped` (CDR) on
-//! [`ESTIMATE_TOPIC`], for ROS tools, and a 3-D scene in Foxglove's JSON schemas
-//! ([`super::foxglove`]):
+//! The MCAP output of `inhand track --output F.mcap`: two files, because the MCAP ros2
+//! profile allows only CDR channels and Foxglove's scene is in JSON.
+//!
+//! `F.mcap`, a conforming ros2-profile bag ([`super::rosbag2_out`]: every channel `cdr` +
+//! `ros2msg` with `offered_qos_profiles`, the `rosbag2` metadata record), what a ROS
+//! localization node publishes:
+//!
+//! - [`POSE_TOPIC`] `geometry_msgs/msg/PoseWithCovarianceStamped`: the estimate with the
+//!   cloud's covariance in ROS's convention ([`ros_covariance`]), in `--world-frame`;
+//! - [`ESTIMATE_TOPIC`] `geometry_msgs/msg/PoseStamped`: the same pose without covariance
+//!   (kept: the topic earlier versions wrote, which existing consumers read);
+//! - [`CLOUD_TOPIC`] `geometry_msgs/msg/PoseArray`: every particle (object pose in the world)
+//!   after the step;
+//! - [`TF_TOPIC`] `tf2_msgs/msg/TFMessage`: world -> [`ESTIMATE_FRAME`], and world ->
+//!   [`TRUTH_FRAME`] once the input has a truth. The hand's own frames are left to the
+//!   robot's TF (a replayed bag would otherwise hold two publishers of them).
+//!
+//! `F.scene.mcap` ([`scene_path`]), no profile, the 3-D scene in Foxglove's JSON schemas
+//! ([`super::foxglove`]), which opens alone in Foxglove:
 //!
 //! - [`SCENE_TOPIC`] (`foxglove.SceneUpdate`), written once: every link's mesh in its link
 //!   frame, the object's mesh in the frame [`ESTIMATE_FRAME`], and, once the input has a
@@ -12,7 +28,7 @@
 //! - [`PARTICLES_TOPIC`] (`foxglove.PointCloud`), every step: the particles' object
 //!   centroids in the world.
 //!
-//! Log times are the steps' absolute stamps.
+//! Log times (and header stamps) are the steps' absolute stamps.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -20,6 +36,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use glam::{DMat3, DQuat};
 use mcap::records::MessageHeader;
 use serde::Serialize;
 
@@ -28,26 +45,83 @@ use super::foxglove::{
     TriangleListPrimitive, Vector3, FRAME_TRANSFORMS_SCHEMA, POINT_CLOUD_SCHEMA,
     SCENE_UPDATE_SCHEMA,
 };
-use super::ros::{self, Header, PoseStamped, RosType};
+use super::ros::{
+    Header, PoseArray, PoseStamped, PoseWithCovarianceStamped, RosType, TfMessage,
+    TransformStamped,
+};
+use super::rosbag2_out::Ros2Writer;
 use super::sink::{EstimateSink, Step};
 use super::time::nanos_to_stamp;
 use crate::hand::HandModel;
 use crate::mesh::TriMesh;
 use crate::object::ObjectModel;
+use crate::pose::Pose;
 use crate::{Error, Result};
 
-/// The estimate for ROS tools.
+/// The estimate as a pose (ROS file).
 pub const ESTIMATE_TOPIC: &str = "/inhand/estimate";
-/// The meshes (once).
+/// The estimate with its covariance (ROS file).
+pub const POSE_TOPIC: &str = "/inhand/pose";
+/// The particles as poses (ROS file).
+pub const CLOUD_TOPIC: &str = "/inhand/particle_cloud";
+/// The estimate's (and the truth's) frame (ROS file).
+pub const TF_TOPIC: &str = "/tf";
+/// The meshes, once (scene file).
 pub const SCENE_TOPIC: &str = "/inhand/scene";
-/// The frames (every step).
+/// The frames, every step (scene file).
 pub const TRANSFORMS_TOPIC: &str = "/inhand/transforms";
-/// The particle cloud (every step).
+/// The particle centroids, every step (scene file).
 pub const PARTICLES_TOPIC: &str = "/inhand/particles";
 /// Frame of the estimated object.
 pub const ESTIMATE_FRAME: &str = "inhand/estimate";
 /// Frame of the true object.
 pub const TRUTH_FRAME: &str = "inhand/truth";
+
+/// The Foxglove scene file beside the ROS output `path`: `run.mcap` -> `run.scene.mcap`.
+pub fn scene_path(path: &Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}.scene.mcap"))
+}
+
+/// The tracker's covariance (`covariance`, of `ξ_i = log(mean⁻¹ · T_i) = [v, ω]`, a
+/// perturbation on the right, in the axes of the cloud's weighted `mean`) as ROS's
+/// `PoseWithCovariance.covariance`: row-major 6x6 over the position error `x, y, z` and the
+/// small rotations about the fixed `X, Y, Z` axes of the header's frame (the world).
+///
+/// With `T_i = mean · exp(ξ_i)`: the rotation `R_i = R · exp(ω_i) = exp(R ω_i) · R`, so the
+/// world-axis rotation is `R ω_i` exactly; the position `p_i = p + R · V(ω_i) · v_i`, whose
+/// first order is `p + R v_i` (`V = I + ½[ω]× + ...`; the neglected term is of the order of
+/// `|ω| |v|`, 1 % of `|v|` at a 1° spread). Hence `Σ_ROS = J Σ Jᵀ`, `J = diag(R, R)` with `R`
+/// the mean's rotation. It stays the spread about the cloud's mean: the reported pose (the
+/// best particle with hysteresis) can sit beside the mean, and that offset is not added.
+pub fn ros_covariance(covariance: &[[f32; 6]; 6], mean: &Pose) -> [f64; 36] {
+    let q = mean.rotation.to_array().map(f64::from);
+    let r = DMat3::from_quat(DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize());
+    // J as a 6x6 (row, column) function: R in both diagonal blocks.
+    let j = |row: usize, col: usize| -> f64 {
+        if row / 3 == col / 3 {
+            r.col(col % 3)[row % 3]
+        } else {
+            0.0
+        }
+    };
+    let mut out = [0.0; 36];
+    for a in 0..6 {
+        for b in 0..6 {
+            let mut sum = 0.0;
+            for k in 0..6 {
+                for l in 0..6 {
+                    sum += j(a, k) * f64::from(covariance[k][l]) * j(b, l);
+                }
+            }
+            out[6 * a + b] = sum;
+        }
+    }
+    out
+}
 
 const LINK_COLOR: Color = Color {
     r: 0.75,
@@ -68,24 +142,33 @@ const TRUTH_COLOR: Color = Color {
     a: 0.4,
 };
 
-struct Channels {
+struct RosChannels {
     estimate: u16,
+    pose: u16,
+    cloud: u16,
+    tf: u16,
+}
+
+struct SceneChannels {
     scene: u16,
     transforms: u16,
     particles: u16,
 }
 
-/// Writes estimates and the 3-D scene to an MCAP file.
+/// Writes estimates to a ROS 2 bag and the 3-D scene to a Foxglove MCAP beside it (module
+/// docs).
 pub struct McapSink {
-    writer: Option<mcap::Writer<BufWriter<File>>>,
-    path: PathBuf,
+    ros: Option<Ros2Writer<BufWriter<File>>>,
+    scene: Option<mcap::Writer<BufWriter<File>>>,
+    scene_path: PathBuf,
     hand: Arc<HandModel>,
     object: Arc<ObjectModel>,
     world_frame: String,
-    channels: Channels,
+    ros_channels: RosChannels,
+    scene_channels: SceneChannels,
     wrote_meshes: bool,
     wrote_truth_mesh: bool,
-    sequence: u32,
+    scene_sequence: u32,
 }
 
 fn triangles(mesh: &TriMesh, color: Color) -> TriangleListPrimitive {
@@ -116,90 +199,110 @@ fn entity(stamp: Time, frame: &str, id: &str, mesh: TriangleListPrimitive) -> Sc
     }
 }
 
+fn ros_channels(ros: &mut Ros2Writer<BufWriter<File>>) -> Result<RosChannels> {
+    Ok(RosChannels {
+        pose: ros.add_topic(POSE_TOPIC, RosType::PoseWithCovarianceStamped)?,
+        estimate: ros.add_topic(ESTIMATE_TOPIC, RosType::PoseStamped)?,
+        cloud: ros.add_topic(CLOUD_TOPIC, RosType::PoseArray)?,
+        tf: ros.add_topic(TF_TOPIC, RosType::TfMessage)?,
+    })
+}
+
+/// The scene file: no profile (Foxglove's JSON channels belong to none), JSON schemas.
+fn scene_writer(path: &Path) -> Result<(mcap::Writer<BufWriter<File>>, SceneChannels)> {
+    let file = File::create(path).map_err(|e| Error::io(path, e))?;
+    let mcap = |e: mcap::McapError| Error::invalid(path.display().to_string(), e.to_string());
+    let mut writer = mcap::WriteOptions::new()
+        .profile("")
+        .create(BufWriter::new(file))
+        .map_err(mcap)?;
+    let none = BTreeMap::new();
+    let mut channel = |name: &str, text: &str, topic: &str| {
+        let schema = writer.add_schema(name, "jsonschema", text.as_bytes())?;
+        writer.add_channel(schema, topic, "json", &none)
+    };
+    let channels = SceneChannels {
+        scene: channel("foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA, SCENE_TOPIC).map_err(mcap)?,
+        transforms: channel(
+            "foxglove.FrameTransforms",
+            FRAME_TRANSFORMS_SCHEMA,
+            TRANSFORMS_TOPIC,
+        )
+        .map_err(mcap)?,
+        particles: channel("foxglove.PointCloud", POINT_CLOUD_SCHEMA, PARTICLES_TOPIC)
+            .map_err(mcap)?,
+    };
+    Ok((writer, channels))
+}
+
+fn ros_pose(pose: &Pose) -> ([f64; 3], [f64; 4]) {
+    (
+        pose.translation.as_dvec3().to_array(),
+        pose.rotation.to_array().map(f64::from),
+    )
+}
+
 impl McapSink {
-    /// Creates `path`; `world_frame` names the world in the scene.
+    /// Creates the ROS bag `path` and the scene file [`scene_path`]`(path)`; `world_frame`
+    /// names the world in both.
     pub fn create(
         path: &Path,
         hand: Arc<HandModel>,
         object: Arc<ObjectModel>,
         world_frame: &str,
     ) -> Result<Self> {
-        let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        let mcap = |e: mcap::McapError| Error::invalid(path.display().to_string(), e.to_string());
-        let mut writer = mcap::WriteOptions::new()
-            .profile("ros2")
-            .create(BufWriter::new(file))
-            .map_err(mcap)?;
-        let pose_schema = writer
-            .add_schema(
-                RosType::PoseStamped.name(),
-                ros::SCHEMA_ENCODING,
-                RosType::PoseStamped.definition().as_bytes(),
-            )
-            .map_err(mcap)?;
-        let json_schema = |w: &mut mcap::Writer<_>, name: &str, text: &str| {
-            w.add_schema(name, "jsonschema", text.as_bytes())
-        };
-        let scene_schema =
-            json_schema(&mut writer, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA).map_err(mcap)?;
-        let tf_schema = json_schema(
-            &mut writer,
-            "foxglove.FrameTransforms",
-            FRAME_TRANSFORMS_SCHEMA,
-        )
-        .map_err(mcap)?;
-        let cloud_schema =
-            json_schema(&mut writer, "foxglove.PointCloud", POINT_CLOUD_SCHEMA).map_err(mcap)?;
-        let none = BTreeMap::new();
-        let channels = Channels {
-            estimate: writer
-                .add_channel(pose_schema, ESTIMATE_TOPIC, ros::MESSAGE_ENCODING, &none)
-                .map_err(mcap)?,
-            scene: writer
-                .add_channel(scene_schema, SCENE_TOPIC, "json", &none)
-                .map_err(mcap)?,
-            transforms: writer
-                .add_channel(tf_schema, TRANSFORMS_TOPIC, "json", &none)
-                .map_err(mcap)?,
-            particles: writer
-                .add_channel(cloud_schema, PARTICLES_TOPIC, "json", &none)
-                .map_err(mcap)?,
-        };
+        let mut ros = Ros2Writer::create(path)?;
+        let ros_channels = ros_channels(&mut ros)?;
+        let scene_path = scene_path(path);
+        let (scene, scene_channels) = scene_writer(&scene_path)?;
         Ok(Self {
-            writer: Some(writer),
-            path: path.to_path_buf(),
+            ros: Some(ros),
+            scene: Some(scene),
+            scene_path,
             hand,
             object,
             world_frame: world_frame.into(),
-            channels,
+            ros_channels,
+            scene_channels,
             wrote_meshes: false,
             wrote_truth_mesh: false,
-            sequence: 0,
+            scene_sequence: 0,
         })
     }
 
-    fn put(&mut self, channel: u16, nanos: i64, data: &[u8]) -> Result<()> {
+    fn finished(&self) -> Error {
+        Error::invalid(self.scene_path.display().to_string(), "already finished")
+    }
+
+    fn put_ros(&mut self, channel: u16, nanos: i64, data: &[u8]) -> Result<()> {
+        let finished = self.finished();
+        self.ros
+            .as_mut()
+            .ok_or(finished)?
+            .write(channel, nanos, data)
+    }
+
+    fn put_scene(&mut self, channel: u16, nanos: i64, data: &[u8]) -> Result<()> {
         let header = MessageHeader {
             channel_id: channel,
-            sequence: self.sequence,
+            sequence: self.scene_sequence,
             log_time: nanos.max(0) as u64,
             publish_time: nanos.max(0) as u64,
         };
-        self.sequence = self.sequence.wrapping_add(1);
-        let path = self.path.clone();
-        let writer = self
-            .writer
+        self.scene_sequence = self.scene_sequence.wrapping_add(1);
+        let finished = self.finished();
+        let name = self.scene_path.display().to_string();
+        self.scene
             .as_mut()
-            .ok_or_else(|| Error::invalid(path.display().to_string(), "already finished"))?;
-        writer
+            .ok_or(finished)?
             .write_to_known_channel(&header, data)
-            .map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+            .map_err(|e| Error::invalid(name, e.to_string()))
     }
 
     fn put_json<T: Serialize>(&mut self, channel: u16, nanos: i64, value: &T) -> Result<()> {
         let bytes = serde_json::to_vec(value)
-            .map_err(|e| Error::invalid(self.path.display().to_string(), e.to_string()))?;
-        self.put(channel, nanos, &bytes)
+            .map_err(|e| Error::invalid(self.scene_path.display().to_string(), e.to_string()))?;
+        self.put_scene(channel, nanos, &bytes)
     }
 
     /// The SceneUpdate of the meshes (links and estimate; the truth's once it is known).
@@ -263,34 +366,69 @@ impl McapSink {
     }
 }
 
-impl EstimateSink for McapSink {
-    fn write(&mut self, step: &Step<'_>) -> Result<()> {
+impl McapSink {
+    /// The ROS file's messages of a step.
+    fn write_ros(&mut self, step: &Step<'_>) -> Result<()> {
+        let nanos = step.reading.stamp_ns;
+        let (sec, nanosec) = nanos_to_stamp(nanos)?;
+        let header = Header {
+            sec,
+            nanosec,
+            frame_id: self.world_frame.clone(),
+        };
+        let e = step.estimate;
+        let (position, orientation) = ros_pose(&e.pose);
+        let with_covariance = PoseWithCovarianceStamped {
+            header: header.clone(),
+            position,
+            orientation,
+            covariance: ros_covariance(&e.covariance, &e.mean),
+        };
+        self.put_ros(self.ros_channels.pose, nanos, &with_covariance.encode())?;
+        let pose = PoseStamped {
+            header: header.clone(),
+            position,
+            orientation,
+        };
+        self.put_ros(self.ros_channels.estimate, nanos, &pose.encode())?;
+        let cloud = PoseArray {
+            header: header.clone(),
+            poses: step.particles.iter().map(ros_pose).collect(),
+        };
+        self.put_ros(self.ros_channels.cloud, nanos, &cloud.encode())?;
+        let transform = |child: &str, pose: &Pose| {
+            let (translation, rotation) = ros_pose(pose);
+            TransformStamped {
+                header: header.clone(),
+                child_frame_id: child.into(),
+                translation,
+                rotation,
+            }
+        };
+        let mut transforms = vec![transform(ESTIMATE_FRAME, &e.pose)];
+        if let Some(truth) = &step.reading.truth {
+            transforms.push(transform(TRUTH_FRAME, truth));
+        }
+        let tf = TfMessage { transforms }.encode();
+        self.put_ros(self.ros_channels.tf, nanos, &tf)
+    }
+
+    /// The scene file's messages of a step.
+    fn write_scene(&mut self, step: &Step<'_>) -> Result<()> {
         let nanos = step.reading.stamp_ns;
         let stamp = Time::from_nanos(nanos);
         if !self.wrote_meshes {
             let update = self.meshes(stamp, false);
-            self.put_json(self.channels.scene, nanos, &update)?;
+            self.put_json(self.scene_channels.scene, nanos, &update)?;
             self.wrote_meshes = true;
         }
         if step.reading.truth.is_some() && !self.wrote_truth_mesh {
             let update = self.meshes(stamp, true);
-            self.put_json(self.channels.scene, nanos, &update)?;
+            self.put_json(self.scene_channels.scene, nanos, &update)?;
             self.wrote_truth_mesh = true;
         }
-        let (sec, nanosec) = nanos_to_stamp(nanos)?;
-        let p = step.estimate.pose;
-        let pose = PoseStamped {
-            header: Header {
-                sec,
-                nanosec,
-                frame_id: self.world_frame.clone(),
-            },
-            position: p.translation.as_dvec3().to_array(),
-            orientation: p.rotation.to_array().map(f64::from),
-        };
-        self.put(self.channels.estimate, nanos, &pose.encode())?;
         let transforms = self.transforms(step, stamp)?;
-        self.put_json(self.channels.transforms, nanos, &transforms)?;
+        self.put_json(self.scene_channels.transforms, nanos, &transforms)?;
         let centroid = self.object.centroid;
         let points: Vec<glam::Vec3> = step
             .particles
@@ -298,14 +436,24 @@ impl EstimateSink for McapSink {
             .map(|p| p.transform_point(centroid))
             .collect();
         let cloud = PointCloud::from_points(stamp, &self.world_frame, &points);
-        self.put_json(self.channels.particles, nanos, &cloud)
+        self.put_json(self.scene_channels.particles, nanos, &cloud)
+    }
+}
+
+impl EstimateSink for McapSink {
+    fn write(&mut self, step: &Step<'_>) -> Result<()> {
+        self.write_ros(step)?;
+        self.write_scene(step)
     }
 
     fn finish(&mut self) -> Result<()> {
-        if let Some(mut writer) = self.writer.take() {
-            writer
-                .finish()
-                .map_err(|e| Error::invalid(self.path.display().to_string(), e.to_string()))?;
+        if let Some(ros) = self.ros.take() {
+            ros.finish()?;
+        }
+        if let Some(mut scene) = self.scene.take() {
+            scene.finish().map_err(|e| {
+                Error::invalid(self.scene_path.display().to_string(), e.to_string())
+            })?;
         }
         Ok(())
     }

@@ -29,6 +29,9 @@ fn independent_cdr_decodes_and_our_encoder_writes_the_same_bytes() {
                 m.encode()
             }
             RosType::PoseStamped => PoseStamped::decode(data).unwrap().encode(),
+            RosType::PoseWithCovarianceStamped | RosType::PoseArray => {
+                panic!("{topic}: the fixture holds no {schema} (written by track only)")
+            }
             RosType::WrenchStamped => {
                 let m = WrenchStamped::decode(data).unwrap();
                 assert_eq!(m.header.frame_id, "palm");
