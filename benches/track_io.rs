@@ -23,7 +23,7 @@ use std::time::Instant;
 use inhand::filter::{BackendChoice, Tracker};
 use inhand::hand::{HandModel, HandOptions};
 use inhand::io::record::{tactile_topics, write_bag, write_json_lines, RecordedStep};
-use inhand::io::scene::McapSink;
+use inhand::io::scene::{scene_path, McapSink};
 use inhand::io::{read_bag, track_readings, BagOptions};
 use inhand::object::ObjectModel;
 use inhand::sim::measure::SimMeasurement;
@@ -177,9 +177,9 @@ fn main() {
     let bag20 = dir.join("run_20hz.mcap");
     write_bag(&bag20, &setup.hand, &steps(&measurements, &truths)).unwrap();
     println!(
-        "sizes: track --output F.mcap (30 s, 20 Hz, 200 particles, scene + cloud): {:.2} MB; \
+        "sizes: track --output F.mcap (30 s, 20 Hz, 200 particles, bag + scene file): {:.2} MB; \
          simulate --record F.mcap (30 s, 20 Hz): {:.2} MB; target <= 50 MB",
-        mb(&scene),
+        mb(&scene) + mb(&scene_path(&scene)),
         mb(&bag20)
     );
 

@@ -46,9 +46,12 @@ Estimate lines (--output F.jsonl or -):
    \"contradicting_links\": [{\"link\", \"distance_m\"}], \"log_likelihood\", \"best_log_likelihood\",
    \"switched\", \"recovered\", \"contacts\", \"mean\": {\"p\", \"q\"}, \"truth\" (when known)}
 
-MCAP output (--output F.mcap): geometry_msgs/msg/PoseStamped on /inhand/estimate (CDR), and
-Foxglove's foxglove.SceneUpdate (/inhand/scene, meshes once), foxglove.FrameTransforms
-(/inhand/transforms) and foxglove.PointCloud (/inhand/particles), JSON-encoded.
+MCAP output (--output F.mcap): F.mcap, a ROS 2 bag (ros2 profile, CDR): /inhand/pose
+(geometry_msgs/msg/PoseWithCovarianceStamped, covariance row-major over x y z and rotations
+about the world's X Y Z), /inhand/estimate (PoseStamped), /inhand/particle_cloud (PoseArray),
+/tf (world -> inhand/estimate, inhand/truth); and F.scene.mcap, Foxglove's JSON scene:
+foxglove.SceneUpdate (/inhand/scene, meshes once), foxglove.FrameTransforms
+(/inhand/transforms) and foxglove.PointCloud (/inhand/particles).
 
 Exit status: 0, 1 when lines were skipped, 2 on an error.";
 
@@ -87,8 +90,8 @@ pub struct Args {
     /// Input format, when the file name does not tell.
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
-    /// Where to write estimates: F.mcap (PoseStamped + Foxglove scene), any other name (JSON
-    /// lines), - (JSON lines on stdout). Repeatable. Default: -.
+    /// Where to write estimates: F.mcap (a ROS 2 bag, and the Foxglove scene in F.scene.mcap),
+    /// any other name (JSON lines), - (JSON lines on stdout). Repeatable. Default: -.
     #[arg(long)]
     output: Vec<String>,
     /// Initial guess of the object pose in the world: "x y z qx qy qz qw" (metres, unit

@@ -16,8 +16,9 @@
 //!
 //! `line`: the input line (JSON-lines input only). `t`: the tracker's time, seconds since
 //! the input's origin. `stamp_ns`: the absolute stamp. `pose`: the estimate `T_WO`.
-//! `covariance`: of the cloud, `[v (m), ω (rad)]` about the mean (see
-//! [`crate::filter::Estimate`]). `truth`: when the input knows it. A line the tracker could
+//! `covariance`: of the cloud, `[v (m), ω (rad)]` about the mean, in the mean's axes (see
+//! [`crate::filter::Estimate`]; [`super::scene::ros_covariance`] maps it to ROS's world-axis
+//! convention). `truth`: when the input knows it. A line the tracker could
 //! not use is answered by `{"line": n, "error": "..."}` (JSON-lines input, `--on-error skip`),
 //! so a process that pipes lines in always reads one line back per line.
 
