@@ -1,11 +1,14 @@
 //! `inhand simulate --record F`: the first run's measurements and truth as a ROS 2 bag or JSON
 //! lines (`inhand::io::record`), its tracker configuration beside it, and the `inhand track`
-//! command that replays it.
+//! command that replays it. A bag also carries how to track it (hand, object, sensors,
+//! topics, rate, tracker configuration) in its metadata, so that `inhand track --input F`
+//! alone replays it.
 
 use std::path::{Path, PathBuf};
 
 use inhand::io::record::{
-    write_bag, write_json_lines, RecordedStep, JOINTS_TOPIC, TACTILE_PREFIX, WORLD_FRAME,
+    tactile_topics, write_bag_with_meta, write_json_lines, RecordedStep, RecordingMeta,
+    JOINTS_TOPIC, TACTILE_PREFIX, TRUTH_TOPIC, WORLD_FRAME,
 };
 use inhand::sim::run::{run_measurements, run_tracker_config, SimSetup};
 use inhand::sim::TactileMode;
@@ -14,6 +17,22 @@ use inhand::Error;
 /// The tracker configuration's file beside a recording: `run.mcap` -> `run.tracker.json`.
 pub fn config_path(recording: &Path) -> PathBuf {
     recording.with_extension("tracker.json")
+}
+
+/// The name `inhand track --sensors` takes for `sensors`.
+fn sensors_name(sensors: TactileMode) -> &'static str {
+    match sensors {
+        TactileMode::Skin => "skin",
+        TactileMode::Hand => "hand",
+    }
+}
+
+/// `path` as given, and absolute when it resolves.
+fn as_given_and_absolute(path: &Path) -> (String, Option<String>) {
+    let absolute = std::fs::canonicalize(path)
+        .ok()
+        .map(|p| p.display().to_string());
+    (path.display().to_string(), absolute)
 }
 
 /// Writes the recording of run 0 and its tracker configuration; prints the replay command.
@@ -33,14 +52,7 @@ pub fn write(
             truth: &truth.object_world,
         })
         .collect();
-    let bag = path.extension().is_some_and(|e| e == "mcap");
-    if bag {
-        write_bag(path, &setup.hand, &steps)?;
-    } else {
-        write_json_lines(path, &setup.hand, &steps)?;
-    }
     let (config, _) = run_tracker_config(setup, 0)?;
-    let config_file = config_path(path);
     let text = serde_json::to_string_pretty(&config)
         .map_err(|e| Error::invalid("--record", e.to_string()))?;
     // The replay must start from exactly this configuration: refuse a file that would not
@@ -53,11 +65,30 @@ pub fn write(
             "the tracker configuration does not survive JSON exactly",
         ));
     }
+    let sensors = sensors_name(sensors);
+    let bag = path.extension().is_some_and(|e| e == "mcap");
+    if bag {
+        let (hand, hand_absolute) = as_given_and_absolute(&setup.hand.source);
+        let (object_given, object_absolute) = as_given_and_absolute(object);
+        let meta = RecordingMeta {
+            hand,
+            hand_absolute,
+            object: object_given,
+            object_absolute,
+            sensors: sensors.to_owned(),
+            joints_topic: JOINTS_TOPIC.to_owned(),
+            world_frame: WORLD_FRAME.to_owned(),
+            truth_topic: TRUTH_TOPIC.to_owned(),
+            tactile: tactile_topics(&setup.hand, TACTILE_PREFIX)?,
+            rate_hz: 0.0,
+            tracker_config: text.clone(),
+        };
+        write_bag_with_meta(path, &setup.hand, &steps, Some(&meta))?;
+    } else {
+        write_json_lines(path, &setup.hand, &steps)?;
+    }
+    let config_file = config_path(path);
     std::fs::write(&config_file, text).map_err(|e| Error::io(&config_file, e))?;
-    let sensors = match sensors {
-        TactileMode::Skin => "skin",
-        TactileMode::Hand => "hand",
-    };
     let mut command = format!(
         "inhand track --hand {} --object {} --input {} --config {} --sensors {sensors} --rate 0",
         setup.hand.source.display(),
@@ -76,5 +107,12 @@ pub fn write(
         steps.len(),
         path.display()
     );
+    if bag {
+        eprintln!(
+            "the bag carries that setup in its metadata: inhand track --input {} replays it \
+             alone",
+            path.display()
+        );
+    }
     Ok(())
 }

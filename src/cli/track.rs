@@ -1,6 +1,10 @@
 //! `inhand track`: the tracker over a recording (a ROS 2 bag in MCAP) or a stream of JSON
 //! lines (a file or stdin), estimates out as JSON lines and/or an MCAP with a Foxglove 3-D
 //! scene. A thin layer over `inhand::io`.
+//!
+//! A bag written by `inhand simulate --record` carries its setup in its metadata
+//! ([`inhand::io::record::RecordingMeta`]): hand, object, sensors, topics, rate and tracker
+//! configuration fill in every flag not given, so `inhand track --input run.mcap` replays it.
 
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
@@ -11,7 +15,9 @@ use std::time::Instant;
 use glam::{Quat, Vec3};
 use inhand::filter::{BackendChoice, InitialGuess, Spread, Tracker, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
-use inhand::io::record::tactile_topics;
+use inhand::io::bag::StepOptions;
+use inhand::io::reading::JointRenames;
+use inhand::io::record::{read_recording_meta, tactile_topics, RecordingMeta};
 use inhand::io::scene::McapSink;
 use inhand::io::{
     read_bag, track_readings, track_stream, BagOptions, EstimateSink, JsonLinesDecoder,
@@ -30,7 +36,8 @@ JSON-lines input (--input F.jsonl or -), one measurement per line:
    \"tactile\": {\"index_distal\": true, \"thumb_distal\": 2.5}, \"truth\": {\"p\": [...], \"q\": [...]}}
   t        seconds, required, never decreasing
   joints   radians (metres: prismatic) by name, every actuated joint (mimic joints are computed
-           from the URDF and may not be given); missing ones: error, or --hold-missing
+           from the URDF and may not be given); missing ones: error, or --hold-missing;
+           names renamed by --joint-map, then --joint-prefix stripped
   palm     optional: the URDF root link in the world (metres, unit quaternion x y z w); a line
            without it keeps the previous palm (the world frame on the first line)
   tactile  optional: sensor -> true/false, or a force in newtons (contact above
@@ -49,6 +56,17 @@ Estimate lines (--output F.jsonl or -):
 MCAP output (--output F.mcap): geometry_msgs/msg/PoseStamped on /inhand/estimate (CDR), and
 Foxglove's foxglove.SceneUpdate (/inhand/scene, meshes once), foxglove.FrameTransforms
 (/inhand/transforms) and foxglove.PointCloud (/inhand/particles), JSON-encoded.
+
+Bags: JointState messages carrying none of the hand's joints (another publisher's) are
+skipped; subsets are merged by name (latest value per joint; a step needs every joint fresh
+within --joint-staleness-ms); a joint that no message gives is an error naming the names the
+messages carry. --joint-map F is a JSON object {\"incoming name\": \"URDF joint\", ...}, applied
+before --joint-prefix. Header-less tactile readings (Bool, Float32, Float64) count by log time
+less --tactile-latency-ms, for the step nearest them within --tactile-window-ms; a
+WrenchStamped by its header stamp. Tactile-like topics that no sensor reads are listed on
+stderr. A bag of `inhand simulate --record` carries hand, object, sensors, topics, rate and
+tracker configuration in its metadata: `inhand track --input run.mcap` alone replays it;
+flags override the metadata.
 
 Exit status: 0, 1 when lines were skipped, 2 on an error.";
 
@@ -111,22 +129,23 @@ pub struct Args {
     #[arg(long)]
     seed: Option<u64>,
     /// Tracker rate on a bag, Hz: one step per tick, on the joint message nearest the tick
-    /// (0: every joint message). JSON lines: every line is a step.
-    #[arg(long, default_value_t = 20.0)]
-    rate: f64,
+    /// (0: every joint message carrying the hand's joints). Default: 20, or the recording's.
+    /// JSON lines: every line is a step.
+    #[arg(long)]
+    rate: Option<f64>,
     /// Weighing backend.
     #[arg(long, value_enum, default_value = "cpu")]
     backend: BackendArg,
     /// Tactile sensors of the hand: its own (one pad per fingertip) or a skin on every
-    /// phalanx (as `inhand simulate` uses by default).
-    #[arg(long, value_enum, default_value = "hand")]
-    sensors: TactileMode,
-    /// Bag: the JointState topic.
-    #[arg(long, default_value = "/joint_states")]
-    joints_topic: String,
-    /// Bag: the world frame of the palm pose.
-    #[arg(long, default_value = "world")]
-    world_frame: String,
+    /// phalanx (as `inhand simulate` uses by default). Default: hand, or the recording's.
+    #[arg(long, value_enum)]
+    sensors: Option<TactileMode>,
+    /// Bag: the JointState topic. Default: /joint_states, or the recording's.
+    #[arg(long)]
+    joints_topic: Option<String>,
+    /// Bag: the world frame of the palm pose. Default: world, or the recording's.
+    #[arg(long)]
+    world_frame: Option<String>,
     /// Bag: the palm frame in TF (default: the URDF's root link).
     #[arg(long)]
     palm_frame: Option<String>,
@@ -141,10 +160,32 @@ pub struct Args {
     /// Contact threshold of numeric tactile readings (force), newtons.
     #[arg(long, default_value_t = 0.5)]
     tactile_threshold: f64,
-    /// Bag: the truth topic (PoseStamped), used when present.
-    #[arg(long, default_value = "/inhand/truth")]
-    truth_topic: String,
-    /// Hold a joint missing from a message at its last value (instead of an error).
+    /// Bag: subtracted from the log time of a header-less tactile reading (Bool, Float32,
+    /// Float64: the recorder's receive latency), milliseconds.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    tactile_latency_ms: f64,
+    /// Bag: a header-less tactile reading counts for the step nearest it within this,
+    /// milliseconds (several: the nearest; none: the latest before). Default: half the step
+    /// period, or half the median joint period at --rate 0.
+    #[arg(long)]
+    tactile_window_ms: Option<f64>,
+    /// Bag: the truth topic (PoseStamped), used when present. Default: /inhand/truth, or the
+    /// recording's.
+    #[arg(long)]
+    truth_topic: Option<String>,
+    /// Bag: a joint's latest value is stale after this, milliseconds; a step with a stale
+    /// joint is an error unless --hold-missing.
+    #[arg(long, default_value_t = 100.0)]
+    joint_staleness_ms: f64,
+    /// Strip this prefix from incoming joint names (e.g. rh_ for rh_index_mcp).
+    #[arg(long)]
+    joint_prefix: Option<String>,
+    /// Rename incoming joint names by a JSON object {"incoming": "URDF joint", ...} (before
+    /// --joint-prefix).
+    #[arg(long)]
+    joint_map: Option<PathBuf>,
+    /// Hold a joint missing from a message (JSON lines) or stale (bags) at its last value,
+    /// instead of an error. A joint that a bag never gives is an error all the same.
     #[arg(long)]
     hold_missing: bool,
     /// JSON lines: what to do after a bad line.
@@ -180,16 +221,25 @@ fn parse_init(text: &str) -> inhand::Result<Pose> {
     Ok(Pose::new(q, Vec3::new(x, y, z)))
 }
 
-/// The tracker configuration: the file, then the flags.
-fn tracker_config(args: &Args) -> inhand::Result<TrackerConfig> {
-    let (mut config, has_init) = match &args.config {
-        None => (TrackerConfig::default(), false),
+/// The tracker configuration: the file (else the recording's), then the flags.
+fn tracker_config(args: &Args, settings: &Settings) -> inhand::Result<TrackerConfig> {
+    let source = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            Some((path.display().to_string(), text))
+        }
+        None => settings
+            .meta_config
+            .clone()
+            .map(|text| (format!("{} (metadata)", args.input), text)),
+    };
+    let (mut config, has_init) = match source {
+        None => (TrackerConfig::default(), false),
+        Some((path, text)) => {
             let at = |e: serde_json::Error| {
                 Error::invalid(
                     "--config",
-                    format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
+                    format!("{path}:{}:{}: {e}", e.line(), e.column()),
                 )
             };
             let value: serde_json::Value = serde_json::from_str(&text).map_err(at)?;
@@ -222,7 +272,14 @@ fn tracker_config(args: &Args) -> inhand::Result<TrackerConfig> {
     Ok(config)
 }
 
-fn tactile_map(args: &Args, hand: &HandModel) -> inhand::Result<Vec<(String, String)>> {
+fn tactile_map(
+    args: &Args,
+    settings: &Settings,
+    hand: &HandModel,
+) -> inhand::Result<Vec<(String, String)>> {
+    if args.tactile.is_empty() && args.tactile_prefix.is_none() {
+        return Ok(settings.meta_tactile.clone().unwrap_or_default());
+    }
     let mut map = match &args.tactile_prefix {
         Some(prefix) => tactile_topics(hand, prefix)?,
         None => Vec::new(),
@@ -242,6 +299,7 @@ fn tactile_map(args: &Args, hand: &HandModel) -> inhand::Result<Vec<(String, Str
 
 fn sinks(
     args: &Args,
+    settings: &Settings,
     hand: &Arc<HandModel>,
     object: &Arc<ObjectModel>,
 ) -> inhand::Result<Vec<Box<dyn EstimateSink>>> {
@@ -259,7 +317,7 @@ fn sinks(
                 Path::new(&output),
                 hand.clone(),
                 object.clone(),
-                &args.world_frame,
+                &settings.world_frame,
             )?));
         } else {
             let file = std::fs::File::create(&output).map_err(|e| Error::io(&output, e))?;
@@ -272,17 +330,155 @@ fn sinks(
     Ok(sinks)
 }
 
+/// What the run uses: each flag given, else the recording's metadata, else the default.
+struct Settings {
+    hand: PathBuf,
+    object: PathBuf,
+    sensors: TactileMode,
+    joints_topic: String,
+    world_frame: String,
+    truth_topic: String,
+    rate: f64,
+    /// The recording's tactile topics (no tactile flag given, the recording's sensors).
+    meta_tactile: Option<Vec<(String, String)>>,
+    /// The recording's tracker configuration, JSON (no --config given).
+    meta_config: Option<String>,
+}
+
+/// A path of the recording's metadata: as recorded (relative to the working directory),
+/// else its absolute form, else relative to the recording's folder.
+fn recorded_path(
+    flag: &str,
+    given: &str,
+    absolute: Option<&str>,
+    input: &Path,
+) -> inhand::Result<PathBuf> {
+    let mut candidates = vec![PathBuf::from(given)];
+    candidates.extend(absolute.map(PathBuf::from));
+    if let Some(dir) = input.parent().filter(|_| Path::new(given).is_relative()) {
+        candidates.push(dir.join(given));
+    }
+    candidates.iter().find(|p| p.exists()).cloned().ok_or_else(|| {
+        Error::invalid(
+            format!("{}: metadata", input.display()),
+            format!(
+                "the recording's {flag} '{given}' is not found (looked at {}): give --{flag}",
+                candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    })
+}
+
+/// The settings of the run from the flags and `meta` (the recording's metadata).
+fn settings(args: &Args, meta: Option<&RecordingMeta>) -> inhand::Result<Settings> {
+    let input = Path::new(&args.input);
+    let from_meta = |flag: &str, given: &str, absolute: Option<&str>| {
+        recorded_path(flag, given, absolute, input)
+    };
+    let hand = match (&args.hand, meta) {
+        (Some(p), _) => p.clone(),
+        (None, Some(m)) => from_meta("hand", &m.hand, m.hand_absolute.as_deref())?,
+        (None, None) => bundled(BUNDLED_HAND),
+    };
+    let object = match (&args.object, meta) {
+        (Some(p), _) => p.clone(),
+        (None, Some(m)) => from_meta("object", &m.object, m.object_absolute.as_deref())?,
+        (None, None) => bundled(BUNDLED_BOTTLE),
+    };
+    let meta_sensors = match meta {
+        Some(m) => Some(
+            <TactileMode as clap::ValueEnum>::from_str(&m.sensors, false).map_err(|e| {
+                Error::invalid(format!("{}: metadata 'sensors'", args.input), e)
+            })?,
+        ),
+        None => None,
+    };
+    let sensors = args.sensors.or(meta_sensors).unwrap_or(TactileMode::Hand);
+    let text = |flag: &Option<String>, recorded: Option<&String>, default: &str| {
+        flag.clone()
+            .or_else(|| recorded.cloned())
+            .unwrap_or_else(|| default.to_owned())
+    };
+    Ok(Settings {
+        hand,
+        object,
+        sensors,
+        joints_topic: text(
+            &args.joints_topic,
+            meta.map(|m| &m.joints_topic),
+            "/joint_states",
+        ),
+        world_frame: text(&args.world_frame, meta.map(|m| &m.world_frame), "world"),
+        truth_topic: text(
+            &args.truth_topic,
+            meta.map(|m| &m.truth_topic),
+            "/inhand/truth",
+        ),
+        rate: args.rate.or(meta.map(|m| m.rate_hz)).unwrap_or(20.0),
+        // The recording's topics name its sensors: not those of other --sensors.
+        meta_tactile: meta
+            .filter(|_| Some(sensors) == meta_sensors)
+            .map(|m| m.tactile.clone()),
+        meta_config: meta.map(|m| m.tracker_config.clone()),
+    })
+}
+
+/// Says on stderr what the recording's metadata filled in.
+fn report_metadata(args: &Args, settings: &Settings) {
+    let mut used = Vec::new();
+    let mut note = |given: bool, what: String| {
+        if !given {
+            used.push(what);
+        }
+    };
+    note(args.hand.is_some(), format!("hand {}", settings.hand.display()));
+    note(
+        args.object.is_some(),
+        format!("object {}", settings.object.display()),
+    );
+    note(args.sensors.is_some(), "sensors".into());
+    note(args.rate.is_some(), format!("rate {} Hz", settings.rate));
+    note(
+        !args.tactile.is_empty() || args.tactile_prefix.is_some() || settings.meta_tactile.is_none(),
+        "tactile topics".into(),
+    );
+    note(args.config.is_some(), "tracker configuration".into());
+    note(
+        args.joints_topic.is_some() && args.world_frame.is_some() && args.truth_topic.is_some(),
+        "topics".into(),
+    );
+    if !used.is_empty() {
+        eprintln!(
+            "{}: from the recording's metadata (flags override): {}",
+            args.input,
+            used.join(", ")
+        );
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
-    let hand_path = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
-    let object_path = args
-        .object
-        .clone()
-        .unwrap_or_else(|| bundled(BUNDLED_BOTTLE));
-    let hand = HandModel::load_urdf(&hand_path, &HandOptions::default())?;
-    let hand = Arc::new(SimSetup::with_tactile(hand, args.sensors)?);
-    let object = Arc::new(ObjectModel::load(&object_path, Vec3::ONE)?);
-    let config = tracker_config(&args)?;
+    let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
+        FormatArg::Mcap
+    } else {
+        FormatArg::Jsonl
+    });
+    let meta = match format {
+        FormatArg::Mcap => read_recording_meta(Path::new(&args.input))?,
+        FormatArg::Jsonl => None,
+    };
+    let settings = settings(&args, meta.as_ref())?;
+    if meta.is_some() {
+        report_metadata(&args, &settings);
+    }
+    let hand = HandModel::load_urdf(&settings.hand, &HandOptions::default())?;
+    let hand = Arc::new(SimSetup::with_tactile(hand, settings.sensors)?);
+    let object = Arc::new(ObjectModel::load(&settings.object, Vec3::ONE)?);
+    let config = tracker_config(&args, &settings)?;
     let backend = match args.backend {
         BackendArg::Cpu => BackendChoice::Cpu,
         BackendArg::Gpu => {
@@ -293,18 +489,14 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
             }
         }
     };
-    let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
-        FormatArg::Mcap
-    } else {
-        FormatArg::Jsonl
-    });
+    let renames = joint_renames(&args)?;
     let bag = if format == FormatArg::Mcap {
-        Some(read_input_bag(&args, &hand)?)
+        Some(read_input_bag(&args, &settings, renames.clone(), &hand)?)
     } else {
         None
     };
     let mut tracker = Tracker::new(hand.clone(), object.clone(), config, backend)?;
-    let mut owned = sinks(&args, &hand, &object)?;
+    let mut owned = sinks(&args, &settings, &hand, &object)?;
     let mut sinks: Vec<&mut dyn EstimateSink> = owned
         .iter_mut()
         .map(|s| s.as_mut() as &mut dyn EstimateSink)
@@ -312,7 +504,7 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let start = Instant::now();
     let summary = match bag {
         Some(readings) => track_readings(&mut tracker, &readings, &mut sinks)?,
-        None => stream(&args, &hand, &mut tracker, &mut sinks)?,
+        None => stream(&args, renames, &hand, &mut tracker, &mut sinks)?,
     };
     let input_seconds = summary.input_seconds();
     let wall = start.elapsed().as_secs_f64();
@@ -330,27 +522,92 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::io::Reading>> {
+/// The renames of incoming joint names: `--joint-map`, then `--joint-prefix`.
+fn joint_renames(args: &Args) -> inhand::Result<JointRenames> {
+    Ok(JointRenames {
+        prefix: args.joint_prefix.clone(),
+        map: match &args.joint_map {
+            Some(path) => JointRenames::read_map(path)?,
+            None => Default::default(),
+        },
+    })
+}
+
+/// Milliseconds of `flag` as nanoseconds, refused unless finite within `lo..=hi` ms.
+fn millis(flag: &str, ms: f64, lo: f64, hi: f64) -> inhand::Result<i64> {
+    if !(ms.is_finite() && (lo..=hi).contains(&ms)) {
+        return Err(Error::invalid(
+            flag,
+            format!("{ms} must be a number of milliseconds in [{lo}, {hi}]"),
+        ));
+    }
+    Ok((ms * 1e6).round() as i64)
+}
+
+/// How the bag's steps are chosen, from the flags.
+fn step_options(args: &Args) -> inhand::Result<StepOptions> {
+    const HOUR_MS: f64 = 3.6e6;
+    Ok(StepOptions {
+        tactile_latency_ns: millis(
+            "--tactile-latency-ms",
+            args.tactile_latency_ms,
+            -HOUR_MS,
+            HOUR_MS,
+        )?,
+        tactile_window_ns: args
+            .tactile_window_ms
+            .map(|w| millis("--tactile-window-ms", w, 0.0, HOUR_MS))
+            .transpose()?,
+        joint_staleness_ns: millis(
+            "--joint-staleness-ms",
+            args.joint_staleness_ms,
+            0.0,
+            HOUR_MS,
+        )?,
+    })
+}
+
+fn read_input_bag(
+    args: &Args,
+    settings: &Settings,
+    joint_renames: JointRenames,
+    hand: &HandModel,
+) -> inhand::Result<Vec<inhand::io::Reading>> {
     let options = BagOptions {
-        joints_topic: args.joints_topic.clone(),
-        world_frame: args.world_frame.clone(),
+        joints_topic: settings.joints_topic.clone(),
+        world_frame: settings.world_frame.clone(),
         palm_frame: args.palm_frame.clone(),
-        tactile: tactile_map(args, hand)?,
+        tactile: tactile_map(args, settings, hand)?,
         tactile_threshold: args.tactile_threshold,
-        truth_topic: args.truth_topic.clone(),
-        rate_hz: args.rate,
+        truth_topic: settings.truth_topic.clone(),
+        rate_hz: settings.rate,
         hold_missing: args.hold_missing,
+        joint_renames,
+        steps: step_options(args)?,
     };
     if !(options.rate_hz.is_finite() && options.rate_hz >= 0.0) {
         return Err(Error::invalid("--rate", "must be a finite rate >= 0 Hz"));
     }
     let (readings, report) = read_bag(Path::new(&args.input), hand, &options)?;
+    report_bag(args, &options, hand, &readings, &report);
+    Ok(readings)
+}
+
+/// Says on stderr what reading the bag found: ignored names, held joints, skipped
+/// messages and steps, unread tactile-like topics, and the steps it gives.
+fn report_bag(
+    args: &Args,
+    options: &BagOptions,
+    hand: &HandModel,
+    readings: &[inhand::io::Reading],
+    report: &inhand::io::BagReport,
+) {
     if !report.ignored_joints.is_empty() {
         let list: Vec<&str> = report.ignored_joints.iter().map(String::as_str).collect();
         eprintln!(
             "{}: ignored joint names (not actuated joints of '{}'; mimic joints are computed \
              from the URDF): {}",
-            args.joints_topic,
+            options.joints_topic,
             hand.name,
             list.join(", ")
         );
@@ -359,6 +616,36 @@ fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::i
         let list: Vec<&str> = report.never_received.iter().map(String::as_str).collect();
         eprintln!(
             "--hold-missing: held at 0 (clamped into their limits) until first received: {}",
+            list.join(", ")
+        );
+    }
+    let steps = &report.steps;
+    if steps.foreign_joint_messages > 0 {
+        eprintln!(
+            "{}: skipped {} messages carrying none of the hand's joints (another publisher's)",
+            options.joints_topic, steps.foreign_joint_messages
+        );
+    }
+    if steps.skipped_before_joints > 0 {
+        eprintln!(
+            "{}: skipped {} steps before every actuated joint was received",
+            options.joints_topic, steps.skipped_before_joints
+        );
+    }
+    if !steps.unread_tactile.is_empty() {
+        let list: Vec<String> = steps
+            .unread_tactile
+            .iter()
+            .map(|(t, k)| format!("{t} ({k})"))
+            .collect();
+        eprintln!(
+            "warning: tactile-like topics that no sensor reads (tracking without them; map \
+             them with --tactile SENSOR=TOPIC or --tactile-prefix P, sensors: {}): {}",
+            hand.sensors
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
             list.join(", ")
         );
     }
@@ -373,15 +660,15 @@ fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::i
         args.input,
         report.joint_messages,
         readings.len(),
-        args.rate,
+        options.rate_hz,
         report.chain,
         if report.has_truth { ", with truth" } else { "" }
     );
-    Ok(readings)
 }
 
 fn stream(
     args: &Args,
+    renames: JointRenames,
     hand: &HandModel,
     tracker: &mut Tracker,
     sinks: &mut [&mut dyn EstimateSink],
@@ -398,7 +685,8 @@ fn stream(
             hold_missing: args.hold_missing,
             tactile_threshold: args.tactile_threshold,
         },
-    );
+    )
+    .with_renames(renames);
     let on_error = match args.on_error {
         OnErrorArg::Skip => OnError::Skip,
         OnErrorArg::Stop => OnError::Stop,

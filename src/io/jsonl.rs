@@ -9,7 +9,9 @@
 //! - `t` (required): seconds, finite, never smaller than the previous line's.
 //! - `joints` (required): radians (metres for prismatic joints) by name, every actuated joint
 //!   of the hand (a missing one is an error, or held at its last value with `hold_missing`;
-//!   mimic joints are computed from the URDF and may not be given).
+//!   mimic joints are computed from the URDF and may not be given). Names are renamed first
+//!   ([`JsonLinesDecoder::with_renames`]); an unknown name is an error that says which
+//!   prefix the line's names seem to carry.
 //! - `palm` (optional): the palm (the URDF's root link) in the world, metres and a unit
 //!   quaternion; a line without it keeps the previous line's palm (the world frame on the
 //!   first line).
@@ -24,7 +26,7 @@ use std::collections::BTreeMap;
 use glam::{Quat, Vec3};
 use serde_json::{Map, Value};
 
-use super::reading::{JointHold, JointNames, JointRole, Reading};
+use super::reading::{JointHold, JointNames, JointRenames, JointRole, Reading};
 use super::time::seconds_to_nanos;
 use crate::hand::HandModel;
 use crate::pose::Pose;
@@ -220,6 +222,13 @@ impl JsonLinesDecoder {
         }))
     }
 
+    /// The same decoder with incoming joint names renamed by `renames` (`--joint-map`,
+    /// `--joint-prefix`) before they are matched to the hand.
+    pub fn with_renames(mut self, renames: JointRenames) -> Self {
+        self.names = self.names.renamed(renames);
+        self
+    }
+
     /// Makes `decoded` the previous line (its time, palm and held joints).
     pub fn commit(&mut self, decoded: Decoded) -> Reading {
         self.last_t = Some(decoded.reading.t);
@@ -279,14 +288,18 @@ impl JsonLinesDecoder {
                         ))
                     }
                     JointRole::Unknown => {
+                        let hint = self
+                            .names
+                            .prefix_hint(named.keys().map(String::as_str))
+                            .map_or(String::new(), |h| format!("; {h}"));
                         return Err(self.error(
                             line,
                             &field,
                             format!(
-                                "is not a joint of the hand (actuated joints: {})",
+                                "is not a joint of the hand (actuated joints: {}){hint}",
                                 self.names.actuated().join(", ")
                             ),
-                        ))
+                        ));
                     }
                 };
             let x = number(value, "radians").map_err(|r| self.error(line, &field, r))?;

@@ -9,6 +9,11 @@
 //! exactly the time the in-process run gives its tracker ([`crate::sim::track::to_measurement`]).
 //! The `f32` values are written as `f64` (exact) and read back as `f32` (exact).
 //!
+//! The bag written by `inhand simulate --record` also carries a [`RecordingMeta`] in an MCAP
+//! `Metadata` record named [`METADATA_NAME`], before the first message: the hand and object
+//! paths, the sensors, the topics, the rate and the tracker configuration, so that `inhand
+//! track --input run.mcap` alone replays it ([`read_recording_meta`]).
+//!
 //! The JSON lines carry the same values in the schema of [`super::jsonl`], every number the
 //! shortest decimal of its `f64` (serde_json's `float_roundtrip` parses it back exactly).
 
@@ -34,6 +39,155 @@ pub const JOINTS_TOPIC: &str = "/joint_states";
 pub const TRUTH_TOPIC: &str = "/inhand/truth";
 /// The prefix of the tactile topics of a recording.
 pub const TACTILE_PREFIX: &str = "/tactile";
+/// The name of the MCAP `Metadata` record of a recording ([`RecordingMeta`]).
+pub const METADATA_NAME: &str = "inhand";
+/// The version of the [`RecordingMeta`] keys; a reader refuses another.
+pub const METADATA_VERSION: &str = "1";
+
+/// How a recording is to be tracked: what `inhand simulate --record` knew and `inhand track`
+/// would otherwise need as flags. Stored as the string map of an MCAP `Metadata` record
+/// ([`RecordingMeta::to_map`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordingMeta {
+    /// The URDF as given to the simulation.
+    pub hand: String,
+    /// The URDF's absolute path when it was recorded (found from any directory).
+    pub hand_absolute: Option<String>,
+    /// The object mesh as given.
+    pub object: String,
+    /// The object mesh's absolute path.
+    pub object_absolute: Option<String>,
+    /// The tactile sensors: `hand` or `skin` (`inhand track --sensors`).
+    pub sensors: String,
+    /// The JointState topic.
+    pub joints_topic: String,
+    /// The world frame of the palm pose.
+    pub world_frame: String,
+    /// The truth topic.
+    pub truth_topic: String,
+    /// `(sensor, topic)` of every tactile sensor.
+    pub tactile: Vec<(String, String)>,
+    /// The tracker rate the replay uses, Hz (0: every joint message).
+    pub rate_hz: f64,
+    /// The tracker configuration, JSON (exactly the in-process run's).
+    pub tracker_config: String,
+}
+
+impl RecordingMeta {
+    /// The record's string map (`version` included; the tactile pairs as a JSON array of
+    /// `[sensor, topic]`, the rate as the shortest decimal that reads back exactly).
+    pub fn to_map(&self) -> BTreeMap<String, String> {
+        let mut map = BTreeMap::new();
+        let mut put = |k: &str, v: &str| {
+            map.insert(k.to_owned(), v.to_owned());
+        };
+        put("version", METADATA_VERSION);
+        put("hand", &self.hand);
+        put("object", &self.object);
+        if let Some(p) = &self.hand_absolute {
+            put("hand_absolute", p);
+        }
+        if let Some(p) = &self.object_absolute {
+            put("object_absolute", p);
+        }
+        put("sensors", &self.sensors);
+        put("joints_topic", &self.joints_topic);
+        put("world_frame", &self.world_frame);
+        put("truth_topic", &self.truth_topic);
+        put("tactile", &json!(self.tactile).to_string());
+        put("rate_hz", &self.rate_hz.to_string());
+        put("tracker_config", &self.tracker_config);
+        map
+    }
+
+    /// The metadata of a record's map; errors name the key (`source` names the file).
+    pub fn from_map(source: &str, map: &BTreeMap<String, String>) -> Result<Self> {
+        let field = |k: &str| format!("{source}: metadata '{METADATA_NAME}' key '{k}'");
+        let get = |k: &str| {
+            map.get(k)
+                .cloned()
+                .ok_or_else(|| Error::invalid(field(k), "is missing"))
+        };
+        let version = get("version")?;
+        if version != METADATA_VERSION {
+            return Err(Error::invalid(
+                field("version"),
+                format!("is {version}; this inhand reads version {METADATA_VERSION}"),
+            ));
+        }
+        let tactile: Vec<(String, String)> = serde_json::from_str(&get("tactile")?)
+            .map_err(|e| Error::invalid(field("tactile"), e.to_string()))?;
+        let rate_hz: f64 = get("rate_hz")?
+            .parse()
+            .map_err(|e| Error::invalid(field("rate_hz"), format!("{e}")))?;
+        if !(rate_hz.is_finite() && rate_hz >= 0.0) {
+            return Err(Error::invalid(field("rate_hz"), "must be a rate >= 0 Hz"));
+        }
+        Ok(Self {
+            hand: get("hand")?,
+            hand_absolute: map.get("hand_absolute").cloned(),
+            object: get("object")?,
+            object_absolute: map.get("object_absolute").cloned(),
+            sensors: get("sensors")?,
+            joints_topic: get("joints_topic")?,
+            world_frame: get("world_frame")?,
+            truth_topic: get("truth_topic")?,
+            tactile,
+            rate_hz,
+            tracker_config: get("tracker_config")?,
+        })
+    }
+}
+
+/// The [`RecordingMeta`] of the MCAP file at `path`, or `None` when it has none: the file
+/// is read record by record up to the first message or chunk (the record comes before them
+/// where `inhand simulate --record` writes it), so any other bag costs a few records. A file
+/// that is not MCAP (another format, a directory) has none; a malformed record is an error.
+pub fn read_recording_meta(path: &Path) -> Result<Option<RecordingMeta>> {
+    use std::io::Read;
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let mut file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut magic = [0u8; 8];
+    let is_mcap = file.read_exact(&mut magic).is_ok() && magic[..] == *mcap::MAGIC;
+    if !is_mcap {
+        return Ok(None);
+    }
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut source = std::io::BufReader::new(file);
+    let mut reader = mcap::sans_io::LinearReader::new();
+    let fail = |e: mcap::McapError| {
+        Error::invalid(
+            path.display().to_string(),
+            format!("not a readable MCAP file: {e}"),
+        )
+    };
+    while let Some(event) = reader.next_event() {
+        match event.map_err(fail)? {
+            mcap::sans_io::LinearReadEvent::ReadRequest(n) => {
+                let buffer = reader.insert(n);
+                let read = source.read(buffer).map_err(|e| Error::io(path, e))?;
+                reader.notify_read(read);
+            }
+            mcap::sans_io::LinearReadEvent::Record { data, opcode } => match opcode {
+                mcap::records::op::MESSAGE | mcap::records::op::CHUNK => return Ok(None),
+                mcap::records::op::METADATA => {
+                    if let mcap::records::Record::Metadata(m) =
+                        mcap::parse_record(opcode, data).map_err(fail)?
+                    {
+                        if m.name == METADATA_NAME {
+                            let source = path.display().to_string();
+                            return RecordingMeta::from_map(&source, &m.metadata).map(Some);
+                        }
+                    }
+                }
+                _ => {}
+            },
+        }
+    }
+    Ok(None)
+}
 
 /// One recorded step: the measurement and the true object pose.
 #[derive(Clone, Copy, Debug)]
@@ -95,14 +249,32 @@ fn f64s<const N: usize>(v: [f32; N]) -> [f64; N] {
     v.map(f64::from)
 }
 
-/// Writes `steps` as a ROS 2 bag at `path` (module docs).
+/// Writes `steps` as a ROS 2 bag at `path` (module docs), without metadata.
 pub fn write_bag(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> Result<()> {
+    write_bag_with_meta(path, hand, steps, None)
+}
+
+/// Writes `steps` as a ROS 2 bag at `path` (module docs), with `meta` as its first record.
+pub fn write_bag_with_meta(
+    path: &Path,
+    hand: &HandModel,
+    steps: &[RecordedStep<'_>],
+    meta: Option<&RecordingMeta>,
+) -> Result<()> {
     let file = File::create(path).map_err(|e| Error::io(path, e))?;
     let fail = |e: mcap::McapError| Error::invalid(path.display().to_string(), e.to_string());
     let mut writer = mcap::WriteOptions::new()
         .profile("ros2")
         .create(BufWriter::new(file))
         .map_err(fail)?;
+    if let Some(meta) = meta {
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: METADATA_NAME.into(),
+                metadata: meta.to_map(),
+            })
+            .map_err(fail)?;
+    }
     let none = BTreeMap::new();
     let channel = |w: &mut mcap::Writer<_>, kind: RosType, topic: &str| {
         let schema = w.add_schema(

@@ -59,6 +59,10 @@ pub(super) struct Topics {
     pub(super) truth: Vec<Stamped<Pose>>,
     pub(super) has_truth: bool,
     pub(super) ignored: BTreeSet<String>,
+    /// Tactile sensors whose topic has no header (stamped by log time).
+    pub(super) headerless: BTreeSet<String>,
+    /// Every topic of the file with its schema name.
+    pub(super) seen_topics: BTreeMap<String, String>,
 }
 
 /// Reads every message of the file at `path`, decoding the topics `options` names (joints,
@@ -169,6 +173,8 @@ impl<'a> Decoder<'a> {
                 truth: Vec::new(),
                 has_truth: false,
                 ignored: BTreeSet::new(),
+                headerless: BTreeSet::new(),
+                seen_topics: BTreeMap::new(),
             },
         }
     }
@@ -290,6 +296,9 @@ impl<'a> Decoder<'a> {
     /// A message of `sensor`'s tactile topic: contact or not.
     fn tactile_message(&mut self, m: &Message<'_>, sensor: &str) -> Result<()> {
         let (nanos, active) = tactile_contact(m, self.options.tactile_threshold)?;
+        if RosType::from_name(m.schema_name) != Some(RosType::WrenchStamped) {
+            self.topics.headerless.insert(sensor.to_owned());
+        }
         self.topics
             .tactile
             .get_mut(sensor)
@@ -345,6 +354,7 @@ impl<'a> Decoder<'a> {
             samples.sort_by_key(|s| s.nanos);
         }
         topics.truth.sort_by_key(|s| s.nanos);
+        topics.seen_topics = seen_topics;
         Ok(topics)
     }
 }

@@ -2,20 +2,25 @@
 //! one [`Reading`] per tracker step.
 //!
 //! - Joints: `sensor_msgs/msg/JointState` on `joints_topic`, matched by name to the hand's
-//!   actuated joints (any order); other names (extra joints, mimic joints, which the hand
-//!   model computes) are ignored and listed in [`BagReport::ignored_joints`]. A message
-//!   without some actuated joint is an error naming them, unless `hold_missing`.
+//!   actuated joints (any order, after `joint_renames`); other names (extra joints, mimic
+//!   joints, which the hand model computes) are ignored and listed in
+//!   [`BagReport::ignored_joints`]. A message carrying none of the hand's joints (another
+//!   publisher's, e.g. an arm's) is skipped; messages carrying subsets are merged by name
+//!   ([`StepOptions`]); an actuated joint that no message gives is an error before the first
+//!   step, naming it and the names the messages carry.
 //! - Palm: the TF chain from `world_frame` to `palm_frame` ([`super::tf`]), looked up at each
 //!   joint stamp; steps before or after the chain's stamps are skipped and counted.
 //! - Tactile: per sensor a topic of `std_msgs/msg/Bool` (true: contact),
 //!   `std_msgs/msg/Float32|Float64` or `geometry_msgs/msg/WrenchStamped` (contact when the
-//!   value, or the force's norm, exceeds `tactile_threshold`); the latest reading at or
-//!   before the step counts. Messages without a header are stamped with their MCAP log time.
+//!   value, or the force's norm, exceeds `tactile_threshold`). A wrench counts from its
+//!   header stamp (the latest at or before the step); the header-less types by their MCAP
+//!   log time less a latency, for the step nearest it within a window ([`StepOptions`]).
 //! - Truth (optional): `geometry_msgs/msg/PoseStamped` on `truth_topic`, the latest at or
 //!   before the step.
 //! - Rate: the tracker steps once per tick of a `rate_hz` clock started at the first joint
 //!   stamp, on the joint message nearest the tick (earlier on a tie; a message is used at
-//!   most once); `rate_hz = 0` steps on every joint message. Times are header stamps.
+//!   most once); `rate_hz = 0` steps on every stamp of a message carrying the hand's joints.
+//!   Times are header stamps.
 //!
 //! The file is read in one pass; the decoded topics are held in memory (about 100 bytes
 //! per joint message), then sorted by stamp.
@@ -28,11 +33,11 @@ mod steps;
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use super::reading::{JointNames, Reading};
+use super::reading::{JointNames, JointRenames, Reading};
 use crate::hand::HandModel;
 use crate::{Error, Result};
 
-pub use steps::step_indices;
+pub use steps::{step_indices, StepOptions, StepReport};
 
 /// Topics and options of a bag.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,6 +58,10 @@ pub struct BagOptions {
     pub rate_hz: f64,
     /// Hold missing joints at their last values instead of refusing the message.
     pub hold_missing: bool,
+    /// Renames of the incoming joint names (`--joint-map`, `--joint-prefix`).
+    pub joint_renames: JointRenames,
+    /// How joint subsets merge and when header-less tactile readings count ([`StepOptions`]).
+    pub steps: StepOptions,
 }
 
 impl Default for BagOptions {
@@ -66,6 +75,8 @@ impl Default for BagOptions {
             truth_topic: "/inhand/truth".into(),
             rate_hz: 20.0,
             hold_missing: false,
+            joint_renames: JointRenames::default(),
+            steps: StepOptions::default(),
         }
     }
 }
@@ -87,6 +98,8 @@ pub struct BagReport {
     pub chain: String,
     /// Whether the file had a truth topic.
     pub has_truth: bool,
+    /// What choosing the steps skipped and found ([`StepReport`]).
+    pub steps: StepReport,
 }
 
 /// Reads a bag and returns its steps. Errors name the file, topic, message and field: a
@@ -97,7 +110,7 @@ pub fn read_bag(
     hand: &HandModel,
     options: &BagOptions,
 ) -> Result<(Vec<Reading>, BagReport)> {
-    let names = JointNames::new(hand);
+    let names = JointNames::new(hand).renamed(options.joint_renames.clone());
     for (sensor, _) in &options.tactile {
         if hand.sensor_index(sensor).is_none() {
             let known: Vec<&str> = hand.sensors.iter().map(|s| s.name.as_str()).collect();

@@ -1,18 +1,72 @@
-//! Choosing the steps of a bag (the tracker rate) and assembling their readings: joints held
-//! across messages, the palm from TF, the latest tactile and truth samples.
+//! Choosing the steps of a bag (the tracker rate) and assembling their readings: joint
+//! subsets of several publishers merged by name (each joint fresh within a staleness), the
+//! palm from TF, header-less tactile readings matched to the step nearest them, the latest
+//! stamped tactile and truth samples.
+//!
+//! Header-less readings (`std_msgs` Bool / Float32 / Float64) carry only the MCAP log time,
+//! which a recorder stamps when the message arrives: 1-3 ms after the measurement. Taken as
+//! "the latest at or before the step" every such reading would count one step late. So the
+//! latency is subtracted, and a reading counts for the step nearest it when it lies within
+//! the window (several: the nearest, the earlier on a tie); a step with none in its window
+//! keeps the latest reading before it.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use crate::hand::HandModel;
-use crate::io::reading::{JointHold, JointNames, Reading};
+use crate::io::reading::{JointNames, Reading};
+use crate::io::ros::RosType;
 use crate::io::tf::{Chain, LookupGap};
 use crate::io::time::{nanos_to_seconds, origin_of, MAX_NANOS};
 use crate::pose::Pose;
 use crate::{Error, Result};
 
-use super::decode::{latest, Topics};
+use super::decode::{latest, JointSample, Stamped, Topics};
 use super::{BagOptions, BagReport};
+
+/// Words in a topic name that mark it as tactile-like (listed when no sensor reads it).
+const TACTILE_WORDS: [&str; 3] = ["tactile", "touch", "contact"];
+
+/// How joint messages merge and when header-less tactile readings count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOptions {
+    /// Subtracted from a header-less tactile reading's log time, ns (`--tactile-latency-ms`,
+    /// default 0).
+    pub tactile_latency_ns: i64,
+    /// A header-less reading counts for the step nearest it when it lies within this, ns
+    /// (`--tactile-window-ms`); `None`: half the step period, or half the median period of
+    /// the joint stamps at `rate_hz = 0`.
+    pub tactile_window_ns: Option<i64>,
+    /// A joint whose latest value is older than this at a step is stale, ns
+    /// (`--joint-staleness-ms`, default 100 ms): the step is an error naming it, unless
+    /// `hold_missing`.
+    pub joint_staleness_ns: i64,
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        Self {
+            tactile_latency_ns: 0,
+            tactile_window_ns: None,
+            joint_staleness_ns: 100_000_000,
+        }
+    }
+}
+
+/// What choosing the steps skipped and found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// JointState messages carrying none of the hand's actuated joints (another
+    /// publisher's), skipped.
+    pub foreign_joint_messages: usize,
+    /// Steps skipped before every actuated joint had been received (without `hold_missing`).
+    pub skipped_before_joints: usize,
+    /// The window of the header-less tactile readings, ns.
+    pub tactile_window_ns: i64,
+    /// Tactile-like topics that no sensor reads, with their types: Bool, Float32, Float64
+    /// or WrenchStamped, or a name containing "tactile", "touch" or "contact".
+    pub unread_tactile: Vec<(String, String)>,
+}
 
 /// The joint messages the tracker steps on (indices into `stamps`, ascending).
 pub fn step_indices(stamps: &[i64], rate_hz: f64) -> Vec<usize> {
@@ -50,9 +104,9 @@ pub fn step_indices(stamps: &[i64], rate_hz: f64) -> Vec<usize> {
     steps
 }
 
-/// The readings of the steps at `options.rate_hz` (joints held across messages, the palm
-/// from TF, the latest tactile and truth samples) and the report of the reading; steps
-/// outside the TF chain's stamps are skipped and counted.
+/// The readings of the steps at `options.rate_hz` (joint subsets merged, the palm from TF,
+/// the tactile and truth samples of each step) and the report of the reading; steps outside
+/// the TF chain's stamps are skipped and counted.
 pub(super) fn choose_steps(
     path: &Path,
     hand: &HandModel,
@@ -69,16 +123,30 @@ pub(super) fn choose_steps(
     } else {
         Some(topics.tf.chain(&options.world_frame, &palm_frame)?)
     };
-    let stamps: Vec<i64> = topics.joints.iter().map(|j| j.nanos).collect();
+    let field = format!("{}: topic '{}'", path.display(), options.joints_topic);
+    // Another publisher's messages (an arm's) carry none of the hand's joints: not steps.
+    let hand_messages: Vec<&JointSample> = topics
+        .joints
+        .iter()
+        .filter(|j| j.values.is_empty() || j.values.iter().any(Option::is_some))
+        .collect();
+    check_every_joint_received(names, &field, &topics, &hand_messages)?;
+    let mut stamps: Vec<i64> = hand_messages.iter().map(|j| j.nanos).collect();
+    stamps.dedup();
     let origin = origin_of(stamps[0]);
     if stamps.last().expect("non-empty") - origin > MAX_NANOS {
         return Err(Error::invalid(
-            format!("{}: topic '{}'", path.display(), options.joints_topic),
+            field,
             "the recording spans more than 2^50 ns (13 days)",
         ));
     }
+    let steps: Vec<i64> = step_indices(&stamps, options.rate_hz)
+        .into_iter()
+        .map(|i| stamps[i])
+        .collect();
+    let window = tactile_window(options, &stamps);
     let mut report = BagReport {
-        joint_messages: stamps.len(),
+        joint_messages: topics.joints.len(),
         ignored_joints: topics.ignored.clone(),
         chain: chain
             .as_ref()
@@ -86,45 +154,247 @@ pub(super) fn choose_steps(
                 c.description().to_owned()
             }),
         has_truth: topics.has_truth,
+        steps: StepReport {
+            foreign_joint_messages: topics.joints.len() - hand_messages.len(),
+            tactile_window_ns: window,
+            unread_tactile: unread_tactile(&topics, options),
+            ..StepReport::default()
+        },
         ..BagReport::default()
     };
-    let mut hold = JointHold::new(names);
+    let tactile = StepTactile {
+        topics: &topics,
+        options,
+        steps: &steps,
+        window,
+    };
+    let mut fresh = FreshJoints::new(names);
     let mut merged = 0;
-    let mut joints = Vec::new();
     let mut readings = Vec::new();
-    for i in step_indices(&stamps, options.rate_hz) {
-        // Every message stamped up to the step updates the held joints, in stamp order
-        // (partial messages of several publishers with one stamp all count).
-        while merged < stamps.len() && stamps[merged] <= stamps[i] {
-            let sample = &topics.joints[merged];
-            let field = format!(
-                "{}: topic '{}' at {:.6} s",
-                path.display(),
-                options.joints_topic,
-                nanos_to_seconds(sample.nanos - origin)
-            );
-            joints = hold.merge(names, &sample.values, options.hold_missing, &field)?;
+    for (k, &nanos) in steps.iter().enumerate() {
+        // Every message stamped up to the step updates its joints, in stamp order.
+        while merged < hand_messages.len() && hand_messages[merged].nanos <= nanos {
+            fresh.merge(hand_messages[merged]);
             merged += 1;
         }
-        let nanos = stamps[i];
+        let at = || format!("{field} at {:.6} s", nanos_to_seconds(nanos - origin));
+        let Some(joints) = fresh.at(names, nanos, options, at)? else {
+            report.steps.skipped_before_joints += 1;
+            continue;
+        };
         let Some(palm_world) = palm_at(&topics, chain.as_ref(), nanos, &mut report) else {
             continue;
         };
         readings.push(Reading {
             t: nanos_to_seconds(nanos - origin),
             stamp_ns: nanos,
-            joints: joints.clone(),
+            joints,
             palm_world,
-            tactile: tactile_at(&topics, options, nanos),
+            tactile: tactile.at(k),
             truth: latest(&topics.truth, nanos),
             line: None,
         });
     }
-    report.never_received = hold.never_seen_held;
+    report.never_received = fresh.never_seen_held;
     if readings.is_empty() {
         return Err(no_readings(path, &topics, chain.as_ref(), &stamps, &report));
     }
     Ok((readings, report))
+}
+
+/// An error, before any step, naming the actuated joints that no message gives (also with
+/// `hold_missing`: a hand held open for the whole recording tracks nothing), the names the
+/// messages carry and the prefix they seem to have.
+fn check_every_joint_received(
+    names: &JointNames,
+    field: &str,
+    topics: &Topics,
+    hand_messages: &[&JointSample],
+) -> Result<()> {
+    let mut given = vec![false; names.actuated().len()];
+    for message in hand_messages {
+        for (slot, value) in message.values.iter().enumerate() {
+            given[slot] |= value.is_some();
+        }
+    }
+    let missing = names.missing(&given);
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let mut carried = topics.ignored.clone();
+    carried.extend(
+        names
+            .actuated()
+            .iter()
+            .zip(&given)
+            .filter(|(_, &g)| g)
+            .map(|(n, _)| n.clone()),
+    );
+    Err(names.never_received_error(field, &missing, &carried))
+}
+
+/// The latest value and stamp of every actuated joint over the messages merged so far.
+struct FreshJoints {
+    values: Vec<f32>,
+    stamps: Vec<Option<i64>>,
+    /// Joints held at rest before any message gave them (`hold_missing`).
+    never_seen_held: BTreeSet<String>,
+}
+
+impl FreshJoints {
+    fn new(names: &JointNames) -> Self {
+        Self {
+            values: names.rest(),
+            stamps: vec![None; names.actuated().len()],
+            never_seen_held: BTreeSet::new(),
+        }
+    }
+
+    /// The message's joints become the latest ones.
+    fn merge(&mut self, message: &JointSample) {
+        for (slot, value) in message.values.iter().enumerate() {
+            if let Some(v) = value {
+                self.values[slot] = *v;
+                self.stamps[slot] = Some(message.nanos);
+            }
+        }
+    }
+
+    /// The joints of a step at `nanos`: `None` while some joint has not been received yet
+    /// (the step is skipped); an error naming the joints older than the staleness. With
+    /// `hold_missing` every step gets the latest values (rest for joints not yet received).
+    fn at(
+        &mut self,
+        names: &JointNames,
+        nanos: i64,
+        options: &BagOptions,
+        field: impl Fn() -> String,
+    ) -> Result<Option<Vec<f32>>> {
+        let slots = names.actuated().iter().zip(&self.stamps);
+        if options.hold_missing {
+            for (name, _) in slots.filter(|(_, s)| s.is_none()) {
+                self.never_seen_held.insert(name.clone());
+            }
+            return Ok(Some(self.values.clone()));
+        }
+        if self.stamps.iter().any(Option::is_none) {
+            return Ok(None);
+        }
+        let staleness = options.steps.joint_staleness_ns;
+        let stale: Vec<String> = slots
+            .filter_map(|(name, s)| {
+                let age = nanos.saturating_sub(s.expect("every joint received"));
+                (age > staleness).then(|| format!("{name} ({:.1} ms old)", age as f64 / 1e6))
+            })
+            .collect();
+        if !stale.is_empty() {
+            return Err(Error::invalid(
+                field(),
+                format!(
+                    "stale actuated joints: {} (older than --joint-staleness-ms {}; \
+                     --hold-missing holds their last values)",
+                    stale.join(", "),
+                    staleness as f64 / 1e6
+                ),
+            ));
+        }
+        Ok(Some(self.values.clone()))
+    }
+}
+
+/// The window of header-less tactile readings: the option, else half the step period, or
+/// half the median period of the joint stamps at `rate_hz = 0`.
+fn tactile_window(options: &BagOptions, stamps: &[i64]) -> i64 {
+    if let Some(window) = options.steps.tactile_window_ns {
+        return window;
+    }
+    if options.rate_hz > 0.0 {
+        return (0.5e9 / options.rate_hz).round() as i64;
+    }
+    let mut periods: Vec<i64> = stamps.windows(2).map(|w| w[1] - w[0]).collect();
+    periods.sort_unstable();
+    periods.get(periods.len() / 2).map_or(0, |p| p / 2)
+}
+
+/// The tactile topics of the file that look tactile but that no sensor reads.
+fn unread_tactile(topics: &Topics, options: &BagOptions) -> Vec<(String, String)> {
+    let read: BTreeSet<&str> = options.tactile.iter().map(|(_, t)| t.as_str()).collect();
+    let other = [
+        options.joints_topic.as_str(),
+        options.truth_topic.as_str(),
+        "/tf",
+        "/tf_static",
+    ];
+    topics
+        .seen_topics
+        .iter()
+        .filter(|(topic, kind)| {
+            let typed = matches!(
+                RosType::from_name(kind),
+                Some(RosType::Bool | RosType::Float32 | RosType::Float64 | RosType::WrenchStamped)
+            );
+            let lower = topic.to_lowercase();
+            let named = TACTILE_WORDS.iter().any(|w| lower.contains(w));
+            !read.contains(topic.as_str()) && !other.contains(&topic.as_str()) && (typed || named)
+        })
+        .map(|(t, k)| (t.clone(), k.clone()))
+        .collect()
+}
+
+/// The tactile readings of the steps.
+struct StepTactile<'a> {
+    topics: &'a Topics,
+    options: &'a BagOptions,
+    /// The stamps of every step chosen (before TF or joint gaps skip some).
+    steps: &'a [i64],
+    window: i64,
+}
+
+impl StepTactile<'_> {
+    /// Every sensor's contact at step `k` (no reading yet: no contact).
+    fn at(&self, k: usize) -> BTreeMap<String, bool> {
+        self.options
+            .tactile
+            .iter()
+            .map(|(sensor, _)| {
+                let samples = &self.topics.tactile[sensor];
+                let active = if self.topics.headerless.contains(sensor) {
+                    self.headerless(samples, k)
+                } else {
+                    latest(samples, self.steps[k])
+                };
+                (sensor.clone(), active.unwrap_or(false))
+            })
+            .collect()
+    }
+
+    /// A header-less sensor's reading at step `k` (module docs): of the readings (log time
+    /// less the latency) whose nearest step is `k` and that lie within the window, the
+    /// nearest; none: the latest at or before the step.
+    fn headerless(&self, samples: &[Stamped<bool>], k: usize) -> Option<bool> {
+        let latency = self.options.steps.tactile_latency_ns;
+        let s = self.steps[k];
+        let time = |x: &Stamped<bool>| x.nanos.saturating_sub(latency);
+        // Twice the midpoints to the neighbouring steps: a reading on a midpoint belongs to
+        // the earlier step.
+        let before = k.checked_sub(1).map(|j| i128::from(self.steps[j]) + i128::from(s));
+        let after = self.steps.get(k + 1).map(|&n| i128::from(s) + i128::from(n));
+        let nearest_is_k = |t: i64| {
+            let t2 = 2 * i128::from(t);
+            before.is_none_or(|b| t2 > b) && after.is_none_or(|a| t2 <= a)
+        };
+        let start = samples.partition_point(|x| time(x) < s.saturating_sub(self.window));
+        let end = samples.partition_point(|x| time(x) <= s.saturating_add(self.window));
+        samples[start..end]
+            .iter()
+            .filter(|x| nearest_is_k(time(x)))
+            .min_by_key(|x| time(x).abs_diff(s))
+            .map(|x| x.value)
+            .or_else(|| {
+                let after = samples.partition_point(|x| time(x) <= s);
+                after.checked_sub(1).map(|i| samples[i].value)
+            })
+    }
 }
 
 /// The palm's pose in the world at `nanos` through `chain` (identity without one); `None`,
@@ -149,18 +419,6 @@ fn palm_at(
             }
         },
     }
-}
-
-/// Every tactile sensor's latest contact at or before `nanos` (none yet: no contact).
-fn tactile_at(topics: &Topics, options: &BagOptions, nanos: i64) -> BTreeMap<String, bool> {
-    options
-        .tactile
-        .iter()
-        .map(|(sensor, _)| {
-            let active = latest(&topics.tactile[sensor], nanos).unwrap_or(false);
-            (sensor.clone(), active)
-        })
-        .collect()
 }
 
 /// The error of a bag whose joint messages all lie outside the TF chain's stamps, with both
