@@ -1,13 +1,27 @@
 //! MCAP input: the bag written by an independent writer (`tests/fixtures/io/`), joints by
 //! name in any order, extra and mimic joints ignored, the TF chain, every tactile type, the
-//! tracker rate, and every error naming what is wrong.
+//! tracker rate, and every error naming what is wrong. Issue 25: re-recordings by `rosbags`
+//! (`tests/fixtures/io/steps/`, `make_step_fixtures.py`) of a `simulate --record` bag give
+//! its estimates: tactile logged late (defect 1), an arm's JointState between the hand's
+//! (defect 2), prefixed joint names (defect 3); unread tactile topics are listed (defect 7).
 
-use inhand::io::bag::step_indices;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use inhand::filter::{BackendChoice, Tracker, TrackerConfig};
+use inhand::hand::HandModel;
+use inhand::io::bag::{step_indices, StepOptions};
+use inhand::io::reading::JointRenames;
+use inhand::io::record::tactile_topics;
 use inhand::io::ros::{self, Header, JointState, RosType, TfMessage, TransformStamped};
-use inhand::io::{read_bag, BagOptions};
+use inhand::io::sink::Step;
+use inhand::io::{read_bag, track_readings, BagOptions, EstimateSink};
+use inhand::sim::run::SimSetup;
+use inhand::sim::TactileMode;
 use serde_json::Value;
 
-use super::{bundled_hand, fixture, scratch, write_test_bag, TestMessage};
+use super::{bottle, bundled_hand, fixture, scratch, write_test_bag, TestMessage};
 
 fn fixture_options() -> BagOptions {
     BagOptions {
@@ -161,6 +175,19 @@ fn all_joints(ns: i64) -> TestMessage {
     joints(ns, &names, &vec![0.1; names.len()])
 }
 
+/// The number of readings of `messages`, or the error.
+fn read_err_or_len(
+    messages: Vec<TestMessage>,
+    options: &BagOptions,
+) -> Result<usize, String> {
+    let dir = scratch("bag_len");
+    let path = dir.join("bag.mcap");
+    write_test_bag(&path, &messages);
+    read_bag(&path, &bundled_hand(), options)
+        .map(|(r, _)| r.len())
+        .map_err(|e| e.to_string())
+}
+
 fn read_err(messages: Vec<TestMessage>, options: &BagOptions) -> String {
     let dir = scratch("bag_errors");
     let path = dir.join("bag.mcap");
@@ -209,23 +236,39 @@ fn joint_errors_name_the_joint_and_hold_missing_holds() {
     let hand = bundled_hand();
     let names = hand.joint_names();
     let o = BagOptions::default();
-    // Without thumb_abd.
-    let partial = joints(50_000_000, &names[1..], &vec![0.2; names.len() - 1]);
-    let e = read_err(
-        vec![all_joints(0), partial, palm_tf(0), palm_tf(50_000_000)],
-        &o,
-    );
-    assert!(
-        e.contains("missing actuated joints: thumb_abd") && e.contains("--hold-missing"),
-        "{e}"
-    );
-    // Held: thumb_abd keeps 0.1, the others move to 0.2.
+    // Without thumb_abd 50 ms after it was last given: merged, thumb_abd still fresh.
     let dir = scratch("bag_hold");
     let path = dir.join("bag.mcap");
-    let partial = joints(50_000_000, &names[1..], &vec![0.2; names.len() - 1]);
+    let partial = |ns| joints(ns, &names[1..], &vec![0.2; names.len() - 1]);
     write_test_bag(
         &path,
-        &[all_joints(0), partial, palm_tf(0), palm_tf(50_000_000)],
+        &[all_joints(0), partial(50_000_000), palm_tf(0), palm_tf(200_000_000)],
+    );
+    let (readings, _) = read_bag(&path, &hand, &o).unwrap();
+    assert_eq!((readings[1].joints[0], readings[1].joints[1]), (0.1, 0.2));
+    // 200 ms after: stale (older than the 100 ms default), an error naming it and its age.
+    let stale = vec![all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)];
+    let e = read_err(stale, &o);
+    assert!(
+        e.contains("at 0.200000 s")
+            && e.contains("stale actuated joints: thumb_abd (200.0 ms old)")
+            && e.contains("--joint-staleness-ms 100")
+            && e.contains("--hold-missing"),
+        "{e}"
+    );
+    let patient = BagOptions {
+        steps: StepOptions {
+            joint_staleness_ns: 250_000_000,
+            ..StepOptions::default()
+        },
+        ..BagOptions::default()
+    };
+    let stale = vec![all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)];
+    assert_eq!(read_err_or_len(stale, &patient), Ok(2));
+    // Held: thumb_abd keeps 0.1, the others move to 0.2.
+    write_test_bag(
+        &path,
+        &[all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)],
     );
     let hold = BagOptions {
         hold_missing: true,
@@ -301,5 +344,231 @@ fn broken_files_and_payloads_are_named() {
     assert!(
         e.contains("topic '/joint_states' message 0") && e.contains("field 'name"),
         "{e}"
+    );
+}
+
+/// The bundled hand with the skin that `inhand simulate` records by default.
+fn skin_hand() -> HandModel {
+    SimSetup::with_tactile(bundled_hand(), TactileMode::Skin).unwrap()
+}
+
+fn steps_fixture(name: &str) -> PathBuf {
+    fixture(&format!("steps/{name}"))
+}
+
+/// The options of the replay command `simulate --record` printed for the fixture.
+fn replay_options(hand: &HandModel) -> BagOptions {
+    BagOptions {
+        tactile: tactile_topics(hand, "/tactile").unwrap(),
+        rate_hz: 0.0,
+        ..BagOptions::default()
+    }
+}
+
+/// Every estimate's pose, covariance and ESS as bits.
+#[derive(Default)]
+struct Bits(Vec<Vec<u32>>);
+
+impl EstimateSink for Bits {
+    fn write(&mut self, step: &Step<'_>) -> inhand::Result<()> {
+        let e = step.estimate;
+        let mut bits: Vec<u32> = e.pose.translation.to_array().map(f32::to_bits).to_vec();
+        bits.extend(e.pose.rotation.to_array().map(f32::to_bits));
+        bits.extend(e.covariance.iter().flatten().map(|x| x.to_bits()));
+        bits.push(e.ess.to_bits());
+        self.0.push(bits);
+        Ok(())
+    }
+    fn finish(&mut self) -> inhand::Result<()> {
+        Ok(())
+    }
+}
+
+/// The estimates of tracking `path` with `options`, from the fixture's tracker
+/// configuration (CPU backend).
+fn estimates(path: &Path, options: &BagOptions) -> Vec<Vec<u32>> {
+    let hand = Arc::new(skin_hand());
+    let (readings, _) = read_bag(path, &hand, options).unwrap_or_else(|e| panic!("{e}"));
+    let config = TrackerConfig::from_json_file(&steps_fixture("original.tracker.json")).unwrap();
+    let mut tracker = Tracker::new(hand, Arc::new(bottle()), config, BackendChoice::Cpu).unwrap();
+    let mut bits = Bits::default();
+    track_readings(&mut tracker, &readings, &mut [&mut bits]).unwrap();
+    bits.0
+}
+
+/// How many of `a`'s estimates equal `b`'s (same length asserted).
+fn equal_steps(a: &[Vec<u32>], b: &[Vec<u32>]) -> usize {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).filter(|(x, y)| x == y).count()
+}
+
+#[test]
+fn headerless_tactile_logged_late_counts_for_its_own_step() {
+    // Defect 1: the re-recording logs every Bool 1-3 ms after its step's stamp.
+    let hand = skin_hand();
+    let original = estimates(&steps_fixture("original.mcap"), &replay_options(&hand));
+    assert_eq!(original.len(), 31);
+    let late = steps_fixture("latency.mcap");
+    let with = |latency_ms: i64, window_ms: Option<i64>, rate_hz: f64| BagOptions {
+        rate_hz,
+        steps: StepOptions {
+            tactile_latency_ns: latency_ms * 1_000_000,
+            tactile_window_ns: window_ms.map(|w| w * 1_000_000),
+            ..StepOptions::default()
+        },
+        ..replay_options(&hand)
+    };
+    // --tactile-latency-ms 2 puts every reading within 1 ms of its step.
+    assert_eq!(estimates(&late, &with(2, None, 0.0)), original);
+    assert_eq!(estimates(&late, &with(2, Some(1), 0.0)), original);
+    // The default window (half the 50 ms period) is enough by itself, at --rate 0 and 20.
+    assert_eq!(estimates(&late, &with(0, None, 0.0)), original);
+    assert_eq!(estimates(&late, &with(0, None, 20.0)), original);
+    // What "the latest at or before the step" did (no window): each reading one step late,
+    // another trajectory.
+    let before = estimates(&late, &with(0, Some(0), 0.0));
+    assert!(equal_steps(&before, &original) < original.len() / 2);
+    // The readings themselves: one step late without a window.
+    let (on_time, _) = read_bag(&late, &hand, &with(0, None, 0.0)).unwrap();
+    let (one_late, _) = read_bag(&late, &hand, &with(0, Some(0), 0.0)).unwrap();
+    let changes = (1..on_time.len())
+        .filter(|&k| on_time[k].tactile != on_time[k - 1].tactile)
+        .count();
+    assert!(changes > 0, "the fixture's tactile readings change");
+    for k in 1..on_time.len() {
+        assert_eq!(one_late[k].tactile, on_time[k - 1].tactile, "step {k}");
+    }
+}
+
+#[test]
+fn an_arms_joint_states_between_the_hands_are_skipped_and_subsets_merged() {
+    // Defect 2: an arm's JointState at 100 Hz on /joint_states, the hand's split in two
+    // messages of one stamp.
+    let hand = skin_hand();
+    let original = estimates(&steps_fixture("original.mcap"), &replay_options(&hand));
+    let two = steps_fixture("two_publishers.mcap");
+    for rate_hz in [0.0, 20.0] {
+        let options = BagOptions {
+            rate_hz,
+            ..replay_options(&hand)
+        };
+        let (readings, report) = read_bag(&two, &hand, &options).unwrap();
+        assert_eq!(readings.len(), 31, "at {rate_hz} Hz");
+        assert_eq!(report.steps.foreign_joint_messages, 150);
+        assert_eq!(report.joint_messages, 150 + 2 * 31);
+        assert!(report.ignored_joints.contains("arm_elbow"));
+        assert_eq!(estimates(&two, &options), original, "at {rate_hz} Hz");
+    }
+}
+
+#[test]
+fn a_joint_never_received_is_an_error_naming_the_names_and_their_prefix() {
+    // Defect 3: the hand's joints published as rh_<joint>, with the arm's.
+    let hand = skin_hand();
+    let original = estimates(&steps_fixture("original.mcap"), &replay_options(&hand));
+    let prefixed = steps_fixture("prefixed.mcap");
+    for hold_missing in [false, true] {
+        let options = BagOptions {
+            hold_missing,
+            ..replay_options(&hand)
+        };
+        let e = read_bag(&prefixed, &hand, &options).unwrap_err().to_string();
+        for words in [
+            "topic '/joint_states'",
+            "actuated joints never received: thumb_abd, thumb_mcp",
+            "the messages carry 19 names: arm_elbow",
+            "rh_thumb_abd",
+            "prefix 'rh_'",
+            "--joint-prefix rh_",
+        ] {
+            assert!(e.contains(words), "hold {hold_missing}: {words}: {e}");
+        }
+    }
+    let renamed = |renames: JointRenames| BagOptions {
+        joint_renames: renames,
+        ..replay_options(&hand)
+    };
+    let strip = JointRenames {
+        prefix: Some("rh_".into()),
+        ..JointRenames::default()
+    };
+    assert_eq!(estimates(&prefixed, &renamed(strip)), original);
+    // --joint-map: a JSON object; the map wins over a prefix that would strip nothing.
+    let map: BTreeMap<String, String> = hand
+        .joint_names()
+        .iter()
+        .map(|n| (format!("rh_{n}"), n.to_string()))
+        .collect();
+    let text = serde_json::to_string(&map).unwrap();
+    let map = JointRenames::parse_map("map.json", &text).unwrap();
+    let mapped = JointRenames {
+        prefix: Some("lh_".into()),
+        map,
+    };
+    assert_eq!(estimates(&prefixed, &renamed(mapped)), original);
+    let e = JointRenames::parse_map("map.json", r#"{"rh_a": 3}"#).unwrap_err();
+    assert!(e.to_string().contains("map.json: 'rh_a'"), "{e}");
+    // One joint missing from an otherwise complete map: named alone.
+    let mut partial: BTreeMap<String, String> = hand
+        .joint_names()
+        .iter()
+        .map(|n| (format!("rh_{n}"), n.to_string()))
+        .collect();
+    partial.remove("rh_ring_pip");
+    let e = read_bag(
+        &prefixed,
+        &hand,
+        &renamed(JointRenames {
+            prefix: None,
+            map: partial,
+        }),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("never received: ring_pip (") && e.contains("--joint-prefix rh_"),
+        "{e}"
+    );
+}
+
+#[test]
+fn tactile_like_topics_that_no_sensor_reads_are_listed() {
+    // Defect 7, in the reader: the report names them with their types.
+    let hand = bundled_hand();
+    let names = hand.joint_names();
+    let bool_on = |topic: &str| TestMessage::new(topic, RosType::Bool, 0, ros::encode_bool(true));
+    let force: Vec<u8> = [0, 1, 0, 0].into_iter().chain(2.0f64.to_le_bytes()).collect();
+    // A JointState that its name marks as tactile-like.
+    let mut contact_states = joints(0, &names, &vec![0.1; names.len()]);
+    contact_states.topic = "/contact_states".into();
+    let messages = vec![
+        all_joints(0),
+        palm_tf(0),
+        bool_on("/tactile/bool"),
+        bool_on("/gripper/closed"),
+        TestMessage::new("/fingertip/force", RosType::Float64, 0, force),
+        contact_states,
+    ];
+    let dir = scratch("bag_unread");
+    let path = dir.join("bag.mcap");
+    write_test_bag(&path, &messages);
+    let options = BagOptions {
+        tactile: vec![("thumb_distal".into(), "/tactile/bool".into())],
+        ..BagOptions::default()
+    };
+    let (_, report) = read_bag(&path, &hand, &options).unwrap();
+    let listed: Vec<(&str, &str)> = report
+        .steps
+        .unread_tactile
+        .iter()
+        .map(|(t, k)| (t.as_str(), k.as_str()))
+        .collect();
+    assert_eq!(
+        listed,
+        [
+            ("/contact_states", "sensor_msgs/msg/JointState"),
+            ("/fingertip/force", "std_msgs/msg/Float64"),
+            ("/gripper/closed", "std_msgs/msg/Bool"),
+        ]
     );
 }

@@ -194,3 +194,43 @@ fn state_carries_over_committed_lines_only() {
         .to_string();
     assert!(e.contains("missing actuated joints: thumb_abd"), "{e}");
 }
+
+#[test]
+fn prefixed_joint_names_fail_at_the_first_line_naming_the_prefix_unless_renamed() {
+    // Issue 25, defect 3 for a stream: the names carry `rh_`.
+    let hand = bundled_hand();
+    let names = hand.joint_names();
+    let prefixed: serde_json::Map<String, Value> = names
+        .iter()
+        .map(|n| (format!("rh_{n}"), json!(0.2)))
+        .collect();
+    let text = json!({"t": 0.0, "joints": prefixed}).to_string();
+    for hold in [false, true] {
+        let e = decoder(hold).decode(1, &text).unwrap_err().to_string();
+        assert!(
+            e.starts_with("stdin:1: field 'joints.rh_")
+                && e.contains("is not a joint of the hand")
+                && e.contains("prefix 'rh_'")
+                && e.contains("--joint-prefix rh_"),
+            "{e}"
+        );
+    }
+    let strip = inhand::io::reading::JointRenames {
+        prefix: Some("rh_".into()),
+        ..Default::default()
+    };
+    let renamed = decoder(false).with_renames(strip.clone());
+    let decoded = renamed.decode(1, &text).unwrap().unwrap();
+    assert_eq!(decoded.reading.joints, vec![0.2f32; names.len()]);
+    // A joint that the first line lacks: an error there, unless held.
+    let mut short = prefixed.clone();
+    short.remove("rh_thumb_abd");
+    let text = json!({"t": 0.0, "joints": short}).to_string();
+    let e = renamed.decode(1, &text).unwrap_err().to_string();
+    assert!(
+        e.starts_with("stdin:1: field 'joints'") && e.contains("thumb_abd"),
+        "{e}"
+    );
+    let held = decoder(true).with_renames(strip).decode(1, &text);
+    assert!(held.unwrap().is_some());
+}

@@ -375,3 +375,93 @@ fn track_command_replays_simulate_record_and_streams_stdin() {
         assert!(help.contains(words), "--help lacks {words}");
     }
 }
+
+/// The replay command `simulate --record` printed on stderr, as arguments.
+fn printed_replay(stderr: &str) -> Vec<String> {
+    let line = stderr
+        .lines()
+        .find_map(|l| l.split_once("replay: inhand ").map(|(_, c)| c))
+        .unwrap_or_else(|| panic!("no replay command in {stderr}"));
+    line.split_whitespace().map(str::to_owned).collect()
+}
+
+#[test]
+fn a_recorded_bag_alone_replays_from_its_metadata_and_flags_override_it() {
+    // Issue 25, defect 7.
+    let dir = scratch("cli_meta");
+    let bag = dir.join("run.mcap");
+    let bag_arg = bag.to_str().unwrap();
+    let out = inhand(
+        &[
+            "simulate",
+            "--seconds",
+            "1.5",
+            "--particles",
+            "20",
+            "--joint-bias-deg",
+            "1",
+            "--record",
+            bag_arg,
+        ],
+        None,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    let run = |args: &[String], name: &str| {
+        let estimates = dir.join(name);
+        let mut args = args.to_vec();
+        args.extend(["--output".to_owned(), estimates.display().to_string()]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = inhand(&args, None);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        (std::fs::read_to_string(&estimates).unwrap(), stderr)
+    };
+    let (printed, _) = run(&printed_replay(&stderr), "printed.jsonl");
+    let alone = ["track".to_owned(), "--input".to_owned(), bag_arg.to_owned()];
+    let (from_meta, said) = run(&alone, "alone.jsonl");
+    assert_eq!(printed.lines().count(), 31);
+    assert_eq!(from_meta, printed, "track --input run.mcap alone: bit for bit");
+    assert!(
+        said.contains("from the recording's metadata") && said.contains("tracker configuration"),
+        "{said}"
+    );
+    assert!(!said.contains("no sensor reads"), "{said}");
+    // A flag overrides the metadata: another seed tracks otherwise.
+    let mut seeded = alone.to_vec();
+    seeded.extend(["--seed".to_owned(), "99".to_owned()]);
+    let (reseeded, _) = run(&seeded, "seeded.jsonl");
+    assert_ne!(reseeded, printed);
+    // The hand's own pads instead of the recorded skin: the skin's topics are read by no
+    // sensor, and stderr says so.
+    let mut pads = alone.to_vec();
+    pads.extend(["--sensors".to_owned(), "hand".to_owned()]);
+    let (_, said) = run(&pads, "pads.jsonl");
+    assert!(
+        said.contains("tactile-like topics that no sensor reads")
+            && said.contains("/tactile/skin_index_distal (std_msgs/msg/Bool)"),
+        "{said}"
+    );
+    // A bag whose joint names match no joint: exit status 2, also with --hold-missing.
+    let prefixed = root().join("tests/fixtures/io/steps/prefixed.mcap");
+    for hold in [false, true] {
+        let mut args = vec![
+            "track",
+            "--input",
+            prefixed.to_str().unwrap(),
+            "--init",
+            "0.05 0 0.06 0 0 0 1",
+        ];
+        if hold {
+            args.push("--hold-missing");
+        }
+        let out = inhand(&args, None);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("never received: thumb_abd") && stderr.contains("--joint-prefix rh_"),
+            "{stderr}"
+        );
+        assert_eq!(String::from_utf8_lossy(&out.stdout), "", "no step was taken");
+    }
+}
