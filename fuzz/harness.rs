@@ -11,6 +11,8 @@ use std::sync::{Arc, OnceLock};
 use glam::Vec3;
 use inhand::filter::{BackendChoice, JointReading, Measurement, Tracker, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
+use inhand::io::reading::JointRenames;
+use inhand::io::{JsonLinesDecoder, JsonLinesOptions};
 use inhand::limits::MAX_COORDINATE_M;
 use inhand::mesh::{TriMesh, DEFAULT_WELD_TOLERANCE};
 use inhand::object::ObjectModel;
@@ -199,5 +201,67 @@ pub fn tracker_config(data: &[u8], root: &Path) {
             .expect("a validated configuration steps");
         assert!(e.pose.is_finite() && e.mean.is_finite(), "{e:?}");
         assert!(tracker.particles().iter().all(Pose::is_finite));
+    }
+}
+
+/// The bundled hand, loaded once (for [`measurements`]).
+fn bundled_hand(root: &Path) -> &'static HandModel {
+    static HAND: OnceLock<HandModel> = OnceLock::new();
+    HAND.get_or_init(|| {
+        HandModel::load_urdf(
+            &root.join("assets/hands/inhand_hand/inhand_hand.urdf"),
+            &HandOptions::default(),
+        )
+        .expect("bundled hand")
+    })
+}
+
+/// JSON-lines measurement input (`inhand track --input F.jsonl`), decoded line by line for
+/// the bundled hand, with and without `hold_missing` and with a `--joint-prefix`: no panic;
+/// every line decoded has one finite joint value per actuated joint, a finite palm and
+/// truth of unit rotations, a time never below the previous line's, and only the hand's
+/// sensors; every error names its line (`fuzz:N`).
+pub fn measurements(data: &[u8], root: &Path) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let hand = bundled_hand(root);
+    for (hold_missing, prefix) in [(false, None), (true, Some("rh_"))] {
+        let options = JsonLinesOptions {
+            hold_missing,
+            tactile_threshold: 0.5,
+        };
+        let renames = JointRenames {
+            prefix: prefix.map(str::to_owned),
+            ..JointRenames::default()
+        };
+        let mut decoder = JsonLinesDecoder::new(hand, "fuzz", options).with_renames(renames);
+        let mut last_t = f64::NEG_INFINITY;
+        for (index, line) in text.lines().enumerate() {
+            let number = index + 1;
+            match decoder.decode(number, line) {
+                Ok(None) => assert!(line.trim().is_empty()),
+                Ok(Some(decoded)) => {
+                    let r = decoder.commit(decoded);
+                    assert_eq!(r.line, Some(number));
+                    assert_eq!(r.joints.len(), hand.dof());
+                    assert!(r.joints.iter().all(|q| q.is_finite()), "{r:?}");
+                    assert!(r.t.is_finite() && r.t >= last_t, "{r:?}");
+                    last_t = r.t;
+                    for pose in std::iter::once(&r.palm_world).chain(r.truth.as_ref()) {
+                        assert!(pose.is_finite(), "{r:?}");
+                        assert!((pose.rotation.length() - 1.0).abs() < 1e-2, "{r:?}");
+                    }
+                    assert!(r
+                        .tactile
+                        .keys()
+                        .all(|s| hand.sensors.iter().any(|h| &h.name == s)));
+                }
+                Err(e) => {
+                    let message = e.to_string();
+                    assert!(message.contains(&format!("fuzz:{number}")), "{message}");
+                }
+            }
+        }
     }
 }

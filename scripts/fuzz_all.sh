@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-600}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(obj stl urdf tracker_config)
+[ ${#targets[@]} -eq 0 ] && targets=(obj stl urdf tracker_config measurements)
 work="${FUZZ_WORK:-/tmp/inhand_fuzz}"
 for target in "${targets[@]}"; do
   mkdir -p "$work/corpus/$target" "$work/artifacts/$target"

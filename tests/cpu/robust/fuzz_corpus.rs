@@ -41,3 +41,10 @@ fn tracker_config_fuzz_corpus_replays_without_a_crash() {
         harness::tracker_config(d, Path::new(env!("CARGO_MANIFEST_DIR")))
     });
 }
+
+#[test]
+fn measurements_fuzz_corpus_replays_without_a_crash() {
+    replay("measurements", |d| {
+        harness::measurements(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
