@@ -358,19 +358,23 @@ fn recorded_path(
     if let Some(dir) = input.parent().filter(|_| Path::new(given).is_relative()) {
         candidates.push(dir.join(given));
     }
-    candidates.iter().find(|p| p.exists()).cloned().ok_or_else(|| {
-        Error::invalid(
-            format!("{}: metadata", input.display()),
-            format!(
-                "the recording's {flag} '{given}' is not found (looked at {}): give --{flag}",
-                candidates
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        )
-    })
+    candidates
+        .iter()
+        .find(|p| p.exists())
+        .cloned()
+        .ok_or_else(|| {
+            Error::invalid(
+                format!("{}: metadata", input.display()),
+                format!(
+                    "the recording's {flag} '{given}' is not found (looked at {}): give --{flag}",
+                    candidates
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })
 }
 
 /// The settings of the run from the flags and `meta` (the recording's metadata).
@@ -391,9 +395,8 @@ fn settings(args: &Args, meta: Option<&RecordingMeta>) -> inhand::Result<Setting
     };
     let meta_sensors = match meta {
         Some(m) => Some(
-            <TactileMode as clap::ValueEnum>::from_str(&m.sensors, false).map_err(|e| {
-                Error::invalid(format!("{}: metadata 'sensors'", args.input), e)
-            })?,
+            <TactileMode as clap::ValueEnum>::from_str(&m.sensors, false)
+                .map_err(|e| Error::invalid(format!("{}: metadata 'sensors'", args.input), e))?,
         ),
         None => None,
     };
@@ -435,7 +438,10 @@ fn report_metadata(args: &Args, settings: &Settings) {
             used.push(what);
         }
     };
-    note(args.hand.is_some(), format!("hand {}", settings.hand.display()));
+    note(
+        args.hand.is_some(),
+        format!("hand {}", settings.hand.display()),
+    );
     note(
         args.object.is_some(),
         format!("object {}", settings.object.display()),
@@ -443,7 +449,9 @@ fn report_metadata(args: &Args, settings: &Settings) {
     note(args.sensors.is_some(), "sensors".into());
     note(args.rate.is_some(), format!("rate {} Hz", settings.rate));
     note(
-        !args.tactile.is_empty() || args.tactile_prefix.is_some() || settings.meta_tactile.is_none(),
+        !args.tactile.is_empty()
+            || args.tactile_prefix.is_some()
+            || settings.meta_tactile.is_none(),
         "tactile topics".into(),
     );
     note(args.config.is_some(), "tracker configuration".into());

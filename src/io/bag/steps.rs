@@ -377,8 +377,13 @@ impl StepTactile<'_> {
         let time = |x: &Stamped<bool>| x.nanos.saturating_sub(latency);
         // Twice the midpoints to the neighbouring steps: a reading on a midpoint belongs to
         // the earlier step.
-        let before = k.checked_sub(1).map(|j| i128::from(self.steps[j]) + i128::from(s));
-        let after = self.steps.get(k + 1).map(|&n| i128::from(s) + i128::from(n));
+        let before = k
+            .checked_sub(1)
+            .map(|j| i128::from(self.steps[j]) + i128::from(s));
+        let after = self
+            .steps
+            .get(k + 1)
+            .map(|&n| i128::from(s) + i128::from(n));
         let nearest_is_k = |t: i64| {
             let t2 = 2 * i128::from(t);
             before.is_none_or(|b| t2 > b) && after.is_none_or(|a| t2 <= a)

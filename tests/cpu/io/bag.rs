@@ -176,10 +176,7 @@ fn all_joints(ns: i64) -> TestMessage {
 }
 
 /// The number of readings of `messages`, or the error.
-fn read_err_or_len(
-    messages: Vec<TestMessage>,
-    options: &BagOptions,
-) -> Result<usize, String> {
+fn read_err_or_len(messages: Vec<TestMessage>, options: &BagOptions) -> Result<usize, String> {
     let dir = scratch("bag_len");
     let path = dir.join("bag.mcap");
     write_test_bag(&path, &messages);
@@ -242,12 +239,22 @@ fn joint_errors_name_the_joint_and_hold_missing_holds() {
     let partial = |ns| joints(ns, &names[1..], &vec![0.2; names.len() - 1]);
     write_test_bag(
         &path,
-        &[all_joints(0), partial(50_000_000), palm_tf(0), palm_tf(200_000_000)],
+        &[
+            all_joints(0),
+            partial(50_000_000),
+            palm_tf(0),
+            palm_tf(200_000_000),
+        ],
     );
     let (readings, _) = read_bag(&path, &hand, &o).unwrap();
     assert_eq!((readings[1].joints[0], readings[1].joints[1]), (0.1, 0.2));
     // 200 ms after: stale (older than the 100 ms default), an error naming it and its age.
-    let stale = vec![all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)];
+    let stale = vec![
+        all_joints(0),
+        partial(200_000_000),
+        palm_tf(0),
+        palm_tf(200_000_000),
+    ];
     let e = read_err(stale, &o);
     assert!(
         e.contains("at 0.200000 s")
@@ -263,12 +270,22 @@ fn joint_errors_name_the_joint_and_hold_missing_holds() {
         },
         ..BagOptions::default()
     };
-    let stale = vec![all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)];
+    let stale = vec![
+        all_joints(0),
+        partial(200_000_000),
+        palm_tf(0),
+        palm_tf(200_000_000),
+    ];
     assert_eq!(read_err_or_len(stale, &patient), Ok(2));
     // Held: thumb_abd keeps 0.1, the others move to 0.2.
     write_test_bag(
         &path,
-        &[all_joints(0), partial(200_000_000), palm_tf(0), palm_tf(200_000_000)],
+        &[
+            all_joints(0),
+            partial(200_000_000),
+            palm_tf(0),
+            palm_tf(200_000_000),
+        ],
     );
     let hold = BagOptions {
         hold_missing: true,
@@ -472,7 +489,9 @@ fn a_joint_never_received_is_an_error_naming_the_names_and_their_prefix() {
             hold_missing,
             ..replay_options(&hand)
         };
-        let e = read_bag(&prefixed, &hand, &options).unwrap_err().to_string();
+        let e = read_bag(&prefixed, &hand, &options)
+            .unwrap_err()
+            .to_string();
         for words in [
             "topic '/joint_states'",
             "actuated joints never received: thumb_abd, thumb_mcp",
@@ -537,7 +556,10 @@ fn tactile_like_topics_that_no_sensor_reads_are_listed() {
     let hand = bundled_hand();
     let names = hand.joint_names();
     let bool_on = |topic: &str| TestMessage::new(topic, RosType::Bool, 0, ros::encode_bool(true));
-    let force: Vec<u8> = [0, 1, 0, 0].into_iter().chain(2.0f64.to_le_bytes()).collect();
+    let force: Vec<u8> = [0, 1, 0, 0]
+        .into_iter()
+        .chain(2.0f64.to_le_bytes())
+        .collect();
     // A JointState that its name marks as tactile-like.
     let mut contact_states = joints(0, &names, &vec![0.1; names.len()]);
     contact_states.topic = "/contact_states".into();

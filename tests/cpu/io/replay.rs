@@ -421,7 +421,10 @@ fn a_recorded_bag_alone_replays_from_its_metadata_and_flags_override_it() {
     let alone = ["track".to_owned(), "--input".to_owned(), bag_arg.to_owned()];
     let (from_meta, said) = run(&alone, "alone.jsonl");
     assert_eq!(printed.lines().count(), 31);
-    assert_eq!(from_meta, printed, "track --input run.mcap alone: bit for bit");
+    assert_eq!(
+        from_meta, printed,
+        "track --input run.mcap alone: bit for bit"
+    );
     assert!(
         said.contains("from the recording's metadata") && said.contains("tracker configuration"),
         "{said}"
@@ -462,6 +465,10 @@ fn a_recorded_bag_alone_replays_from_its_metadata_and_flags_override_it() {
             stderr.contains("never received: thumb_abd") && stderr.contains("--joint-prefix rh_"),
             "{stderr}"
         );
-        assert_eq!(String::from_utf8_lossy(&out.stdout), "", "no step was taken");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout),
+            "",
+            "no step was taken"
+        );
     }
 }
