@@ -27,12 +27,21 @@ fn sensors_name(sensors: TactileMode) -> &'static str {
     }
 }
 
-/// `path` as given, and absolute when it resolves.
+/// `path` for the metadata: a bundled asset (under the crate's `assets/`) by its name there,
+/// which `inhand track` finds again as it finds bundled assets, so that the recording does
+/// not depend on where the crate is checked out; any other path as given and absolute.
 fn as_given_and_absolute(path: &Path) -> (String, Option<String>) {
-    let absolute = std::fs::canonicalize(path)
-        .ok()
-        .map(|p| p.display().to_string());
-    (path.display().to_string(), absolute)
+    let absolute = std::fs::canonicalize(path).ok();
+    let assets = std::fs::canonicalize(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"));
+    if let (Some(absolute), Ok(assets)) = (&absolute, assets) {
+        if let Ok(name) = absolute.strip_prefix(&assets) {
+            return (Path::new("assets").join(name).display().to_string(), None);
+        }
+    }
+    (
+        path.display().to_string(),
+        absolute.map(|p| p.display().to_string()),
+    )
 }
 
 /// Writes the recording of run 0 and its tracker configuration; prints the replay command.

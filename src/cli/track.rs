@@ -346,7 +346,8 @@ struct Settings {
 }
 
 /// A path of the recording's metadata: as recorded (relative to the working directory),
-/// else its absolute form, else relative to the recording's folder.
+/// else its absolute form, else relative to the recording's folder, else a bundled asset
+/// (relative to the crate, as `simulate --record` names them).
 fn recorded_path(
     flag: &str,
     given: &str,
@@ -355,8 +356,9 @@ fn recorded_path(
 ) -> inhand::Result<PathBuf> {
     let mut candidates = vec![PathBuf::from(given)];
     candidates.extend(absolute.map(PathBuf::from));
-    if let Some(dir) = input.parent().filter(|_| Path::new(given).is_relative()) {
-        candidates.push(dir.join(given));
+    if Path::new(given).is_relative() {
+        candidates.extend(input.parent().map(|dir| dir.join(given)));
+        candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join(given));
     }
     candidates
         .iter()

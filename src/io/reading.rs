@@ -14,8 +14,9 @@ use crate::{Error, Result};
 /// One tracker step's input.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reading {
-    /// Tracker time: seconds since the input's origin (MCAP: the first joint stamp rounded
-    /// down to a whole second; JSON lines: 0, the `t` as given).
+    /// Tracker time: seconds since the input's origin (MCAP: the first stamp of a message
+    /// carrying the hand's joints, rounded down to a whole second; JSON lines: 0, the `t` as
+    /// given).
     pub t: f64,
     /// The absolute stamp, nanoseconds (`origin + t`, exact for MCAP input).
     pub stamp_ns: i64,

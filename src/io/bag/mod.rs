@@ -56,7 +56,8 @@ pub struct BagOptions {
     pub truth_topic: String,
     /// Tracker rate, Hz (0: every joint message). Default 20.
     pub rate_hz: f64,
-    /// Hold missing joints at their last values instead of refusing the message.
+    /// Hold stale joints at their last values (and joints not received yet at rest) instead
+    /// of an error; a joint that no message gives is an error all the same.
     pub hold_missing: bool,
     /// Renames of the incoming joint names (`--joint-map`, `--joint-prefix`).
     pub joint_renames: JointRenames,
