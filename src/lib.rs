@@ -69,7 +69,13 @@
 //! `gpu-proof.md` (which CPU code mirrors each shader, the tolerances), `embedding.md`,
 //! `library.md`, `bad-input.md` and `fuzzing.md`.
 
+// The command line is a library module (so that the Python binding runs the CLI's own code);
+// its files name the crate `inhand::` as the binary did, which this alias keeps valid here.
+extern crate self as inhand;
+
 pub mod assets_gen;
+/// The subcommands of the `inhand` binary (`src/main.rs`), one module each.
+pub mod cli;
 pub mod distance;
 pub mod error;
 pub mod eval;

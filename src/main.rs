@@ -1,7 +1,7 @@
 //! `inhand`: the command-line front end (inspect, crosscheck, bench, simulate, evaluate,
 //! track, figures, generate-assets).
 
-mod cli;
+use inhand::cli;
 
 use clap::{Parser, Subcommand};
 

@@ -1,10 +1,12 @@
 //! What the subcommands share: where the bundled assets are, how a JSON configuration file is
 //! read (errors that name the flag, the file, the line and the column), the weighing backend
-//! flag, the hand-object-scene triple of the weighing commands, and the progress bar.
+//! flag, the hand-object-scene triple of the weighing commands, the progress bar, and where
+//! a `--json` object goes (stdout, or a caller's string: [`capture_json`]).
 //!
 //! Every subcommand imports these from here and from nowhere else, so no subcommand depends
 //! on another one's module.
 
+use std::cell::RefCell;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -125,4 +127,44 @@ pub fn advance(bar: &ProgressBar, done: usize, total: usize) {
     if done == total {
         bar.finish();
     }
+}
+
+thread_local! {
+    /// The `--json` text written on this thread while [`capture_json`] runs (`None`: stdout).
+    static JSON_CAPTURE: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// Writes a subcommand's `--json` object: a line on stdout, or, inside [`capture_json`] on
+/// this thread, into its string (how the Python binding gets the object without a process).
+pub fn print_json(text: &str) {
+    let printed = JSON_CAPTURE.with(|capture| match capture.borrow_mut().as_mut() {
+        Some(out) => {
+            out.push_str(text);
+            out.push('\n');
+            false
+        }
+        None => true,
+    });
+    if printed {
+        println!("{text}");
+    }
+}
+
+/// Runs `f` (a subcommand's `run`) with its [`print_json`] output kept instead of printed;
+/// returns `f`'s result and that text (empty when it wrote none). Per thread: runs on other
+/// threads still print.
+pub fn capture_json<R>(f: impl FnOnce() -> R) -> (R, String) {
+    /// Puts the enclosing capture (or none) back, also when `f` unwinds.
+    struct Restore(Option<String>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            JSON_CAPTURE.with(|capture| *capture.borrow_mut() = outer);
+        }
+    }
+    let restore = Restore(JSON_CAPTURE.with(|capture| capture.replace(Some(String::new()))));
+    let result = f();
+    let text = JSON_CAPTURE.with(|capture| capture.borrow_mut().take());
+    drop(restore);
+    (result, text.unwrap_or_default())
 }

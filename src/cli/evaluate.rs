@@ -141,7 +141,7 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     if args.json {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::invalid("--json", e.to_string()))?;
-        println!("{text}");
+        super::common::print_json(&text);
     } else {
         print!("{}", report.table());
     }

@@ -385,7 +385,7 @@ fn simulate(
     if args.output.json {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::invalid("--json", e.to_string()))?;
-        println!("{text}");
+        super::common::print_json(&text);
     } else {
         print!("{}", report.summary());
     }

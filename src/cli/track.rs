@@ -182,17 +182,34 @@ fn parse_init(text: &str) -> inhand::Result<Pose> {
 
 /// The tracker configuration: the file, then the flags.
 fn tracker_config(args: &Args) -> inhand::Result<TrackerConfig> {
-    let (mut config, has_init) = match &args.config {
-        None => (TrackerConfig::default(), false),
+    let text = match &args.config {
+        None => None,
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            Some((text, path.display().to_string()))
+        }
+    };
+    configure(
+        args,
+        text.as_ref()
+            .map(|(text, name)| (text.as_str(), name.as_str())),
+    )
+}
+
+/// The tracker configuration of `args` with `config` as `--config`'s JSON text and the name
+/// its errors give it (the file; `None`: no `--config`), then the flags. The Python binding's
+/// `Tracker.from_files` passes its `config` text here.
+pub fn configure(args: &Args, config: Option<(&str, &str)>) -> inhand::Result<TrackerConfig> {
+    let (mut config, has_init) = match config {
+        None => (TrackerConfig::default(), false),
+        Some((text, name)) => {
             let at = |e: serde_json::Error| {
                 Error::invalid(
                     "--config",
-                    format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()),
+                    format!("{name}:{}:{}: {e}", e.line(), e.column()),
                 )
             };
-            let value: serde_json::Value = serde_json::from_str(&text).map_err(at)?;
+            let value: serde_json::Value = serde_json::from_str(text).map_err(at)?;
             let has_init = value.get("init").is_some();
             (serde_json::from_value(value).map_err(at)?, has_init)
         }
@@ -272,8 +289,9 @@ fn sinks(
     Ok(sinks)
 }
 
-/// Runs the subcommand.
-pub fn run(args: Args) -> inhand::Result<ExitCode> {
+/// The hand of `--hand` with the tactile sensors of `--sensors`, and the object of
+/// `--object` (the bundled ones by default).
+pub fn models(args: &Args) -> inhand::Result<(Arc<HandModel>, Arc<ObjectModel>)> {
     let hand_path = args.hand.clone().unwrap_or_else(|| bundled(BUNDLED_HAND));
     let object_path = args
         .object
@@ -282,8 +300,12 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let hand = HandModel::load_urdf(&hand_path, &HandOptions::default())?;
     let hand = Arc::new(SimSetup::with_tactile(hand, args.sensors)?);
     let object = Arc::new(ObjectModel::load(&object_path, Vec3::ONE)?);
-    let config = tracker_config(&args)?;
-    let backend = match args.backend {
+    Ok((hand, object))
+}
+
+/// The weighing backend of `--backend` (the GPU: the default adapter).
+pub fn backend(args: &Args) -> inhand::Result<BackendChoice> {
+    Ok(match args.backend {
         BackendArg::Cpu => BackendChoice::Cpu,
         BackendArg::Gpu => {
             let context = inhand::weigh::gpu::GpuContext::new_default()?;
@@ -292,7 +314,14 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
                 queue: context.queue.clone(),
             }
         }
-    };
+    })
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> inhand::Result<ExitCode> {
+    let (hand, object) = models(&args)?;
+    let config = tracker_config(&args)?;
+    let backend = backend(&args)?;
     let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
         FormatArg::Mcap
     } else {
@@ -380,6 +409,14 @@ fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::i
     Ok(readings)
 }
 
+/// How the JSON-lines input is read (`--hold-missing`, `--tactile-threshold`).
+pub fn json_lines_options(args: &Args) -> JsonLinesOptions {
+    JsonLinesOptions {
+        hold_missing: args.hold_missing,
+        tactile_threshold: args.tactile_threshold,
+    }
+}
+
 fn stream(
     args: &Args,
     hand: &HandModel,
@@ -391,14 +428,7 @@ fn stream(
     } else {
         args.input.clone()
     };
-    let mut decoder = JsonLinesDecoder::new(
-        hand,
-        source.clone(),
-        JsonLinesOptions {
-            hold_missing: args.hold_missing,
-            tactile_threshold: args.tactile_threshold,
-        },
-    );
+    let mut decoder = JsonLinesDecoder::new(hand, source.clone(), json_lines_options(args));
     let on_error = match args.on_error {
         OnErrorArg::Skip => OnError::Skip,
         OnErrorArg::Stop => OnError::Stop,

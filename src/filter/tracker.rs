@@ -194,6 +194,17 @@ impl Tracker {
         &self.state.cloud.poses
     }
 
+    /// The cloud as the last step weighed it, before its resampling (or recovery): the
+    /// particles (object poses in the world) and their accumulated log-weights, row by row;
+    /// the step's estimate has the mean, covariance and ESS of these weights. Before the
+    /// first step: the initial cloud and no log-weights (an empty slice: all equal).
+    pub fn weighed_cloud(&self) -> (&[Pose], &[f32]) {
+        if self.state.weighed.is_empty() {
+            return (&self.state.cloud.poses, &[]);
+        }
+        (&self.state.weighed, &self.scratch.total_log_weights)
+    }
+
     /// The kept estimate: the pose the last [`Estimate`] reported (before the first step, the
     /// heaviest initial hypothesis).
     pub fn estimate_pose(&self) -> Pose {

@@ -32,6 +32,10 @@ pub(crate) struct CloudState {
     pub kept_pairs: Vec<PairDistance>,
     /// The previous step (`None` before the first).
     pub previous: Option<Previous>,
+    /// The particles as the last step weighed them, before its resampling or recovery (the
+    /// poses of `Scratch::total_log_weights`; empty before the first step), for
+    /// [`crate::filter::Tracker::weighed_cloud`].
+    pub weighed: Vec<Pose>,
 }
 
 impl CloudState {

@@ -39,5 +39,9 @@ pub(crate) fn commit(
     state
         .cloud
         .replace_weighed(&scratch.poses[..n], &mut scratch.output.pairs);
+    // Kept for inspection (`Tracker::weighed_cloud`): the resampling and a recovery replace
+    // the cloud's poses, and its weights are those of these rows.
+    state.weighed.clear();
+    state.weighed.extend_from_slice(&scratch.poses[..n]);
     pending.link_poses
 }

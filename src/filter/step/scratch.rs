@@ -63,5 +63,6 @@ pub(crate) fn reserve(
     try_reserve(&mut scratch.ancestors, n, "particles")?;
     try_reserve(&mut state.carried_log_weights, n, "particles")?;
     try_reserve(&mut state.kept_pairs, sets, "particles")?;
+    try_reserve(&mut state.weighed, n, "particles")?;
     Ok(())
 }
