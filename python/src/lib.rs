@@ -68,7 +68,7 @@ fn simulate(py: Python<'_>, flags: Option<&Bound<'_, PyDict>>) -> PyResult<Py<Py
     run_json(py, "inhand simulate", args, inhand::cli::simulate::run)
 }
 
-/// `inhand evaluate` in-process, flags as for [`simulate`]; returns the `--json` object.
+/// `inhand evaluate` in-process, flags as for `simulate`; returns the `--json` object.
 #[pyfunction]
 #[pyo3(signature = (**flags))]
 fn evaluate(py: Python<'_>, flags: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyAny>> {
