@@ -211,7 +211,7 @@ impl Outputs {
         if self.json {
             let text = serde_json::to_string_pretty(report)
                 .map_err(|e| Error::invalid("--json", e.to_string()))?;
-            println!("{text}");
+            super::common::print_json(&text);
         } else {
             print!("{}", report.table());
             if let Some(shard) = &report.shard {

@@ -238,16 +238,28 @@ fn tracker_config(args: &Args, settings: &Settings) -> inhand::Result<TrackerCon
             .clone()
             .map(|text| (format!("{} (metadata)", args.input), text)),
     };
-    let (mut config, has_init) = match source {
+    configure(
+        args,
+        source
+            .as_ref()
+            .map(|(name, text)| (text.as_str(), name.as_str())),
+    )
+}
+
+/// The tracker configuration of `args` with `config` as `--config`'s JSON text and the name
+/// its errors give it (the file; `None`: no `--config`), then the flags. The Python binding's
+/// `Tracker.from_files` passes its `config` text here.
+pub fn configure(args: &Args, config: Option<(&str, &str)>) -> inhand::Result<TrackerConfig> {
+    let (mut config, has_init) = match config {
         None => (TrackerConfig::default(), false),
-        Some((path, text)) => {
+        Some((text, name)) => {
             let at = |e: serde_json::Error| {
                 Error::invalid(
                     "--config",
-                    format!("{path}:{}:{}: {e}", e.line(), e.column()),
+                    format!("{name}:{}:{}: {e}", e.line(), e.column()),
                 )
             };
-            let value: serde_json::Value = serde_json::from_str(&text).map_err(at)?;
+            let value: serde_json::Value = serde_json::from_str(text).map_err(at)?;
             let has_init = value.get("init").is_some();
             (serde_json::from_value(value).map_err(at)?, has_init)
         }
@@ -475,6 +487,39 @@ fn report_metadata(args: &Args, settings: &Settings) {
     }
 }
 
+/// The hand of `--hand` with the tactile sensors of `--sensors`, and the object of
+/// `--object` (the bundled ones by default; no recording's metadata). The Python binding's
+/// `Tracker.from_files` loads its models here.
+pub fn models(args: &Args) -> inhand::Result<(Arc<HandModel>, Arc<ObjectModel>)> {
+    load_models(args, &settings(args, None)?)
+}
+
+/// The hand and object that `settings` name, the object checked with `--mesh-tolerance-mm`.
+fn load_models(
+    args: &Args,
+    settings: &Settings,
+) -> inhand::Result<(Arc<HandModel>, Arc<ObjectModel>)> {
+    let hand = HandModel::load_urdf(&settings.hand, &HandOptions::default())?;
+    let hand = Arc::new(SimSetup::with_tactile(hand, settings.sensors)?);
+    let mesh = args.mesh.options()?;
+    let object = Arc::new(ObjectModel::load_with(&settings.object, Vec3::ONE, &mesh)?);
+    Ok((hand, object))
+}
+
+/// The weighing backend of `--backend` (the GPU: the default adapter).
+pub fn backend(args: &Args) -> inhand::Result<BackendChoice> {
+    Ok(match args.backend {
+        BackendArg::Cpu => BackendChoice::Cpu,
+        BackendArg::Gpu => {
+            let context = inhand::weigh::gpu::GpuContext::new_default()?;
+            BackendChoice::Gpu {
+                device: context.device.clone(),
+                queue: context.queue.clone(),
+            }
+        }
+    })
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
@@ -490,21 +535,9 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     if meta.is_some() {
         report_metadata(&args, &settings);
     }
-    let hand = HandModel::load_urdf(&settings.hand, &HandOptions::default())?;
-    let hand = Arc::new(SimSetup::with_tactile(hand, settings.sensors)?);
-    let mesh = args.mesh.options()?;
-    let object = Arc::new(ObjectModel::load_with(&settings.object, Vec3::ONE, &mesh)?);
+    let (hand, object) = load_models(&args, &settings)?;
     let config = tracker_config(&args, &settings)?;
-    let backend = match args.backend {
-        BackendArg::Cpu => BackendChoice::Cpu,
-        BackendArg::Gpu => {
-            let context = inhand::weigh::gpu::GpuContext::new_default()?;
-            BackendChoice::Gpu {
-                device: context.device.clone(),
-                queue: context.queue.clone(),
-            }
-        }
-    };
+    let backend = backend(&args)?;
     let renames = joint_renames(&args)?;
     let bag = if format == FormatArg::Mcap {
         Some(read_input_bag(&args, &settings, renames.clone(), &hand)?)
@@ -682,6 +715,14 @@ fn report_bag(
     );
 }
 
+/// How the JSON-lines input is read (`--hold-missing`, `--tactile-threshold`).
+pub fn json_lines_options(args: &Args) -> JsonLinesOptions {
+    JsonLinesOptions {
+        hold_missing: args.hold_missing,
+        tactile_threshold: args.tactile_threshold,
+    }
+}
+
 fn stream(
     args: &Args,
     renames: JointRenames,
@@ -694,15 +735,8 @@ fn stream(
     } else {
         args.input.clone()
     };
-    let mut decoder = JsonLinesDecoder::new(
-        hand,
-        source.clone(),
-        JsonLinesOptions {
-            hold_missing: args.hold_missing,
-            tactile_threshold: args.tactile_threshold,
-        },
-    )
-    .with_renames(renames);
+    let mut decoder =
+        JsonLinesDecoder::new(hand, source.clone(), json_lines_options(args)).with_renames(renames);
     let on_error = match args.on_error {
         OnErrorArg::Skip => OnError::Skip,
         OnErrorArg::Stop => OnError::Stop,
