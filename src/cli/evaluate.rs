@@ -1,13 +1,13 @@
 //! `inhand evaluate`: the tracker over a matrix of hands x objects x conditions x runs,
 //! against the no-filter and palm-attached baselines (see `inhand::eval`); `--shard K/N` runs
-//! one share of it, `inhand evaluate merge` ([`super::evaluate_merge`]) joins the shares.
+//! one share of it, `inhand evaluate merge` ([`MergeArgs`]) joins the shares.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use inhand::eval::{
-    parse_conditions, run_matrix, run_shard, Condition, MatrixReport, MatrixSpec, Shard,
-    DEFAULT_CONDITIONS,
+    merge, parse_conditions, read_shard, run_matrix, run_shard, Condition, MatrixReport,
+    MatrixSpec, Shard, ShardFile, DEFAULT_CONDITIONS,
 };
 use inhand::filter::TrackerConfig;
 use inhand::sim::SimConfig;
@@ -93,7 +93,7 @@ enum EvaluateCommand {
     /// Join the shards of one matrix (`inhand evaluate --shard K/N --json` files) into the
     /// whole matrix's table, JSON, CSV and heat map; refuses missing, overlapping and
     /// mismatched shards.
-    Merge(super::evaluate_merge::Args),
+    Merge(MergeArgs),
 }
 
 fn paths(given: &[PathBuf], defaults: &[&str]) -> Vec<PathBuf> {
@@ -110,7 +110,7 @@ const QUICK: (usize, f32) = (1, 5.0);
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
     if let Some(EvaluateCommand::Merge(merge)) = args.command {
-        return super::evaluate_merge::run(merge);
+        return run_merge(merge);
     }
     if args.list_conditions {
         for name in DEFAULT_CONDITIONS {
@@ -228,4 +228,41 @@ impl Outputs {
         }
         Ok(())
     }
+}
+
+/// Arguments of `inhand evaluate merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// The shards' JSON files (`inhand evaluate --shard K/N --json`), all N of them, in any
+    /// order.
+    #[arg(required = true, value_name = "SHARD.json")]
+    files: Vec<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Also write the cells as CSV to this file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Also draw the heat map of the ratio filter / no-filter ADD-S (PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+/// Runs `inhand evaluate merge`: the `--shard K/N --json` files of one matrix joined into
+/// the whole matrix's table, JSON, CSV and heat map (see `inhand::eval::merge`).
+fn run_merge(args: MergeArgs) -> inhand::Result<ExitCode> {
+    let outputs = Outputs {
+        json: args.json,
+        csv: args.csv,
+        plot: args.plot,
+    };
+    let shards: Vec<ShardFile> = args
+        .files
+        .iter()
+        .map(|path| read_shard(path))
+        .collect::<inhand::Result<_>>()?;
+    let report = merge(&shards)?;
+    outputs.refuse_unwritable()?;
+    outputs.write(&report)?;
+    Ok(ExitCode::SUCCESS)
 }

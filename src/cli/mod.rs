@@ -10,7 +10,6 @@ pub mod bench_step;
 pub mod common;
 pub mod crosscheck;
 pub mod evaluate;
-pub mod evaluate_merge;
 pub mod figures;
 pub mod generate_assets;
 pub mod inspect;

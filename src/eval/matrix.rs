@@ -73,6 +73,8 @@ pub fn run_shard(
     shard: Shard,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<MatrixReport> {
+    // The fields are public: a shard built by hand is checked as `K/N` text is.
+    let shard = Shard::new(shard.index, shard.count)?;
     run_share(spec, Some(shard), progress)
 }
 

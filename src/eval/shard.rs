@@ -53,17 +53,29 @@ impl FromStr for Shard {
                 format!("'{text}' is not K/N (two whole numbers, e.g. 0/4: the first of 4 shards)"),
             ));
         };
+        Shard::new(index, count).map_err(|e| match e {
+            Error::InvalidInput { field, reason } => {
+                Error::invalid(field, format!("'{text}': {reason}"))
+            }
+            other => other,
+        })
+    }
+}
+
+impl Shard {
+    /// Shard `index` of `count`; refuses `count = 0` and `index >= count`.
+    pub fn new(index: usize, count: usize) -> Result<Shard> {
         if count == 0 {
             return Err(Error::invalid(
                 "--shard",
-                format!("'{text}': N is 0; a matrix is split into 1 shard or more"),
+                "N is 0; a matrix is split into 1 shard or more",
             ));
         }
         if index >= count {
             return Err(Error::invalid(
                 "--shard",
                 format!(
-                    "'{text}': K = {index} is not below N = {count}; the shards are 0/{count} to {}/{count} (Slurm: --array=0-{}; Kubernetes: completions {count}, JOB_COMPLETION_INDEX)",
+                    "K = {index} is not below N = {count}; the shards are 0/{count} to {}/{count} (Slurm: --array=0-{}; Kubernetes: completions {count}, JOB_COMPLETION_INDEX)",
                     count - 1,
                     count - 1
                 ),
