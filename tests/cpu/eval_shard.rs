@@ -323,8 +323,9 @@ fn table_without_timing(table: &str) -> Vec<String> {
             if let Some(at) = line.find(" simulated in ") {
                 line[..at].to_string()
             } else if line.starts_with("inhand_hand ") {
+                // steps/s is right-aligned: cut it and the spaces before it.
                 let cut = line.trim_end().rfind(' ').unwrap();
-                line[..cut].to_string()
+                line[..cut].trim_end().to_string()
             } else {
                 line.to_string()
             }
