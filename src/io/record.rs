@@ -20,6 +20,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use super::ros::{self, Header, JointState, PoseStamped, RosType, TfMessage, TransformStamped};
+use super::rosbag2_out::Ros2Writer;
 use super::time::{nanos_to_stamp, seconds_to_nanos};
 use crate::hand::HandModel;
 use crate::pose::Pose;
@@ -97,44 +98,17 @@ fn f64s<const N: usize>(v: [f32; N]) -> [f64; N] {
 
 /// Writes `steps` as a ROS 2 bag at `path` (module docs).
 pub fn write_bag(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> Result<()> {
-    let file = File::create(path).map_err(|e| Error::io(path, e))?;
-    let fail = |e: mcap::McapError| Error::invalid(path.display().to_string(), e.to_string());
-    let mut writer = mcap::WriteOptions::new()
-        .profile("ros2")
-        .create(BufWriter::new(file))
-        .map_err(fail)?;
-    let none = BTreeMap::new();
-    let channel = |w: &mut mcap::Writer<_>, kind: RosType, topic: &str| {
-        let schema = w.add_schema(
-            kind.name(),
-            ros::SCHEMA_ENCODING,
-            kind.definition().as_bytes(),
-        )?;
-        w.add_channel(schema, topic, ros::MESSAGE_ENCODING, &none)
-    };
-    let joints = channel(&mut writer, RosType::JointState, JOINTS_TOPIC).map_err(fail)?;
-    let tf = channel(&mut writer, RosType::TfMessage, "/tf").map_err(fail)?;
-    let truth = channel(&mut writer, RosType::PoseStamped, TRUTH_TOPIC).map_err(fail)?;
+    // A conforming ros2-profile bag: QoS on every channel, the rosbag2 metadata record.
+    let mut writer = Ros2Writer::create(path)?;
+    let joints = writer.add_topic(JOINTS_TOPIC, RosType::JointState)?;
+    let tf = writer.add_topic("/tf", RosType::TfMessage)?;
+    let truth = writer.add_topic(TRUTH_TOPIC, RosType::PoseStamped)?;
     let mut tactile = BTreeMap::new();
     for (sensor, topic) in tactile_topics(hand, TACTILE_PREFIX)? {
-        tactile.insert(
-            sensor,
-            channel(&mut writer, RosType::Bool, &topic).map_err(fail)?,
-        );
+        tactile.insert(sensor, writer.add_topic(&topic, RosType::Bool)?);
     }
     let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
     let palm_frame = hand.links[0].name.clone();
-    let mut sequence = 0u32;
-    let mut put = |w: &mut mcap::Writer<_>, channel_id: u16, nanos: i64, data: &[u8]| {
-        let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence,
-            log_time: nanos as u64,
-            publish_time: nanos as u64,
-        };
-        sequence = sequence.wrapping_add(1);
-        w.write_to_known_channel(&header, data)
-    };
     for step in steps {
         let m = step.measurement;
         let nanos = seconds_to_nanos(f64::from(m.t))?;
@@ -149,14 +123,14 @@ pub fn write_bag(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> R
                 rotation: f64s(m.palm_world.rotation.to_array()),
             }],
         };
-        put(&mut writer, tf, nanos, &tf_message.encode()).map_err(fail)?;
+        writer.write(tf, nanos, &tf_message.encode())?;
         let joint_state = JointState {
             header: header(nanos, "")?,
             name: names.clone(),
             position: m.joints.iter().map(|&q| f64::from(q)).collect(),
             ..JointState::default()
         };
-        put(&mut writer, joints, nanos, &joint_state.encode()).map_err(fail)?;
+        writer.write(joints, nanos, &joint_state.encode())?;
         for (sensor, active) in &m.tactile {
             let Some(&id) = tactile.get(sensor) else {
                 return Err(Error::invalid(
@@ -164,17 +138,16 @@ pub fn write_bag(path: &Path, hand: &HandModel, steps: &[RecordedStep<'_>]) -> R
                     "is not a sensor of the recorded hand",
                 ));
             };
-            put(&mut writer, id, nanos, &ros::encode_bool(*active)).map_err(fail)?;
+            writer.write(id, nanos, &ros::encode_bool(*active))?;
         }
         let truth_message = PoseStamped {
             header: header(nanos, WORLD_FRAME)?,
             position: f64s(step.truth.translation.to_array()),
             orientation: f64s(step.truth.rotation.to_array()),
         };
-        put(&mut writer, truth, nanos, &truth_message.encode()).map_err(fail)?;
+        writer.write(truth, nanos, &truth_message.encode())?;
     }
-    writer.finish().map_err(fail)?;
-    Ok(())
+    writer.finish()
 }
 
 fn pose_value(p: &Pose) -> Value {

@@ -201,7 +201,30 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
     let dir = scratch("ros2");
     tracked(&dir);
     let path = dir.join("out.mcap");
+    let topics = check_ros2_bag(&path);
+    let want: BTreeMap<String, String> = [
+        (POSE_TOPIC, "geometry_msgs/msg/PoseWithCovarianceStamped"),
+        (ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
+        (CLOUD_TOPIC, "geometry_msgs/msg/PoseArray"),
+        (TF_TOPIC, "tf2_msgs/msg/TFMessage"),
+    ]
+    .into_iter()
+    .map(|(a, b)| (a.to_owned(), b.to_owned()))
+    .collect();
+    assert_eq!(topics, want);
     let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let index = &summary.metadata_indexes[0];
+    let yaml = &mcap::read::metadata(&bytes, index).unwrap().metadata["serialized_metadata"];
+    assert_eq!(metadata_counts(yaml).1, STEPS as u64 * 4);
+    assert!(yaml.contains("nanoseconds_since_epoch: 1700000000000000000"));
+    assert!(yaml.contains("nanoseconds: 150000000"), "duration: {yaml}");
+}
+
+/// Checks a ros2-profile bag (profile, cdr + ros2msg channels with their QoS, the rosbag2
+/// record's counts against the messages); returns topic -> type.
+fn check_ros2_bag(path: &Path) -> BTreeMap<String, String> {
+    let bytes = std::fs::read(path).unwrap();
     assert_eq!(profile(&bytes), "ros2");
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
     let mut topics = BTreeMap::new();
@@ -220,17 +243,6 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
         assert_eq!(fields.len(), 12, "{fields:?}");
         topics.insert(channel.topic.clone(), schema.name.clone());
     }
-    let want: BTreeMap<String, String> = [
-        (POSE_TOPIC, "geometry_msgs/msg/PoseWithCovarianceStamped"),
-        (ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
-        (CLOUD_TOPIC, "geometry_msgs/msg/PoseArray"),
-        (TF_TOPIC, "tf2_msgs/msg/TFMessage"),
-    ]
-    .into_iter()
-    .map(|(a, b)| (a.to_owned(), b.to_owned()))
-    .collect();
-    assert_eq!(topics, want);
-
     let index = summary
         .metadata_indexes
         .iter()
@@ -241,15 +253,26 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
     let yaml = &record.metadata["serialized_metadata"];
     let (counts, total) = metadata_counts(yaml);
     let mut actual = BTreeMap::<String, u64>::new();
-    for (topic, ..) in read_all(&path) {
+    for (topic, ..) in read_all(path) {
         *actual.entry(topic).or_default() += 1;
     }
     assert_eq!(counts, actual, "{yaml}");
-    assert_eq!(total, STEPS as u64 * 4);
+    assert_eq!(total, actual.values().sum::<u64>());
     assert!(yaml.contains("storage_identifier: mcap"), "{yaml}");
-    assert!(yaml.contains("- \"out.mcap\""), "relative_file_paths: {yaml}");
-    assert!(yaml.contains("nanoseconds_since_epoch: 1700000000000000000"));
-    assert!(yaml.contains("nanoseconds: 150000000"), "duration: {yaml}");
+    let name = path.file_name().unwrap().to_str().unwrap();
+    assert!(yaml.contains(&format!("- \"{name}\"")), "relative_file_paths: {yaml}");
+    topics
+}
+
+#[test]
+fn simulate_records_a_conforming_ros2_bag_too() {
+    // The committed recording, which `unchanged_record_and_track` shows `simulate --record`
+    // writes byte for byte.
+    let path = super::root().join("tests/fixtures/unchanged/run.mcap");
+    let topics = check_ros2_bag(&path);
+    assert_eq!(topics["/joint_states"], "sensor_msgs/msg/JointState");
+    assert_eq!(topics["/tf"], "tf2_msgs/msg/TFMessage");
+    assert!(topics.keys().filter(|t| t.starts_with("/tactile/")).count() > 0);
 }
 
 #[test]
