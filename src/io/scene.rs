@@ -38,6 +38,7 @@ use std::sync::Arc;
 
 use glam::{DMat3, DQuat};
 use mcap::records::MessageHeader;
+use nalgebra::Matrix6;
 use serde::Serialize;
 
 use super::foxglove::{
@@ -46,8 +47,7 @@ use super::foxglove::{
     SCENE_UPDATE_SCHEMA,
 };
 use super::ros::{
-    Header, PoseArray, PoseStamped, PoseWithCovarianceStamped, RosType, TfMessage,
-    TransformStamped,
+    Header, PoseArray, PoseStamped, PoseWithCovarianceStamped, RosType, TfMessage, TransformStamped,
 };
 use super::rosbag2_out::Ros2Writer;
 use super::sink::{EstimateSink, Step};
@@ -100,27 +100,17 @@ pub fn scene_path(path: &Path) -> PathBuf {
 pub fn ros_covariance(covariance: &[[f32; 6]; 6], mean: &Pose) -> [f64; 36] {
     let q = mean.rotation.to_array().map(f64::from);
     let r = DMat3::from_quat(DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize());
-    // J as a 6x6 (row, column) function: R in both diagonal blocks.
-    let j = |row: usize, col: usize| -> f64 {
-        if row / 3 == col / 3 {
-            r.col(col % 3)[row % 3]
+    let sigma = Matrix6::from_fn(|a, b| f64::from(covariance[a][b]));
+    // J: R in both diagonal blocks.
+    let j = Matrix6::from_fn(|a, b| {
+        if a / 3 == b / 3 {
+            r.col(b % 3)[a % 3]
         } else {
             0.0
         }
-    };
-    let mut out = [0.0; 36];
-    for a in 0..6 {
-        for b in 0..6 {
-            let mut sum = 0.0;
-            for k in 0..6 {
-                for l in 0..6 {
-                    sum += j(a, k) * f64::from(covariance[k][l]) * j(b, l);
-                }
-            }
-            out[6 * a + b] = sum;
-        }
-    }
-    out
+    });
+    let ros = j * sigma * j.transpose();
+    std::array::from_fn(|i| ros[(i / 6, i % 6)])
 }
 
 const LINK_COLOR: Color = Color {

@@ -143,7 +143,10 @@ fn the_scene_has_meshes_once_and_every_message_fits_its_schema() {
 
 /// The Header record's profile.
 fn profile(bytes: &[u8]) -> String {
-    let first = mcap::read::LinearReader::new(bytes).unwrap().next().unwrap();
+    let first = mcap::read::LinearReader::new(bytes)
+        .unwrap()
+        .next()
+        .unwrap();
     match first.unwrap() {
         mcap::records::Record::Header(h) => h.profile,
         other => panic!("the first record is not a header: {other:?}"),
@@ -260,7 +263,10 @@ fn check_ros2_bag(path: &Path) -> BTreeMap<String, String> {
     assert_eq!(total, actual.values().sum::<u64>());
     assert!(yaml.contains("storage_identifier: mcap"), "{yaml}");
     let name = path.file_name().unwrap().to_str().unwrap();
-    assert!(yaml.contains(&format!("- \"{name}\"")), "relative_file_paths: {yaml}");
+    assert!(
+        yaml.contains(&format!("- \"{name}\"")),
+        "relative_file_paths: {yaml}"
+    );
     topics
 }
 
@@ -351,7 +357,10 @@ fn the_covariance_maps_to_world_axes_on_clouds_of_known_spread() {
     );
     let s = 0.002f32;
     // Positions ± 2 mm along the object's x: ROS variance s² on the world's y only.
-    let (_, c) = cloud(&mean, &[[s, 0.0, 0.0, 0.0, 0.0, 0.0], [-s, 0.0, 0.0, 0.0, 0.0, 0.0]]);
+    let (_, c) = cloud(
+        &mean,
+        &[[s, 0.0, 0.0, 0.0, 0.0, 0.0], [-s, 0.0, 0.0, 0.0, 0.0, 0.0]],
+    );
     let ros = ros_covariance(&c, &mean);
     for (i, v) in ros.iter().enumerate() {
         let want = if i == 6 + 1 { f64::from(s * s) } else { 0.0 };
@@ -359,10 +368,17 @@ fn the_covariance_maps_to_world_axes_on_clouds_of_known_spread() {
     }
     // Rotations ± 0.02 rad about the object's y: about the world's -x, variance on rot X.
     let b = 0.02f32;
-    let (_, c) = cloud(&mean, &[[0.0, 0.0, 0.0, 0.0, b, 0.0], [0.0, 0.0, 0.0, 0.0, -b, 0.0]]);
+    let (_, c) = cloud(
+        &mean,
+        &[[0.0, 0.0, 0.0, 0.0, b, 0.0], [0.0, 0.0, 0.0, 0.0, -b, 0.0]],
+    );
     let ros = ros_covariance(&c, &mean);
     for (i, v) in ros.iter().enumerate() {
-        let want = if i == 3 * 6 + 3 { f64::from(b * b) } else { 0.0 };
+        let want = if i == 3 * 6 + 3 {
+            f64::from(b * b)
+        } else {
+            0.0
+        };
         assert!((v - want).abs() < 1e-9, "[{}][{}] = {v:e}", i / 6, i % 6);
     }
     // A correlated cloud against the ROS convention computed from the poses themselves:
