@@ -219,6 +219,19 @@ impl<W: Write + Seek> Ros2Writer<W> {
             .insert(key.to_owned(), value.to_owned());
     }
 
+    /// Writes a Metadata record of the caller's (`name`, `entries`) where the file stands: before
+    /// the first message, a reader that stops at the first message still finds it
+    /// (`simulate --record`'s `inhand` record, [`super::record`]).
+    pub fn write_metadata(&mut self, name: &str, entries: BTreeMap<String, String>) -> Result<()> {
+        let record = Metadata {
+            name: name.to_owned(),
+            metadata: entries,
+        };
+        self.writer
+            .write_metadata(&record)
+            .map_err(|e| self.fail(e))
+    }
+
     /// Writes one CDR payload on `channel` (from [`Ros2Writer::add_topic`]) at `nanos`.
     pub fn write(&mut self, channel: u16, nanos: i64, data: &[u8]) -> Result<()> {
         let Some(&topic) = self.channels.get(&channel) else {

@@ -143,7 +143,10 @@ fn the_scene_has_meshes_once_and_every_message_fits_its_schema() {
 
 /// The Header record's profile.
 fn profile(bytes: &[u8]) -> String {
-    let first = mcap::read::LinearReader::new(bytes).unwrap().next().unwrap();
+    let first = mcap::read::LinearReader::new(bytes)
+        .unwrap()
+        .next()
+        .unwrap();
     match first.unwrap() {
         mcap::records::Record::Header(h) => h.profile,
         other => panic!("the first record is not a header: {other:?}"),
@@ -201,7 +204,30 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
     let dir = scratch("ros2");
     tracked(&dir);
     let path = dir.join("out.mcap");
+    let topics = check_ros2_bag(&path);
+    let want: BTreeMap<String, String> = [
+        (POSE_TOPIC, "geometry_msgs/msg/PoseWithCovarianceStamped"),
+        (ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
+        (CLOUD_TOPIC, "geometry_msgs/msg/PoseArray"),
+        (TF_TOPIC, "tf2_msgs/msg/TFMessage"),
+    ]
+    .into_iter()
+    .map(|(a, b)| (a.to_owned(), b.to_owned()))
+    .collect();
+    assert_eq!(topics, want);
     let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let index = &summary.metadata_indexes[0];
+    let yaml = &mcap::read::metadata(&bytes, index).unwrap().metadata["serialized_metadata"];
+    assert_eq!(metadata_counts(yaml).1, STEPS as u64 * 4);
+    assert!(yaml.contains("nanoseconds_since_epoch: 1700000000000000000"));
+    assert!(yaml.contains("nanoseconds: 150000000"), "duration: {yaml}");
+}
+
+/// Checks a ros2-profile bag (profile, cdr + ros2msg channels with their QoS, the rosbag2
+/// record's counts against the messages); returns topic -> type.
+fn check_ros2_bag(path: &Path) -> BTreeMap<String, String> {
+    let bytes = std::fs::read(path).unwrap();
     assert_eq!(profile(&bytes), "ros2");
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
     let mut topics = BTreeMap::new();
@@ -220,17 +246,6 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
         assert_eq!(fields.len(), 12, "{fields:?}");
         topics.insert(channel.topic.clone(), schema.name.clone());
     }
-    let want: BTreeMap<String, String> = [
-        (POSE_TOPIC, "geometry_msgs/msg/PoseWithCovarianceStamped"),
-        (ESTIMATE_TOPIC, "geometry_msgs/msg/PoseStamped"),
-        (CLOUD_TOPIC, "geometry_msgs/msg/PoseArray"),
-        (TF_TOPIC, "tf2_msgs/msg/TFMessage"),
-    ]
-    .into_iter()
-    .map(|(a, b)| (a.to_owned(), b.to_owned()))
-    .collect();
-    assert_eq!(topics, want);
-
     let index = summary
         .metadata_indexes
         .iter()
@@ -241,15 +256,29 @@ fn the_ros_file_is_a_conforming_ros2_bag() {
     let yaml = &record.metadata["serialized_metadata"];
     let (counts, total) = metadata_counts(yaml);
     let mut actual = BTreeMap::<String, u64>::new();
-    for (topic, ..) in read_all(&path) {
+    for (topic, ..) in read_all(path) {
         *actual.entry(topic).or_default() += 1;
     }
     assert_eq!(counts, actual, "{yaml}");
-    assert_eq!(total, STEPS as u64 * 4);
+    assert_eq!(total, actual.values().sum::<u64>());
     assert!(yaml.contains("storage_identifier: mcap"), "{yaml}");
-    assert!(yaml.contains("- \"out.mcap\""), "relative_file_paths: {yaml}");
-    assert!(yaml.contains("nanoseconds_since_epoch: 1700000000000000000"));
-    assert!(yaml.contains("nanoseconds: 150000000"), "duration: {yaml}");
+    let name = path.file_name().unwrap().to_str().unwrap();
+    assert!(
+        yaml.contains(&format!("- \"{name}\"")),
+        "relative_file_paths: {yaml}"
+    );
+    topics
+}
+
+#[test]
+fn simulate_records_a_conforming_ros2_bag_too() {
+    // The committed recording, which `unchanged_record_and_track` shows `simulate --record`
+    // writes byte for byte.
+    let path = super::root().join("tests/fixtures/unchanged/run.mcap");
+    let topics = check_ros2_bag(&path);
+    assert_eq!(topics["/joint_states"], "sensor_msgs/msg/JointState");
+    assert_eq!(topics["/tf"], "tf2_msgs/msg/TFMessage");
+    assert!(topics.keys().filter(|t| t.starts_with("/tactile/")).count() > 0);
 }
 
 #[test]
@@ -328,7 +357,10 @@ fn the_covariance_maps_to_world_axes_on_clouds_of_known_spread() {
     );
     let s = 0.002f32;
     // Positions ± 2 mm along the object's x: ROS variance s² on the world's y only.
-    let (_, c) = cloud(&mean, &[[s, 0.0, 0.0, 0.0, 0.0, 0.0], [-s, 0.0, 0.0, 0.0, 0.0, 0.0]]);
+    let (_, c) = cloud(
+        &mean,
+        &[[s, 0.0, 0.0, 0.0, 0.0, 0.0], [-s, 0.0, 0.0, 0.0, 0.0, 0.0]],
+    );
     let ros = ros_covariance(&c, &mean);
     for (i, v) in ros.iter().enumerate() {
         let want = if i == 6 + 1 { f64::from(s * s) } else { 0.0 };
@@ -336,10 +368,17 @@ fn the_covariance_maps_to_world_axes_on_clouds_of_known_spread() {
     }
     // Rotations ± 0.02 rad about the object's y: about the world's -x, variance on rot X.
     let b = 0.02f32;
-    let (_, c) = cloud(&mean, &[[0.0, 0.0, 0.0, 0.0, b, 0.0], [0.0, 0.0, 0.0, 0.0, -b, 0.0]]);
+    let (_, c) = cloud(
+        &mean,
+        &[[0.0, 0.0, 0.0, 0.0, b, 0.0], [0.0, 0.0, 0.0, 0.0, -b, 0.0]],
+    );
     let ros = ros_covariance(&c, &mean);
     for (i, v) in ros.iter().enumerate() {
-        let want = if i == 3 * 6 + 3 { f64::from(b * b) } else { 0.0 };
+        let want = if i == 3 * 6 + 3 {
+            f64::from(b * b)
+        } else {
+            0.0
+        };
         assert!((v - want).abs() < 1e-9, "[{}][{}] = {v:e}", i / 6, i % 6);
     }
     // A correlated cloud against the ROS convention computed from the poses themselves:
