@@ -8,7 +8,7 @@
 //! - [`table`]: per-cell figures, the summary, the table and CSV forms;
 //! - [`shard`]: `--shard K/N`, a deterministic share of the matrix split by truth;
 //! - [`read_back`]: a report's JSON read back (a shard's cells);
-//! - [`merge`]: `inhand evaluate merge`, the shards put back together.
+//! - [`mod@merge`]: `inhand evaluate merge`, the shards put back together.
 //!
 //! The heat map of the ratios is [`crate::plot::plot_heatmap`].
 

@@ -1,5 +1,5 @@
 //! A matrix report's JSON read back: [`CellResult`] from the keys `evaluate --json` writes
-//! ([`super::table`]), so that `inhand evaluate merge` ([`super::merge`]) can put shards'
+//! ([`super::table`]), so that `inhand evaluate merge` ([`mod@super::merge`]) can put shards'
 //! cells together and print the whole as an unsharded run does.
 //!
 //! A cell read back holds exactly the figures its JSON has (the ones the table, the CSV, the

@@ -1,7 +1,7 @@
 //! `inhand evaluate --shard K/N`: a deterministic share of a matrix, for array jobs (Slurm's
 //! `--array=0-(N-1)` and `$SLURM_ARRAY_TASK_ID`, Kubernetes' indexed Jobs and
 //! `JOB_COMPLETION_INDEX`) whose shards `inhand evaluate merge` puts back together
-//! ([`super::merge`]).
+//! ([`mod@super::merge`]).
 //!
 //! The unit of the split is a truth: the cells that share a simulated trajectory (the same
 //! hand, object and [`crate::sim::SimConfig::truth_key`]: a scenario with its timing and
