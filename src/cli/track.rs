@@ -50,12 +50,13 @@ MCAP output (--output F.mcap): geometry_msgs/msg/PoseStamped on /inhand/estimate
 Foxglove's foxglove.SceneUpdate (/inhand/scene, meshes once), foxglove.FrameTransforms
 (/inhand/transforms) and foxglove.PointCloud (/inhand/particles), JSON-encoded.
 
-Exit status: 0, 1 when lines were skipped, 2 on an error.";
+Exit status: 0, 1 when lines were skipped or the bag was cut short (read up to the cut), 2 on
+an error.";
 
 /// Input format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FormatArg {
-    /// A ROS 2 bag in MCAP.
+    /// A ROS 2 bag: MCAP, sqlite3 db3, either zstd-compressed, or a rosbag2 directory.
     Mcap,
     /// JSON lines.
     Jsonl,
@@ -80,11 +81,11 @@ pub struct Args {
     /// Object mesh, OBJ or STL in metres (default: the bundled bottle).
     #[arg(long)]
     object: Option<PathBuf>,
-    /// The recording (.mcap: a ROS 2 bag), JSON lines (any other name), or - for JSON lines
-    /// on stdin.
+    /// The recording: a ROS 2 bag (MCAP, sqlite3 .db3, either zstd-compressed, or a rosbag2
+    /// directory) or JSON lines, told by content; - for JSON lines on stdin.
     #[arg(long)]
     input: String,
-    /// Input format, when the file name does not tell.
+    /// Input format (default: told by the file's content).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
     /// Where to write estimates: F.mcap (PoseStamped + Foxglove scene), any other name (JSON
@@ -293,13 +294,15 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
             }
         }
     };
-    let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
-        FormatArg::Mcap
-    } else {
-        FormatArg::Jsonl
-    });
+    // The format by content (a renamed bag, a rosbag2 directory, a db3), unless given.
+    let format = match args.format {
+        Some(format) => format,
+        None if inhand::io::input_format(Path::new(&args.input))?.is_bag() => FormatArg::Mcap,
+        None => FormatArg::Jsonl,
+    };
+    let mut truncated = false;
     let bag = if format == FormatArg::Mcap {
-        Some(read_input_bag(&args, &hand)?)
+        Some(read_input_bag(&args, &hand, &mut truncated)?)
     } else {
         None
     };
@@ -327,10 +330,17 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
         eprintln!("skipped {} bad lines", summary.skipped);
         return Ok(ExitCode::from(1));
     }
+    if truncated {
+        return Ok(ExitCode::from(1));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
-fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::io::Reading>> {
+fn read_input_bag(
+    args: &Args,
+    hand: &HandModel,
+    truncated: &mut bool,
+) -> inhand::Result<Vec<inhand::io::Reading>> {
     let options = BagOptions {
         joints_topic: args.joints_topic.clone(),
         world_frame: args.world_frame.clone(),
@@ -345,6 +355,10 @@ fn read_input_bag(args: &Args, hand: &HandModel) -> inhand::Result<Vec<inhand::i
         return Err(Error::invalid("--rate", "must be a finite rate >= 0 Hz"));
     }
     let (readings, report) = read_bag(Path::new(&args.input), hand, &options)?;
+    if let Some(cut) = &report.truncated {
+        eprintln!("warning: {}: {cut}", args.input);
+        *truncated = true;
+    }
     if !report.ignored_joints.is_empty() {
         let list: Vec<&str> = report.ignored_joints.iter().map(String::as_str).collect();
         eprintln!(

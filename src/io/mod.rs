@@ -7,7 +7,8 @@
 //! - [`cdr`], [`ros`]: the CDR codec and the ROS 2 messages;
 //! - [`tf`]: the TF buffer (static and dynamic transforms, chains, slerp);
 //! - [`reading`]: the common input form, joints matched by name;
-//! - [`bag`]: MCAP input; [`jsonl`]: JSON-lines input;
+//! - [`bag`]: ROS 2 bag input (MCAP, rosbag2 directories, sqlite3, zstd); [`jsonl`]:
+//!   JSON-lines input;
 //! - [`replay`]: the loop from readings to the tracker to the sinks;
 //! - [`sink`]: the JSON-lines output; [`scene`], [`foxglove`]: the MCAP output;
 //! - [`record`]: a simulated run written as a ROS 2 bag or JSON lines.
@@ -27,7 +28,7 @@ pub mod sink;
 pub mod tf;
 pub use crate::time;
 
-pub use bag::{read_bag, BagOptions, BagReport};
+pub use bag::{input_format, read_bag, BagOptions, BagReport, InputFormat};
 pub use jsonl::{JsonLinesDecoder, JsonLinesOptions};
 pub use reading::Reading;
 pub use replay::{track_readings, track_stream, OnError, RunSummary};

@@ -1,12 +1,15 @@
 //! Reading a bag's topics: joint messages matched by name, the TF buffer, tactile and truth
 //! samples, sorted by stamp.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::io::BufReader;
+use std::io::Read;
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
 
+use super::container::{self, Cut, RawMessage};
+use super::sniff::ZSTD_MAGIC;
 use super::BagOptions;
 use crate::io::cdr::CdrError;
 use crate::io::reading::{JointNames, JointRole};
@@ -61,26 +64,49 @@ pub(super) struct Topics {
     pub(super) ignored: BTreeSet<String>,
 }
 
-/// Reads every message of the file at `path`, decoding the topics `options` names (joints,
-/// `/tf`, `/tf_static`, truth, tactile) and skipping the others, then checks that the joint
-/// topic and every tactile topic were there and sorts each topic by stamp.
+/// Reads every message of the bag at `path` (any container: [`super::container`]),
+/// decoding the topics `options` names (joints, `/tf`, `/tf_static`, truth, tactile) and
+/// skipping the others, then checks that the joint topic and every tactile topic were there
+/// and sorts each topic by stamp. A bag cut short gives what precedes the cut, and the cut.
 pub(super) fn decode_topics(
     path: &Path,
     names: &JointNames,
     options: &BagOptions,
-) -> Result<Topics> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+) -> Result<(Topics, Option<Cut>)> {
     let mut decoder = Decoder::new(path, names, options);
-    for message in mcap::io::MessageReader::new(BufReader::new(file)) {
-        let message = message.map_err(|e| {
-            Error::invalid(
-                path.display().to_string(),
-                format!("not a readable MCAP file: {e}"),
-            )
-        })?;
-        decoder.read(&message)?;
+    let cut = container::read_messages(path, &mut |m| decoder.read(m))?;
+    Ok((decoder.finish(cut.as_ref())?, cut))
+}
+
+/// The largest message decompressed (rosbag2's message compression), bytes: the wanted
+/// topics' messages are a few hundred bytes; a corrupt frame must not fill the memory.
+const MAX_MESSAGE_BYTES: u64 = 64 << 20;
+
+/// A message's data: as it is, or decompressed when it is a zstd frame (rosbag2's message
+/// compression; CDR data starts with its encapsulation header, 00 01 00 00 for
+/// little-endian, never with zstd's magic).
+fn message_data<'d>(path: &Path, topic: &str, index: usize, data: &'d [u8]) -> Result<Cow<'d, [u8]>> {
+    if !data.starts_with(ZSTD_MAGIC) {
+        return Ok(Cow::Borrowed(data));
     }
-    decoder.finish()
+    let fail = |e: String| {
+        Error::invalid(
+            format!("{}: topic '{topic}' message {index}", path.display()),
+            format!("zstd-compressed (rosbag2 message compression), but {e}"),
+        )
+    };
+    let decoder = zstd::stream::read::Decoder::new(data).map_err(|e| fail(e.to_string()))?;
+    let mut out = Vec::new();
+    decoder
+        .take(MAX_MESSAGE_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| fail(format!("it does not decompress: {e}")))?;
+    if out.len() as u64 > MAX_MESSAGE_BYTES {
+        return Err(fail(format!(
+            "it decompresses to more than {MAX_MESSAGE_BYTES} bytes"
+        )));
+    }
+    Ok(Cow::Owned(out))
 }
 
 /// The topics a bag is read for and what has been decoded from them so far.
@@ -183,16 +209,13 @@ impl<'a> Decoder<'a> {
     }
 
     /// Notes the message's topic, and decodes the message if its topic is wanted.
-    fn read(&mut self, message: &mcap::Message<'_>) -> Result<()> {
-        let channel = &message.channel;
-        let topic = channel.topic.as_str();
-        let schema_name = channel
-            .schema
-            .as_ref()
-            .map_or(String::new(), |s| s.name.clone());
-        self.seen_topics
-            .entry(topic.to_owned())
-            .or_insert_with(|| schema_name.clone());
+    fn read(&mut self, message: &RawMessage<'_>) -> Result<()> {
+        let topic = message.topic;
+        let schema_name = message.type_name;
+        if !self.seen_topics.contains_key(topic) {
+            self.seen_topics
+                .insert(topic.to_owned(), schema_name.to_owned());
+        }
         if !self.wanted(topic) {
             return Ok(());
         }
@@ -201,20 +224,21 @@ impl<'a> Decoder<'a> {
             *c += 1;
             *c - 1
         };
+        let data = message_data(self.path, topic, index, message.data)?;
         let m = Message {
             path: self.path,
             topic,
             index,
-            schema_name: &schema_name,
-            data: &message.data,
+            schema_name,
+            data: &data,
             log_nanos: i64::try_from(message.log_time).unwrap_or(i64::MAX),
         };
-        if channel.message_encoding != ros::MESSAGE_ENCODING {
+        if message.encoding != ros::MESSAGE_ENCODING {
             return Err(Error::invalid(
                 m.field(),
                 format!(
                     "message encoding '{}' is not CDR (a ROS 2 bag writes 'cdr')",
-                    channel.message_encoding
+                    message.encoding
                 ),
             ));
         }
@@ -303,7 +327,7 @@ impl<'a> Decoder<'a> {
 
     /// Refuses a file without joint messages or without a tactile topic asked for, then
     /// sorts every topic by stamp.
-    fn finish(self) -> Result<Topics> {
+    fn finish(self, cut: Option<&Cut>) -> Result<Topics> {
         let Decoder {
             path,
             options,
@@ -322,8 +346,15 @@ impl<'a> Decoder<'a> {
             return Err(Error::invalid(
                 format!("{}: topic '{}'", path.display(), options.joints_topic),
                 format!(
-                    "has no JointState messages (topics in the file: {}); set --joints-topic",
-                    listing()
+                    "has no JointState messages (topics in the file: {}); {}",
+                    listing(),
+                    match cut {
+                        Some(cut) => format!(
+                            "the file is cut short at byte {} ({}) before any",
+                            cut.at_byte, cut.reason
+                        ),
+                        None => "set --joints-topic".to_owned(),
+                    }
                 ),
             ));
         }

@@ -20,9 +20,20 @@
 //! The file is read in one pass; the decoded topics are held in memory (about 100 bytes
 //! per joint message), then sorted by stamp.
 //!
+//! Containers ([`container`]): an MCAP file, a rosbag2 sqlite3 `.db3` ([`sqlite3`]), either
+//! zstd-compressed whole (`.mcap.zstd`, `.db3.zstd`), a rosbag2 directory with its
+//! `metadata.yaml` and split files ([`rosbag2_dir`]); messages zstd-compressed one by one
+//! are decompressed. The format is told by content ([`sniff`]): a renamed bag reads, and any
+//! other file is an error saying what it looks like. A bag cut short (a crashed recorder)
+//! is read up to the cut: [`BagReport::truncated`] says what was read.
+//!
 //! `decode` reads the topics, `steps` chooses the steps and assembles the readings.
 
+pub mod container;
 mod decode;
+pub mod rosbag2_dir;
+pub mod sniff;
+pub mod sqlite3;
 mod steps;
 
 use std::collections::BTreeSet;
@@ -32,6 +43,8 @@ use super::reading::{JointNames, Reading};
 use crate::hand::HandModel;
 use crate::{Error, Result};
 
+pub use container::Cut;
+pub use sniff::{input_format, InputFormat};
 pub use steps::step_indices;
 
 /// Topics and options of a bag.
@@ -87,9 +100,37 @@ pub struct BagReport {
     pub chain: String,
     /// Whether the file had a truth topic.
     pub has_truth: bool,
+    /// Where the bag was cut short (read up to there), with the span of the steps read.
+    pub truncated: Option<Truncated>,
 }
 
-/// Reads a bag and returns its steps. Errors name the file, topic, message and field: a
+/// A bag read up to a cut: what the steps span and where the file ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Truncated {
+    /// Tracker time of the first step read, seconds.
+    pub first_s: f64,
+    /// Tracker time of the last step read, seconds.
+    pub last_s: f64,
+    /// Where the file ended.
+    pub cut: Cut,
+}
+
+impl std::fmt::Display for Truncated {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "read {:.2}-{:.2} s of the recording, truncated at byte {} of {} ({})",
+            self.first_s,
+            self.last_s,
+            self.cut.at_byte,
+            self.cut.file.display(),
+            self.cut.reason
+        )
+    }
+}
+
+/// Reads a bag (any container of the module docs) and returns its steps; a bag cut short
+/// gives the steps before the cut and [`BagReport::truncated`]. Errors name the file, topic, message and field: a
 /// missing topic (listing the file's topics), a topic of another type, undecodable CDR, a
 /// missing actuated joint, a NaN joint, an unknown tactile sensor, no TF chain.
 pub fn read_bag(
@@ -110,6 +151,14 @@ pub fn read_bag(
             ));
         }
     }
-    let topics = decode::decode_topics(path, &names, options)?;
-    steps::choose_steps(path, hand, &names, options, topics)
+    let (topics, cut) = decode::decode_topics(path, &names, options)?;
+    let (readings, mut report) = steps::choose_steps(path, hand, &names, options, topics)?;
+    if let Some(cut) = cut {
+        report.truncated = Some(Truncated {
+            first_s: readings.first().map_or(0.0, |r| r.t),
+            last_s: readings.last().map_or(0.0, |r| r.t),
+            cut,
+        });
+    }
+    Ok((readings, report))
 }
