@@ -4,11 +4,14 @@
 //! - `ros`: CDR of the ROS 2 messages against an independent encoder, malformed payloads;
 //! - `tf`: TF chains of several frames, static and dynamic, slerp, errors;
 //! - `bag`: MCAP input: the independent fixture, name order, extras, mimics, every error;
+//! - `bag_formats`: rosbag2 as recorded (directories, splits, sqlite3, zstd, renamed files,
+//!   a bag cut short), written by `rosbags`, against the plain MCAP's estimates;
 //! - `jsonl`: JSON-lines input: every error with its line and field, holding, streaming;
 //! - `replay`: a recorded simulation replays bit for bit (bag, JSON lines, the CLI);
 //! - `scene`: the MCAP output: topics, schemas, meshes once, every message against its schema.
 
 mod bag;
+mod bag_formats;
 mod jsonl;
 mod replay;
 mod ros;

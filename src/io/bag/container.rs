@@ -62,7 +62,9 @@ pub fn read_messages(path: &Path, visit: &mut Visit<'_>) -> Result<Option<Cut>> 
 
 /// Reads one bag file (MCAP or db3, plain or zstd), its format told by content.
 pub fn read_file(path: &Path, visit: &mut Visit<'_>) -> Result<Option<Cut>> {
-    let len = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+    let len = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
     match super::sniff::input_format(path)? {
         InputFormat::BagFile {
             storage: Storage::Mcap,
@@ -176,8 +178,8 @@ fn read_mcap(
     len: u64,
     visit: &mut Visit<'_>,
 ) -> Result<Option<Cut>> {
-    let options = mcap::sans_io::LinearReaderOptions::default()
-        .with_record_length_limit(MAX_RECORD_BYTES);
+    let options =
+        mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(MAX_RECORD_BYTES);
     for message in mcap::io::MessageReader::new_with_options(source, options) {
         let message = match message {
             Ok(m) => m,

@@ -74,8 +74,29 @@ pub(super) fn decode_topics(
     options: &BagOptions,
 ) -> Result<(Topics, Option<Cut>)> {
     let mut decoder = Decoder::new(path, names, options);
-    let cut = container::read_messages(path, &mut |m| decoder.read(m))?;
-    Ok((decoder.finish(cut.as_ref())?, cut))
+    let mut last_log = 0u64;
+    let cut = container::read_messages(path, &mut |m| {
+        last_log = last_log.max(m.log_time);
+        decoder.read(m)
+    })?;
+    let mut topics = decoder.finish(cut.as_ref())?;
+    if let Some(cut) = &cut {
+        // The recorder writes in receive order: what was received before the last message
+        // read is all there, but the other topics of that last instant may lie beyond the
+        // cut, so joint messages stamped at or after it are dropped.
+        let last = i64::try_from(last_log).unwrap_or(i64::MAX);
+        topics.joints.retain(|j| j.nanos < last);
+        if topics.joints.is_empty() {
+            return Err(Error::invalid(
+                format!("{}: topic '{}'", path.display(), options.joints_topic),
+                format!(
+                    "the file is cut short at byte {} ({}) before a complete step",
+                    cut.at_byte, cut.reason
+                ),
+            ));
+        }
+    }
+    Ok((topics, cut))
 }
 
 /// The largest message decompressed (rosbag2's message compression), bytes: the wanted
@@ -85,7 +106,12 @@ const MAX_MESSAGE_BYTES: u64 = 64 << 20;
 /// A message's data: as it is, or decompressed when it is a zstd frame (rosbag2's message
 /// compression; CDR data starts with its encapsulation header, 00 01 00 00 for
 /// little-endian, never with zstd's magic).
-fn message_data<'d>(path: &Path, topic: &str, index: usize, data: &'d [u8]) -> Result<Cow<'d, [u8]>> {
+fn message_data<'d>(
+    path: &Path,
+    topic: &str,
+    index: usize,
+    data: &'d [u8],
+) -> Result<Cow<'d, [u8]>> {
     if !data.starts_with(ZSTD_MAGIC) {
         return Ok(Cow::Borrowed(data));
     }

@@ -51,7 +51,9 @@ pub fn parse_metadata(path: &Path, text: &str) -> Result<Metadata> {
         .map_err(|e| fail(format!("not a rosbag2 metadata.yaml: {e}")))?;
     let metadata = document.rosbag2_bagfile_information;
     if metadata.relative_file_paths.is_empty() {
-        return Err(fail("lists no bag files (relative_file_paths is empty)".into()));
+        return Err(fail(
+            "lists no bag files (relative_file_paths is empty)".into(),
+        ));
     }
     for file in &metadata.relative_file_paths {
         let p = Path::new(file);
@@ -148,7 +150,9 @@ pub fn read_dir(path: &Path, visit: &mut Visit<'_>) -> Result<Option<Cut>> {
     let dir = if path.is_dir() {
         path
     } else {
-        path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."))
     };
     for file in bag_files(dir)? {
         if let Some(cut) = read_file(&file, visit)? {

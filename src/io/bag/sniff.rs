@@ -103,11 +103,9 @@ pub fn format_of_bytes(path: &Path, data: &[u8]) -> Result<InputFormat> {
 
 /// The first 16 decompressed bytes of a zstd stream (fewer, or none, where the frame is
 /// corrupt or cut before them): enough to tell what it holds.
-fn zstd_head(source: impl Read) -> Vec<u8> {
-    zstd::stream::read::Decoder::new(source)
-        .ok()
-        .and_then(|d| head_of(d, 16).ok())
-        .unwrap_or_default()
+fn zstd_head(source: impl Read) -> std::result::Result<Vec<u8>, String> {
+    let decoder = zstd::stream::read::Decoder::new(source).map_err(|e| e.to_string())?;
+    head_of(decoder, 16).map_err(|e| e.to_string())
 }
 
 /// The format of a file whose first bytes are `head`; `inner` gives the decompressed first
@@ -115,7 +113,7 @@ fn zstd_head(source: impl Read) -> Vec<u8> {
 fn classify(
     path: &Path,
     head: &[u8],
-    inner: impl FnOnce() -> Result<Vec<u8>>,
+    inner: impl FnOnce() -> Result<std::result::Result<Vec<u8>, String>>,
 ) -> Result<InputFormat> {
     if let Some(storage) = storage_of(head) {
         return Ok(InputFormat::BagFile {
@@ -124,7 +122,18 @@ fn classify(
         });
     }
     if head.starts_with(ZSTD_MAGIC) {
-        let inner = inner()?;
+        let inner = match inner()? {
+            Ok(inner) => inner,
+            Err(e) => {
+                return Err(not_a_bag(
+                    path,
+                    &format!(
+                        "zstd-compressed, but nothing of it decompresses (a file cut short \
+                         before its first block ends, or a corrupt one: {e})"
+                    ),
+                ))
+            }
+        };
         return match storage_of(&inner) {
             Some(storage) => Ok(InputFormat::BagFile {
                 storage,
@@ -147,7 +156,10 @@ fn classify(
     if trimmed.is_empty() || trimmed.starts_with('{') {
         return Ok(InputFormat::JsonLines);
     }
-    Err(not_a_bag(path, &format!("it starts with {}", describe(head))))
+    Err(not_a_bag(
+        path,
+        &format!("it starts with {}", describe(head)),
+    ))
 }
 
 /// The error for a file that is no input `inhand track` reads.
@@ -171,7 +183,10 @@ pub fn describe(head: &[u8]) -> String {
         hex.join(" ")
     };
     let known: &[(&[u8], &str)] = &[
-        (b"#ROSBAG V2.0", "a ROS 1 bag: convert it to ROS 2 first (e.g. rosbags-convert)"),
+        (
+            b"#ROSBAG V2.0",
+            "a ROS 1 bag: convert it to ROS 2 first (e.g. rosbags-convert)",
+        ),
         (b"\x1f\x8b", "gzip: decompress it first"),
         (b"PK\x03\x04", "a zip archive: unpack it first"),
         (b"\xfd7zXZ\0", "xz: decompress it first"),

@@ -31,9 +31,9 @@ fn sql_error(path: &Path, what: &str, e: &rusqlite::Error) -> Error {
     )
 }
 
-/// The length the database header says the file has (page size x page count), when the
-/// header's page count is valid (its "version valid for" equals the change counter).
-pub fn expected_len(header: &[u8]) -> Option<u64> {
+/// The page size and page count the database header gives, when its page count is valid
+/// (its "version valid for" equals the change counter, as SQLite requires).
+pub fn header_pages(header: &[u8]) -> Option<(u64, u64)> {
     let be32 = |at: usize| {
         header
             .get(at..at + 4)
@@ -42,54 +42,80 @@ pub fn expected_len(header: &[u8]) -> Option<u64> {
     let page_size = header
         .get(16..18)
         .map(|b| u16::from_be_bytes([b[0], b[1]]))?;
+    // 1 stands for 65536; anything but a power of two from 512 is no valid header.
     let page_size = if page_size == 1 {
         65536
     } else {
         u64::from(page_size)
     };
+    if !(page_size.is_power_of_two() && page_size >= 512) {
+        return None;
+    }
     let (changes, valid_for, pages) = (be32(24)?, be32(92)?, be32(28)?);
-    (changes == valid_for && pages > 0).then_some(page_size * u64::from(pages))
+    (changes == valid_for && pages > 0).then_some((page_size, u64::from(pages)))
 }
 
-/// Reads the db3 file at `path` (`len` bytes).
+/// Reads the db3 file at `path` (`len` bytes); one shorter than its header says is read from
+/// memory ([`read_db3_bytes`]).
 pub fn read_db3_file(path: &Path, len: u64, visit: &mut Visit<'_>) -> Result<Option<Cut>> {
     let mut header = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(100).read_to_end(&mut header))
         .map_err(|e| Error::io(path, e))?;
+    if header_pages(&header).is_some_and(|(size, pages)| len < size * pages) {
+        let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        return read_db3_bytes(path, &data, visit);
+    }
     let conn = Connection::open_with_flags(
         path,
         OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )
     .map_err(|e| sql_error(path, "opening it", &e))?;
-    read_db3(path, &conn, expected_len(&header), len, visit)
+    read_db3(path, &conn, None, visit)
 }
 
-/// Reads a db3 held in memory; `path` names it in errors.
+/// Reads a db3 held in memory; `path` names it in errors. One shorter than its header says
+/// (cut short) loses its last partial page, and its header is made to count the whole pages
+/// there are: SQLite then reads every row on them and reports the first page it lacks as
+/// corrupt, where the rows of a partial page would be zeros read as data.
 pub fn read_db3_bytes(path: &Path, data: &[u8], visit: &mut Visit<'_>) -> Result<Option<Cut>> {
-    let mut conn =
-        Connection::open_in_memory().map_err(|e| sql_error(path, "opening it", &e))?;
-    conn.deserialize_read_exact(rusqlite::MAIN_DB, data, data.len(), true)
+    let len = data.len() as u64;
+    let mut owned;
+    let mut bytes = data;
+    let mut cut = None;
+    if let Some((size, pages)) = header_pages(data).filter(|&(size, pages)| len < size * pages) {
+        let whole = len / size;
+        if whole == 0 {
+            return Err(Error::invalid(
+                path.display().to_string(),
+                format!("an SQLite file cut short at byte {len}, before its first page ends"),
+            ));
+        }
+        owned = data[..(whole * size) as usize].to_vec();
+        owned[28..32].copy_from_slice(&(whole as u32).to_be_bytes());
+        bytes = &owned;
+        cut = Some(Cut {
+            file: path.to_owned(),
+            at_byte: len,
+            reason: format!(
+                "the SQLite header counts {pages} pages of {size} bytes, the file holds {len} bytes"
+            ),
+        });
+    }
+    let mut conn = Connection::open_in_memory().map_err(|e| sql_error(path, "opening it", &e))?;
+    conn.deserialize_read_exact(rusqlite::MAIN_DB, bytes, bytes.len(), true)
         .map_err(|e| sql_error(path, "loading it", &e))?;
-    read_db3(path, &conn, expected_len(data), data.len() as u64, visit)
+    read_db3(path, &conn, cut, visit)
 }
 
-/// Reads the topics, then every message in row order. `expected` is the length the header
-/// gives: a shorter file is read up to its first missing page.
+/// Reads the topics, then every message in row order. `cut`: the file was cut short, and a
+/// row that cannot be read ends the reading there instead of failing it.
 fn read_db3(
     path: &Path,
     conn: &Connection,
-    expected: Option<u64>,
-    len: u64,
+    cut: Option<Cut>,
     visit: &mut Visit<'_>,
 ) -> Result<Option<Cut>> {
-    let short = expected.is_some_and(|e| len < e);
-    if short {
-        // SQLite refuses a file shorter than its header's page count unless the schema is
-        // writable (then it reads the pages there are); the connection stays read-only.
-        conn.execute_batch("PRAGMA writable_schema = ON")
-            .map_err(|e| sql_error(path, "reading a short file", &e))?;
-    }
     let topics = read_topics(path, conn)?;
     let mut statement = conn
         .prepare("SELECT topic_id, timestamp, data FROM messages ORDER BY id")
@@ -101,18 +127,16 @@ fn read_db3(
     loop {
         let row = match rows.next() {
             Ok(Some(row)) => row,
-            Ok(None) => return Ok(None),
-            Err(e) if short => {
-                return Ok(Some(Cut {
-                    file: path.to_owned(),
-                    at_byte: len,
-                    reason: format!(
-                        "the header says {} bytes; SQLite: {e}",
-                        expected.unwrap_or(0)
-                    ),
-                }))
-            }
-            Err(e) => return Err(sql_error(path, &format!("message row {index}"), &e)),
+            Ok(None) => return Ok(cut),
+            Err(e) => match cut {
+                Some(cut) => {
+                    return Ok(Some(Cut {
+                        reason: format!("{}; SQLite: {e}", cut.reason),
+                        ..cut
+                    }))
+                }
+                None => return Err(sql_error(path, &format!("message row {index}"), &e)),
+            },
         };
         let field = |e: rusqlite::Error| sql_error(path, &format!("message row {index}"), &e);
         let topic_id: i64 = row.get(0).map_err(field)?;
