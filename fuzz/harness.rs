@@ -11,6 +11,8 @@ use std::sync::{Arc, OnceLock};
 use glam::Vec3;
 use inhand::filter::{BackendChoice, JointReading, Measurement, Tracker, TrackerConfig};
 use inhand::hand::{HandModel, HandOptions};
+use inhand::io::bag::{read_bag, read_bag_bytes, rosbag2_dir, BagOptions, BagReport};
+use inhand::io::Reading;
 use inhand::limits::MAX_COORDINATE_M;
 use inhand::mesh::{TriMesh, DEFAULT_WELD_TOLERANCE};
 use inhand::object::ObjectModel;
@@ -200,4 +202,103 @@ pub fn tracker_config(data: &[u8], root: &Path) {
         assert!(e.pose.is_finite() && e.mean.is_finite(), "{e:?}");
         assert!(tracker.particles().iter().all(Pose::is_finite));
     }
+}
+
+/// The hand (bundled, with the skin sensors `simulate --record` writes) and bag options
+/// (its tactile topics, every joint message a step) the bag targets read with, loaded once.
+struct BagRig {
+    hand: HandModel,
+    options: BagOptions,
+}
+
+fn bag_rig(root: &Path) -> &'static BagRig {
+    static RIG: OnceLock<BagRig> = OnceLock::new();
+    RIG.get_or_init(|| {
+        let hand = HandModel::load_urdf(
+            &root.join("assets/hands/inhand_hand/inhand_hand.urdf"),
+            &HandOptions::default(),
+        )
+        .expect("bundled hand");
+        let hand = inhand::sim::run::SimSetup::with_tactile(hand, inhand::sim::TactileMode::Skin)
+            .expect("skin");
+        let options = BagOptions {
+            tactile: inhand::io::record::tactile_topics(&hand, "/tactile").expect("topics"),
+            rate_hz: 0.0,
+            ..BagOptions::default()
+        };
+        BagRig { hand, options }
+    })
+}
+
+/// What a bag that reads must hold: one finite joint vector per actuated joint, a finite
+/// palm, steps in time order, and a cut's span in order.
+fn check_bag(hand: &HandModel, result: inhand::Result<(Vec<Reading>, BagReport)>) {
+    let Ok((readings, report)) = result else {
+        return;
+    };
+    for r in &readings {
+        assert_eq!(r.joints.len(), hand.dof());
+        assert!(r.joints.iter().all(|q| q.is_finite()), "{:?}", r.joints);
+        assert!(r.palm_world.is_finite() && r.t.is_finite());
+    }
+    assert!(readings.windows(2).all(|w| w[0].t <= w[1].t));
+    if let Some(cut) = &report.truncated {
+        assert!(cut.first_s <= cut.last_s, "{cut}");
+    }
+}
+
+/// Bytes as an MCAP bag file (any content: the format is told by it) through the whole
+/// bag reader, from memory.
+pub fn mcap(data: &[u8], root: &Path) {
+    let rig = bag_rig(root);
+    check_bag(
+        &rig.hand,
+        read_bag_bytes(Path::new("fuzz.mcap"), data, &rig.hand, &rig.options),
+    );
+}
+
+/// Bytes as a rosbag2 sqlite3 `.db3` through the whole bag reader (SQLite reads it from
+/// memory).
+pub fn sqlite3(data: &[u8], root: &Path) {
+    let rig = bag_rig(root);
+    check_bag(
+        &rig.hand,
+        read_bag_bytes(Path::new("fuzz.db3"), data, &rig.hand, &rig.options),
+    );
+}
+
+/// Bytes as the `metadata.yaml` of a rosbag2 directory that holds the split MCAP files and
+/// the Humble db3 of `tests/fixtures/io/rosbag2/` (copied once into a folder of this
+/// process): what parses names only files inside the directory, and the directory reads
+/// (whichever files it lists, in its order) without a panic.
+pub fn rosbag2(data: &[u8], root: &Path) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(metadata) = rosbag2_dir::parse_metadata(Path::new("metadata.yaml"), text) else {
+        return;
+    };
+    assert!(!metadata.relative_file_paths.is_empty());
+    assert!(metadata
+        .relative_file_paths
+        .iter()
+        .all(|f| Path::new(f).is_relative() && !f.contains("..")));
+    static DIR: OnceLock<std::path::PathBuf> = OnceLock::new();
+    let dir = DIR.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("inhand-fuzz-rosbag2-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        let fixtures = root.join("tests/fixtures/io/rosbag2");
+        for file in [
+            "jazzy_v9_mcap_split/jazzy_v9_mcap_split_0.mcap",
+            "jazzy_v9_mcap_split/jazzy_v9_mcap_split_1.mcap",
+            "humble_v5_sqlite3/humble_v5_sqlite3.db3",
+        ] {
+            let from = fixtures.join(file);
+            std::fs::copy(&from, dir.join(from.file_name().expect("name"))).expect("fixture");
+        }
+        dir
+    });
+    std::fs::write(dir.join("metadata.yaml"), data).expect("metadata.yaml");
+    let rig = bag_rig(root);
+    check_bag(&rig.hand, read_bag(dir, &rig.hand, &rig.options));
 }

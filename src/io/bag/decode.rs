@@ -73,9 +73,22 @@ pub(super) fn decode_topics(
     names: &JointNames,
     options: &BagOptions,
 ) -> Result<(Topics, Option<Cut>)> {
+    decode_with(path, names, options, |visit| {
+        container::read_messages(path, visit)
+    })
+}
+
+/// [`decode_topics`] on the messages `read` delivers (a file, a directory, bytes in memory);
+/// `path` names the bag in errors.
+pub(super) fn decode_with(
+    path: &Path,
+    names: &JointNames,
+    options: &BagOptions,
+    read: impl FnOnce(&mut container::Visit<'_>) -> Result<Option<Cut>>,
+) -> Result<(Topics, Option<Cut>)> {
     let mut decoder = Decoder::new(path, names, options);
     let mut last_log = 0u64;
-    let cut = container::read_messages(path, &mut |m| {
+    let cut = read(&mut |m| {
         last_log = last_log.max(m.log_time);
         decoder.read(m)
     })?;

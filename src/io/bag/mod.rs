@@ -139,6 +139,13 @@ pub fn read_bag(
     options: &BagOptions,
 ) -> Result<(Vec<Reading>, BagReport)> {
     let names = JointNames::new(hand);
+    check_sensors(hand, options)?;
+    let (topics, cut) = decode::decode_topics(path, &names, options)?;
+    assemble(path, hand, &names, options, topics, cut)
+}
+
+/// Refuses a tactile topic for a sensor the hand lacks.
+fn check_sensors(hand: &HandModel, options: &BagOptions) -> Result<()> {
     for (sensor, _) in &options.tactile {
         if hand.sensor_index(sensor).is_none() {
             let known: Vec<&str> = hand.sensors.iter().map(|s| s.name.as_str()).collect();
@@ -151,8 +158,35 @@ pub fn read_bag(
             ));
         }
     }
-    let (topics, cut) = decode::decode_topics(path, &names, options)?;
-    let (readings, mut report) = steps::choose_steps(path, hand, &names, options, topics)?;
+    Ok(())
+}
+
+/// [`read_bag`] on a bag file held in memory (MCAP or db3, plain or zstd-compressed);
+/// `path` names it in errors. The fuzz targets' entry.
+pub fn read_bag_bytes(
+    path: &Path,
+    data: &[u8],
+    hand: &HandModel,
+    options: &BagOptions,
+) -> Result<(Vec<Reading>, BagReport)> {
+    let names = JointNames::new(hand);
+    check_sensors(hand, options)?;
+    let (topics, cut) = decode::decode_with(path, &names, options, |visit| {
+        container::read_bytes(path, data, visit)
+    })?;
+    assemble(path, hand, &names, options, topics, cut)
+}
+
+/// The steps of the decoded topics, and the cut in the report.
+fn assemble(
+    path: &Path,
+    hand: &HandModel,
+    names: &JointNames,
+    options: &BagOptions,
+    topics: decode::Topics,
+    cut: Option<Cut>,
+) -> Result<(Vec<Reading>, BagReport)> {
+    let (readings, mut report) = steps::choose_steps(path, hand, names, options, topics)?;
     if let Some(cut) = cut {
         report.truncated = Some(Truncated {
             first_s: readings.first().map_or(0.0, |r| r.t),

@@ -41,3 +41,24 @@ fn tracker_config_fuzz_corpus_replays_without_a_crash() {
         harness::tracker_config(d, Path::new(env!("CARGO_MANIFEST_DIR")))
     });
 }
+
+#[test]
+fn mcap_fuzz_corpus_replays_without_a_crash() {
+    replay("mcap", |d| {
+        harness::mcap(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
+
+#[test]
+fn rosbag2_fuzz_corpus_replays_without_a_crash() {
+    replay("rosbag2", |d| {
+        harness::rosbag2(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
+
+#[test]
+fn sqlite3_fuzz_corpus_replays_without_a_crash() {
+    replay("sqlite3", |d| {
+        harness::sqlite3(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
