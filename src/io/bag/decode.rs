@@ -16,6 +16,7 @@ use crate::io::reading::{JointNames, JointRole};
 use crate::io::ros::{self, JointState, PoseStamped, RosType, TfMessage, WrenchStamped};
 use crate::io::tf::{TfBuffer, Transform64};
 use crate::io::time::stamp_to_nanos;
+use crate::limits::MAX_COORDINATE_M;
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -317,6 +318,11 @@ impl<'a> Decoder<'a> {
         let msg = TfMessage::decode(m.data).map_err(|e| m.cdr_error(e))?;
         for t in &msg.transforms {
             let nanos = m.header_nanos(&t.header)?;
+            check_coordinates(
+                m,
+                &format!("transform to '{}'", t.child_frame_id),
+                t.translation,
+            )?;
             let [x, y, z, w] = t.rotation;
             let transform = Transform64 {
                 rotation: DQuat::from_xyzw(x, y, z, w),
@@ -339,7 +345,19 @@ impl<'a> Decoder<'a> {
         m.expect(&[RosType::PoseStamped])?;
         let msg = PoseStamped::decode(m.data).map_err(|e| m.cdr_error(e))?;
         let nanos = m.header_nanos(&msg.header)?;
+        check_coordinates(m, "position", msg.position)?;
         let [x, y, z, w] = msg.orientation;
+        if !msg.orientation.iter().all(|v| v.is_finite())
+            || DQuat::from_array(msg.orientation).length() < 0.5
+        {
+            return Err(Error::invalid(
+                format!("{} message {}", m.field(), m.index),
+                format!(
+                    "orientation {:?} is not a rotation quaternion",
+                    msg.orientation
+                ),
+            ));
+        }
         let pose = Transform64 {
             rotation: DQuat::from_xyzw(x, y, z, w),
             translation: DVec3::from_array(msg.position),
@@ -419,6 +437,18 @@ impl<'a> Decoder<'a> {
     }
 }
 
+/// Refuses a position beyond [`MAX_COORDINATE_M`] of the origin (and a non-finite one):
+/// the tracker's poses are f32, and such a palm or truth is no hand in reach.
+fn check_coordinates(m: &Message<'_>, what: &str, p: [f64; 3]) -> Result<()> {
+    if p.iter().all(|v| v.abs() <= f64::from(MAX_COORDINATE_M)) {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        format!("{} message {}", m.field(), m.index),
+        format!("{what}: {p:?} lies beyond {MAX_COORDINATE_M} m of the origin"),
+    ))
+}
+
 /// The stamp and contact of a tactile message: a `Bool` as it is, a `Float32` / `Float64`
 /// or a `WrenchStamped`'s force magnitude above `threshold` newtons; stamped by the log time
 /// but for the wrench, which has a header.
@@ -470,10 +500,11 @@ fn decode_joints(
     for (name, &position) in msg.name.iter().zip(&msg.position) {
         match names.role(name) {
             JointRole::Actuated(slot) => {
-                if !position.is_finite() {
+                // The tracker's joints are f32: 1e300 is finite here but not there.
+                if !(position as f32).is_finite() {
                     return Err(Error::invalid(
                         format!("{} joint '{name}'", field()),
-                        format!("position {position} is not a finite number"),
+                        format!("position {position} is not a finite number (as f32)"),
                     ));
                 }
                 if values[slot].is_some() {
