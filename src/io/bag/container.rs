@@ -1,64 +1,22 @@
-//! The containers a ROS 2 bag comes in, read into one stream of messages: an MCAP file, an
-//! SQLite 3 `.db3` ([`super::sqlite3`]), either one zstd-compressed whole (rosbag2's file
-//! compression, `.mcap.zstd` / `.db3.zstd`), or a rosbag2 directory of such files
-//! ([`super::rosbag2_dir`]). The format is told by content ([`super::sniff`]), not by name.
+//! The files a ROS 2 bag comes in, read into one stream of messages: an MCAP file, an SQLite
+//! 3 `.db3` ([`super::sqlite3`]), either one zstd-compressed whole (rosbag2's file
+//! compression, `.mcap.zstd` / `.db3.zstd`). The format is told by content
+//! ([`super::sniff`]), not by name; [`super::open`] adds rosbag2 directories.
 //!
 //! A file that ends early (a recorder that crashed, a copy cut short) is read up to the
 //! cut: the messages before it are delivered, and [`Cut`] says where the file ended; any
 //! other damage is an error.
 
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+pub use super::message::{Cut, RawMessage, Visit};
 use super::sniff::{format_of_bytes, InputFormat, Storage};
 use crate::{Error, Result};
 
 /// The largest MCAP record (or compressed chunk) read, bytes: a corrupt length field must
 /// not make the reader allocate without bound; a bag's chunks are about 1 MB.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
-
-/// One message of a bag, whatever its container.
-pub struct RawMessage<'a> {
-    /// The topic.
-    pub topic: &'a str,
-    /// The ROS type name (`sensor_msgs/msg/JointState`): MCAP's schema name, a db3's
-    /// `topics.type`.
-    pub type_name: &'a str,
-    /// The serialization (`cdr`).
-    pub encoding: &'a str,
-    /// The serialized message (possibly zstd-compressed: rosbag2's message compression).
-    pub data: &'a [u8],
-    /// Receive (log) time, nanoseconds since the Unix epoch.
-    pub log_time: u64,
-}
-
-/// Where a bag file ended before its end: the messages before the cut were read.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Cut {
-    /// The file that ends early.
-    pub file: PathBuf,
-    /// Its length, bytes: where it was cut.
-    pub at_byte: u64,
-    /// What the reader found there.
-    pub reason: String,
-}
-
-/// Called with every message in container order.
-pub type Visit<'v> = dyn FnMut(&RawMessage<'_>) -> Result<()> + 'v;
-
-/// Reads every message of the bag at `path` (any layout of the module docs) in order,
-/// calling `visit` on each; returns where the bag was cut, if it was.
-pub fn read_messages(path: &Path, visit: &mut Visit<'_>) -> Result<Option<Cut>> {
-    let format = super::sniff::input_format(path)?;
-    match format {
-        InputFormat::Rosbag2Dir => super::rosbag2_dir::read_dir(path, visit),
-        InputFormat::BagFile { .. } => read_file(path, visit),
-        InputFormat::JsonLines => Err(Error::invalid(
-            path.display().to_string(),
-            "is JSON lines, not a ROS 2 bag (leave out --format mcap)",
-        )),
-    }
-}
 
 /// Reads one bag file (MCAP or db3, plain or zstd), its format told by content.
 pub fn read_file(path: &Path, visit: &mut Visit<'_>) -> Result<Option<Cut>> {

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use glam::{DQuat, DVec3};
 
-use super::container::{self, Cut, RawMessage};
+use super::message::{Cut, RawMessage, Visit};
 use super::sniff::ZSTD_MAGIC;
 use super::BagOptions;
 use crate::io::cdr::CdrError;
@@ -65,7 +65,7 @@ pub(super) struct Topics {
     pub(super) ignored: BTreeSet<String>,
 }
 
-/// Reads every message of the bag at `path` (any container: [`super::container`]),
+/// Reads every message of the bag at `path` (any container: [`super::open`]),
 /// decoding the topics `options` names (joints, `/tf`, `/tf_static`, truth, tactile) and
 /// skipping the others, then checks that the joint topic and every tactile topic were there
 /// and sorts each topic by stamp. A bag cut short gives what precedes the cut, and the cut.
@@ -75,7 +75,7 @@ pub(super) fn decode_topics(
     options: &BagOptions,
 ) -> Result<(Topics, Option<Cut>)> {
     decode_with(path, names, options, |visit| {
-        container::read_messages(path, visit)
+        super::open::read_messages(path, visit)
     })
 }
 
@@ -85,7 +85,7 @@ pub(super) fn decode_with(
     path: &Path,
     names: &JointNames,
     options: &BagOptions,
-    read: impl FnOnce(&mut container::Visit<'_>) -> Result<Option<Cut>>,
+    read: impl FnOnce(&mut Visit<'_>) -> Result<Option<Cut>>,
 ) -> Result<(Topics, Option<Cut>)> {
     let mut decoder = Decoder::new(path, names, options);
     let mut last_log = 0u64;

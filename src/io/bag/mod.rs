@@ -20,7 +20,7 @@
 //! The file is read in one pass; the decoded topics are held in memory (about 100 bytes
 //! per joint message), then sorted by stamp.
 //!
-//! Containers ([`container`]): an MCAP file, a rosbag2 sqlite3 `.db3` ([`sqlite3`]), either
+//! Containers ([`open`], [`container`]): an MCAP file, a rosbag2 sqlite3 `.db3` ([`sqlite3`]), either
 //! zstd-compressed whole (`.mcap.zstd`, `.db3.zstd`), a rosbag2 directory with its
 //! `metadata.yaml` and split files ([`rosbag2_dir`]); messages zstd-compressed one by one
 //! are decompressed. The format is told by content ([`sniff`]): a renamed bag reads, and any
@@ -31,6 +31,8 @@
 
 pub mod container;
 mod decode;
+pub mod message;
+pub mod open;
 pub mod rosbag2_dir;
 pub mod sniff;
 pub mod sqlite3;
@@ -43,7 +45,7 @@ use super::reading::{JointNames, Reading};
 use crate::hand::HandModel;
 use crate::{Error, Result};
 
-pub use container::Cut;
+pub use message::Cut;
 pub use sniff::{input_format, InputFormat};
 pub use steps::step_indices;
 

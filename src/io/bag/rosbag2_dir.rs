@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::container::{read_file, Cut, Visit};
+use super::container::read_file;
+use super::message::{Cut, Visit};
 use super::sniff::{input_format, InputFormat};
 use crate::{Error, Result};
 

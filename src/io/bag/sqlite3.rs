@@ -14,7 +14,7 @@ use std::path::Path;
 
 use rusqlite::{Connection, OpenFlags};
 
-use super::container::{Cut, RawMessage, Visit};
+use super::message::{Cut, RawMessage, Visit};
 use crate::{Error, Result};
 
 /// A topic of the `topics` table.

@@ -292,7 +292,7 @@ fn broken_files_and_payloads_are_named() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("not.mcap") && e.contains("not a readable MCAP"),
+        e.contains("not.mcap") && e.contains("not a rosbag2 bag"),
         "{e}"
     );
     let mut cut = all_joints(0);

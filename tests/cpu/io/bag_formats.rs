@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use inhand::io::bag::sniff::{InputFormat, Storage};
-use inhand::io::bag::{container, rosbag2_dir};
+use inhand::io::bag::{open, rosbag2_dir};
 use inhand::io::{input_format, read_bag, BagOptions};
 
 use super::{bundled_hand, fixture, root, scratch};
@@ -167,7 +167,7 @@ fn split_files_are_read_in_order_and_whole() {
         ["jazzy_v9_mcap_split_0.mcap", "jazzy_v9_mcap_split_1.mcap"]
     );
     let mut stamps = Vec::new();
-    let cut = container::read_messages(&rosbag2("jazzy_v9_mcap_split"), &mut |m| {
+    let cut = open::read_messages(&rosbag2("jazzy_v9_mcap_split"), &mut |m| {
         if m.topic == "/joint_states" {
             stamps.push(m.log_time);
         }
