@@ -71,12 +71,13 @@ stderr. A bag of `inhand simulate --record` carries hand, object, sensors, topic
 tracker configuration in its metadata: `inhand track --input run.mcap` alone replays it;
 flags override the metadata.
 
-Exit status: 0, 1 when lines were skipped, 2 on an error.";
+Exit status: 0, 1 when lines were skipped or the bag was cut short (read up to the cut), 2 on
+an error.";
 
 /// Input format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum FormatArg {
-    /// A ROS 2 bag in MCAP.
+    /// A ROS 2 bag: MCAP, sqlite3 db3, either zstd-compressed, or a rosbag2 directory.
     Mcap,
     /// JSON lines.
     Jsonl,
@@ -103,11 +104,11 @@ pub struct Args {
     object: Option<PathBuf>,
     #[command(flatten)]
     mesh: super::common::MeshArgs,
-    /// The recording (.mcap: a ROS 2 bag), JSON lines (any other name), or - for JSON lines
-    /// on stdin.
+    /// The recording: a ROS 2 bag (MCAP, sqlite3 .db3, either zstd-compressed, or a rosbag2
+    /// directory) or JSON lines, told by content; - for JSON lines on stdin.
     #[arg(long)]
     input: String,
-    /// Input format, when the file name does not tell.
+    /// Input format (default: told by the file's content).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
     /// Where to write estimates: F.mcap (a ROS 2 bag, and the Foxglove scene in F.scene.mcap),
@@ -522,11 +523,12 @@ pub fn backend(args: &Args) -> inhand::Result<BackendChoice> {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> inhand::Result<ExitCode> {
-    let format = args.format.unwrap_or(if args.input.ends_with(".mcap") {
-        FormatArg::Mcap
-    } else {
-        FormatArg::Jsonl
-    });
+    // The format by content (a renamed bag, a rosbag2 directory, a db3), unless given.
+    let format = match args.format {
+        Some(format) => format,
+        None if inhand::io::input_format(Path::new(&args.input))?.is_bag() => FormatArg::Mcap,
+        None => FormatArg::Jsonl,
+    };
     let meta = match format {
         FormatArg::Mcap => read_recording_meta(Path::new(&args.input))?,
         FormatArg::Jsonl => None,
@@ -539,8 +541,15 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     let config = tracker_config(&args, &settings)?;
     let backend = backend(&args)?;
     let renames = joint_renames(&args)?;
+    let mut truncated = false;
     let bag = if format == FormatArg::Mcap {
-        Some(read_input_bag(&args, &settings, renames.clone(), &hand)?)
+        Some(read_input_bag(
+            &args,
+            &settings,
+            renames.clone(),
+            &hand,
+            &mut truncated,
+        )?)
     } else {
         None
     };
@@ -566,6 +575,9 @@ pub fn run(args: Args) -> inhand::Result<ExitCode> {
     );
     if summary.skipped > 0 {
         eprintln!("skipped {} bad lines", summary.skipped);
+        return Ok(ExitCode::from(1));
+    }
+    if truncated {
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
@@ -621,6 +633,7 @@ fn read_input_bag(
     settings: &Settings,
     joint_renames: JointRenames,
     hand: &HandModel,
+    truncated: &mut bool,
 ) -> inhand::Result<Vec<inhand::io::Reading>> {
     let options = BagOptions {
         joints_topic: settings.joints_topic.clone(),
@@ -638,6 +651,10 @@ fn read_input_bag(
         return Err(Error::invalid("--rate", "must be a finite rate >= 0 Hz"));
     }
     let (readings, report) = read_bag(Path::new(&args.input), hand, &options)?;
+    if let Some(cut) = &report.truncated {
+        eprintln!("warning: {}: {cut}", args.input);
+        *truncated = true;
+    }
     report_bag(args, &options, hand, &readings, &report);
     Ok(readings)
 }

@@ -25,9 +25,22 @@
 //! The file is read in one pass; the decoded topics are held in memory (about 100 bytes
 //! per joint message), then sorted by stamp.
 //!
+//! Containers ([`open`], [`container`]): an MCAP file, a rosbag2 sqlite3 `.db3` ([`sqlite3`]), either
+//! zstd-compressed whole (`.mcap.zstd`, `.db3.zstd`), a rosbag2 directory with its
+//! `metadata.yaml` and split files ([`rosbag2_dir`]); messages zstd-compressed one by one
+//! are decompressed. The format is told by content ([`sniff`]): a renamed bag reads, and any
+//! other file is an error saying what it looks like. A bag cut short (a crashed recorder)
+//! is read up to the cut: [`BagReport::truncated`] says what was read.
+//!
 //! `decode` reads the topics, `steps` chooses the steps and assembles the readings.
 
+pub mod container;
 mod decode;
+pub mod message;
+pub mod open;
+pub mod rosbag2_dir;
+pub mod sniff;
+pub mod sqlite3;
 mod steps;
 
 use std::collections::BTreeSet;
@@ -37,6 +50,8 @@ use super::reading::{JointNames, JointRenames, Reading};
 use crate::hand::HandModel;
 use crate::{Error, Result};
 
+pub use message::Cut;
+pub use sniff::{input_format, InputFormat};
 pub use steps::{step_indices, StepOptions, StepReport};
 
 /// Topics and options of a bag.
@@ -101,9 +116,37 @@ pub struct BagReport {
     pub has_truth: bool,
     /// What choosing the steps skipped and found ([`StepReport`]).
     pub steps: StepReport,
+    /// Where the bag was cut short (read up to there), with the span of the steps read.
+    pub truncated: Option<Truncated>,
 }
 
-/// Reads a bag and returns its steps. Errors name the file, topic, message and field: a
+/// A bag read up to a cut: what the steps span and where the file ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Truncated {
+    /// Tracker time of the first step read, seconds.
+    pub first_s: f64,
+    /// Tracker time of the last step read, seconds.
+    pub last_s: f64,
+    /// Where the file ended.
+    pub cut: Cut,
+}
+
+impl std::fmt::Display for Truncated {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "read {:.2}-{:.2} s of the recording, truncated at byte {} of {} ({})",
+            self.first_s,
+            self.last_s,
+            self.cut.at_byte,
+            self.cut.file.display(),
+            self.cut.reason
+        )
+    }
+}
+
+/// Reads a bag (any container of the module docs) and returns its steps; a bag cut short
+/// gives the steps before the cut and [`BagReport::truncated`]. Errors name the file, topic, message and field: a
 /// missing topic (listing the file's topics), a topic of another type, undecodable CDR, a
 /// missing actuated joint, a NaN joint, an unknown tactile sensor, no TF chain.
 pub fn read_bag(
@@ -112,6 +155,13 @@ pub fn read_bag(
     options: &BagOptions,
 ) -> Result<(Vec<Reading>, BagReport)> {
     let names = JointNames::new(hand).renamed(options.joint_renames.clone());
+    check_sensors(hand, options)?;
+    let (topics, cut) = decode::decode_topics(path, &names, options)?;
+    assemble(path, hand, &names, options, topics, cut)
+}
+
+/// Refuses a tactile topic for a sensor the hand lacks.
+fn check_sensors(hand: &HandModel, options: &BagOptions) -> Result<()> {
     for (sensor, _) in &options.tactile {
         if hand.sensor_index(sensor).is_none() {
             let known: Vec<&str> = hand.sensors.iter().map(|s| s.name.as_str()).collect();
@@ -124,6 +174,41 @@ pub fn read_bag(
             ));
         }
     }
-    let topics = decode::decode_topics(path, &names, options)?;
-    steps::choose_steps(path, hand, &names, options, topics)
+    Ok(())
+}
+
+/// [`read_bag`] on a bag file held in memory (MCAP or db3, plain or zstd-compressed);
+/// `path` names it in errors. The fuzz targets' entry.
+pub fn read_bag_bytes(
+    path: &Path,
+    data: &[u8],
+    hand: &HandModel,
+    options: &BagOptions,
+) -> Result<(Vec<Reading>, BagReport)> {
+    let names = JointNames::new(hand).renamed(options.joint_renames.clone());
+    check_sensors(hand, options)?;
+    let (topics, cut) = decode::decode_with(path, &names, options, |visit| {
+        container::read_bytes(path, data, visit)
+    })?;
+    assemble(path, hand, &names, options, topics, cut)
+}
+
+/// The steps of the decoded topics, and the cut in the report.
+fn assemble(
+    path: &Path,
+    hand: &HandModel,
+    names: &JointNames,
+    options: &BagOptions,
+    topics: decode::Topics,
+    cut: Option<Cut>,
+) -> Result<(Vec<Reading>, BagReport)> {
+    let (readings, mut report) = steps::choose_steps(path, hand, names, options, topics)?;
+    if let Some(cut) = cut {
+        report.truncated = Some(Truncated {
+            first_s: readings.first().map_or(0.0, |r| r.t),
+            last_s: readings.last().map_or(0.0, |r| r.t),
+            cut,
+        });
+    }
+    Ok((readings, report))
 }

@@ -48,3 +48,24 @@ fn measurements_fuzz_corpus_replays_without_a_crash() {
         harness::measurements(d, Path::new(env!("CARGO_MANIFEST_DIR")))
     });
 }
+
+#[test]
+fn mcap_fuzz_corpus_replays_without_a_crash() {
+    replay("mcap", |d| {
+        harness::mcap(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
+
+#[test]
+fn rosbag2_fuzz_corpus_replays_without_a_crash() {
+    replay("rosbag2", |d| {
+        harness::rosbag2(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
+
+#[test]
+fn sqlite3_fuzz_corpus_replays_without_a_crash() {
+    replay("sqlite3", |d| {
+        harness::sqlite3(d, Path::new(env!("CARGO_MANIFEST_DIR")))
+    });
+}
