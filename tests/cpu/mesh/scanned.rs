@@ -344,6 +344,11 @@ fn every_command_taking_an_object_has_the_tolerance() {
         "tiny_cli.obj",
         &overlapping_cubes(Vec3::new(6e-6, 28e-6, 6e-6)),
     );
+    // track reads its input's first bytes (the format is told by content) before the models:
+    // an empty JSON-lines file, so that the object is what refuses.
+    let empty_input = temp_path("empty_input.jsonl");
+    std::fs::write(&empty_input, "").unwrap();
+    let empty_input = empty_input.to_str().unwrap();
     for command in [
         &["simulate", "--seconds", "0.1", "--particles", "10"][..],
         &[
@@ -355,7 +360,7 @@ fn every_command_taking_an_object_has_the_tolerance() {
             "--repetitions",
             "1",
         ],
-        &["track", "--input", "/nonexistent.jsonl"],
+        &["track", "--input", empty_input],
     ] {
         let out = Command::new(bin)
             .args(command)
