@@ -343,10 +343,16 @@ pub fn rosbag2(data: &[u8], root: &Path) {
         return;
     };
     assert!(!metadata.relative_file_paths.is_empty());
-    assert!(metadata
-        .relative_file_paths
-        .iter()
-        .all(|f| Path::new(f).is_relative() && !f.contains("..")));
+    // Inside the directory: relative, and no `..` component (a name such as `j...y` that
+    // merely contains two dots is a file of the directory: libFuzzer's first finding here was
+    // this check being too strict, kept as found_dots_in_a_file_name.yaml).
+    assert!(metadata.relative_file_paths.iter().all(|f| {
+        let path = Path::new(f);
+        path.is_relative()
+            && !path
+                .components()
+                .any(|c| c == std::path::Component::ParentDir)
+    }));
     static DIR: OnceLock<std::path::PathBuf> = OnceLock::new();
     let dir = DIR.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("inhand-fuzz-rosbag2-{}", std::process::id()));

@@ -9,12 +9,12 @@ cd "$(dirname "$0")/.."
 seconds="${1:-600}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(obj stl urdf tracker_config measurements)
+[ ${#targets[@]} -eq 0 ] && targets=(obj stl urdf tracker_config measurements mcap rosbag2 sqlite3)
 work="${FUZZ_WORK:-/tmp/inhand_fuzz}"
 for target in "${targets[@]}"; do
   mkdir -p "$work/corpus/$target" "$work/artifacts/$target"
   max_len=16384
-  [ "$target" = urdf ] && max_len=65536
+  case "$target" in urdf|mcap|sqlite3) max_len=65536 ;; esac
   echo "== $target: $seconds s"
   nice -n 19 cargo fuzz run --sanitizer none "$target" "$work/corpus/$target" \
     "tests/fuzz_corpus/$target" -- -max_total_time="$seconds" -timeout=10 \
