@@ -23,3 +23,13 @@ where
     );
     serde_json::from_slice(&out.stdout).unwrap()
 }
+
+/// The fields of `simulate --json` and `evaluate --json` that measure time, not behaviour:
+/// what the comparisons of two runs (fixtures, shards against the whole) leave out.
+pub const TIMING_KEYS: [&str; 5] = [
+    "steps_per_second",
+    "real_time_factor",
+    "min_real_time_factor",
+    "wall_seconds",
+    "truth_seconds",
+];

@@ -16,14 +16,7 @@ use inhand::sim::figures::Aggregate;
 use inhand::sim::{Scenario, SimConfig};
 use serde_json::Value;
 
-/// Keys whose values are wall-clock measurements (as in `unchanged.rs`).
-const TIMING_KEYS: [&str; 5] = [
-    "steps_per_second",
-    "real_time_factor",
-    "min_real_time_factor",
-    "wall_seconds",
-    "truth_seconds",
-];
+use crate::cpu::common::TIMING_KEYS;
 
 /// The small matrix of the end-to-end tests: one hand, three objects (three truths, one per
 /// object: `perfect` and `joint-noise` share theirs), 1 run of 1 s, 30 particles.

@@ -15,14 +15,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
-/// Keys whose values are wall-clock measurements.
-const TIMING_KEYS: [&str; 5] = [
-    "steps_per_second",
-    "real_time_factor",
-    "min_real_time_factor",
-    "wall_seconds",
-    "truth_seconds",
-];
+use crate::cpu::common::TIMING_KEYS;
 
 /// The thread counts every command is run with (`RAYON_NUM_THREADS`).
 const THREADS: [usize; 2] = [1, 2];
