@@ -19,11 +19,23 @@
 //! converged cloud these bounds rule out most samples with one subtraction each, before any
 //! transform or grid lookup (`super::fast`), and the cluster minima rule out whole clusters.
 //! They are only bounds: the distances found are the same as without them.
+//!
+//! The reference also shortens the searches themselves: a sample placed within
+//! [`CANDIDATE_OFFSET`] of its reference point `q` has its nearest triangle among those
+//! within `|sd_ref| + 2·CANDIDATE_OFFSET` of `q` (`|sd(p)| <= |sd_ref| + e`, and the nearest
+//! triangle lies within `|sd(p)| + e` of `q`, `e = |p − q|`). That list, nearest to `q` first,
+//! is built the first time a search of that sample needs it (shared by every particle of the
+//! weighing), and the search scans it instead of descending the BVH
+//! ([`DistanceField::closest_or_stop_listed`]), stopping at the first candidate that cannot
+//! come closer than the best so far: a handful of triangle tests instead of a root-to-leaf
+//! traversal.
+
+use std::sync::OnceLock;
 
 use glam::{Quat, Vec3A};
 use rayon::prelude::*;
 
-use super::query::{QueryStats, BOUNDS_EPS};
+use super::query::{QueryStats, BOUNDS_EPS, LIST_SLACK};
 use super::samples::SampleSet;
 use super::DistanceField;
 use crate::pose::Pose;
@@ -35,6 +47,18 @@ const DELTA_ABS: f32 = 2e-6;
 /// Beyond this reference distance (metres above the cutoff) no sample is searched exactly:
 /// its grid lower bound is kept (a particle that far from the reference gains nothing).
 const EXACT_REACH: f32 = 0.02;
+
+/// How far (metres) a sample may lie from its reference point for its search to scan the
+/// sample's candidate list: larger lists serve more particles but cost more to scan.
+pub const CANDIDATE_OFFSET: f32 = 0.002;
+
+/// Samples whose reference distance is larger than this (metres, in magnitude) get no
+/// candidate list (it would hold too many triangles): their searches use the BVH.
+const CANDIDATE_MAX_DISTANCE: f32 = 0.008;
+
+/// The candidate triangles of one sample: `(distance from its reference point, index)`,
+/// nearest first.
+pub type Candidates = Box<[(f32, u32)]>;
 
 /// One set's reference distances, in the set's cluster order.
 #[derive(Clone, Debug, Default)]
@@ -53,6 +77,12 @@ pub struct SetReference {
     pub cluster_lower: Vec<f32>,
     /// The smallest `upper` of the set.
     pub min_upper: f32,
+    /// Each sample's candidate triangles (cluster order), built when a search first needs
+    /// them (module docs).
+    pub candidates: Vec<OnceLock<Candidates>>,
+    /// The position in cluster order of each sample index (the inverse of
+    /// [`SampleSet::cluster_order`]).
+    pub position_of: Vec<u32>,
 }
 
 /// The reference placement of one weighing and every set's distances there.
@@ -89,6 +119,35 @@ impl ReferenceView<'_> {
     #[inline(always)]
     pub fn sample_delta(&self, position: usize, point: Vec3A) -> f32 {
         (point - self.set.points[position]).length() * (1.0 + DELTA_REL) + DELTA_ABS
+    }
+}
+
+impl<'a> ReferenceView<'a> {
+    /// The candidate triangles of the sample at `position` and its offset `e`
+    /// ([`ReferenceView::sample_delta`] at `point`, where this particle places it), when its
+    /// reference distance is exact and small and `e <= CANDIDATE_OFFSET` (module docs);
+    /// the list is built now if no search has needed it yet.
+    #[inline]
+    pub(crate) fn candidates(
+        &self,
+        field: &DistanceField,
+        position: usize,
+        point: Vec3A,
+    ) -> Option<(&'a [(f32, u32)], f32)> {
+        let set = self.set;
+        let reach = (-set.lower[position]).max(set.upper[position]);
+        if reach > CANDIDATE_MAX_DISTANCE {
+            return None;
+        }
+        let offset = self.sample_delta(position, point);
+        if offset > CANDIDATE_OFFSET {
+            return None;
+        }
+        let list = set.candidates[position].get_or_init(|| {
+            let reach = reach + 2.0 * CANDIDATE_OFFSET + LIST_SLACK;
+            field.triangles_within(set.points[position], reach)
+        });
+        Some((list, offset))
     }
 }
 
@@ -226,4 +285,11 @@ fn place_set(field: &DistanceField, set: &SampleSet, t: &Pose, d_max: f32, out: 
             .fold(f32::INFINITY, f32::min)
     }));
     out.min_upper = out.upper.iter().copied().fold(f32::INFINITY, f32::min);
+    out.candidates.clear();
+    out.candidates.resize_with(out.points.len(), OnceLock::new);
+    out.position_of.clear();
+    out.position_of.resize(set.cluster_order.len(), 0);
+    for (position, &k) in set.cluster_order.iter().enumerate() {
+        out.position_of[k as usize] = position as u32;
+    }
 }

@@ -97,14 +97,16 @@ struct Minimum {
 
 impl Minimum {
     /// Searches sample `k` at `p` with bounds `lo..hi`; keeps it if it lowers the minimum
-    /// (ties go to the lower index, as in the reference's fixed order).
+    /// (ties go to the lower index, as in the reference's fixed order). With `candidates`
+    /// (the sample's complete candidate list and `p`'s offset from its reference point) the
+    /// search scans the list instead of the BVH: the same answer.
     #[inline(always)]
     fn search(
         &mut self,
         field: &DistanceField,
-        p: Vec3A,
+        (p, k): (Vec3A, u32),
         (lo, hi): (f32, f32),
-        k: u32,
+        candidates: Option<(&[(f32, u32)], f32)>,
         stats: &mut QueryStats,
     ) {
         let m = self.m;
@@ -112,7 +114,13 @@ impl Minimum {
         // |m| rules the sample out (whatever its sign), so the search stops at the first one.
         let stop_d2 = if m <= 0.0 { m * m } else { -1.0 };
         let radius = search_radius(lo, hi, m);
-        if let Some((sd, _)) = field.closest_or_stop_a(p, radius, stop_d2, stats) {
+        let found = match candidates {
+            Some((list, offset)) => {
+                field.closest_or_stop_listed(p, (radius, stop_d2), list, offset, stats)
+            }
+            None => field.closest_or_stop_a(p, radius, stop_d2, stats),
+        };
+        if let Some((sd, _)) = found {
             if sd < m || (sd == m && k < self.best) {
                 stats.improvements += 1;
                 self.m = sd;
@@ -248,7 +256,8 @@ impl Pair<'_> {
                 let (fine_lo, fine_hi) = self.refine(p, (lo, hi));
                 min.m = min.m.min(fine_hi);
                 if fine_lo < min.m {
-                    min.search(self.field, p, (lo, hi), k, stats);
+                    let candidates = self.candidates(None, k, p);
+                    min.search(self.field, (p, k), (lo, hi), candidates, stats);
                 }
             }
         }
@@ -281,9 +290,9 @@ impl Pair<'_> {
     /// promising cluster first; a sample whose reference bound already reaches the cap is
     /// skipped untransformed, the others get their grid bound, which lowers the cap further
     /// (strictly above the true minimum: hi carries EPS slack). The samples that may still
-    /// lower it go into `order` as ([`sort_key`]`(lo, sample index)`, hi).
+    /// lower it go into `order` as ([`sort_key`]`(lo, sample index)`, hi, position).
     #[inline(always)]
-    fn bound_samples(&self, min: &mut Minimum, clusters: &mut [u64], order: &mut Vec<(u64, f32)>) {
+    fn bound_samples(&self, min: &mut Minimum, clusters: &mut [u64], order: &mut Vec<Ordered>) {
         let set = self.set;
         clusters.sort_unstable();
         order.clear();
@@ -318,7 +327,7 @@ impl Pair<'_> {
                 };
                 min.m = min.m.min(hi);
                 if lo < min.m {
-                    order.push((sort_key(lo, k), hi));
+                    order.push((sort_key(lo, k), hi, position as u32));
                 }
             }
         }
@@ -331,12 +340,12 @@ impl Pair<'_> {
     fn search_in_order(
         &self,
         min: &mut Minimum,
-        order: &mut [(u64, f32)],
+        order: &mut [Ordered],
         stats: &mut QueryStats,
     ) -> usize {
         order.sort_unstable_by_key(|e| e.0);
         let mut searched = 0;
-        for &(key, hi) in order.iter() {
+        for &(key, hi, position) in order.iter() {
             let lo = f32_of_key(key);
             if lo >= min.m {
                 // Sorted by lo: no later sample can lower the minimum either.
@@ -350,9 +359,24 @@ impl Pair<'_> {
                 continue;
             }
             searched += 1;
-            min.search(self.field, p, (lo, hi), k, stats);
+            let candidates = self.candidates(Some(position as usize), k, p);
+            min.search(self.field, (p, k), (lo, hi), candidates, stats);
         }
         searched
+    }
+
+    /// The candidate list of sample `k` (at cluster `position`, if known) placed at `p`,
+    /// where the reference has one for it (`super::coherent`).
+    #[inline(always)]
+    fn candidates(
+        &self,
+        position: Option<usize>,
+        k: u32,
+        p: Vec3A,
+    ) -> Option<(&[(f32, u32)], f32)> {
+        let (r, _) = self.reference?;
+        let position = position.unwrap_or_else(|| r.set.position_of[k as usize] as usize);
+        r.candidates(self.field, position, p)
     }
 
     /// Bounds `lo..hi` of the sample at `p`, tightened by the fine grid where there is one
@@ -375,13 +399,17 @@ impl Pair<'_> {
     }
 }
 
+/// A sample that may lower the minimum: [`sort_key`]`(lo, sample index)`, `hi` and its
+/// position in cluster order.
+type Ordered = (u64, f32, u32);
+
 /// Per-thread scratch of one pair: grows to the largest set once, then is reused.
 #[derive(Default)]
 struct Scratch {
     /// [`sort_key`]`(lower bound, cluster index)` of the clusters that may hold the minimum.
     clusters: Vec<u64>,
-    /// [`sort_key`]`(lo, sample index)` and `hi` of the samples that may lower the minimum.
-    order: Vec<(u64, f32)>,
+    /// The samples that may lower the minimum ([`Ordered`]).
+    order: Vec<Ordered>,
 }
 
 thread_local! {

@@ -26,6 +26,10 @@ fn node_distance_squared(p: Vec3A, node: &BvhNode) -> f32 {
 /// Slack added to both grid bounds, metres: covers the f32 rounding of `g` and `|p − node|`.
 pub const BOUNDS_EPS: f32 = 1e-6;
 
+/// Slack on candidate-list distances, metres: far above the f32 rounding of a computed
+/// point-triangle distance at hand scale (about 1e-8 m).
+pub(crate) const LIST_SLACK: f32 = 4e-6;
+
 /// A triangle whose plane is farther than `sqrt(best_d2 · margin)` is skipped unseen.
 const PLANE_REJECT_MARGIN: f32 = 1.0 + 1e-4;
 
@@ -176,6 +180,95 @@ impl DistanceField {
                         best = Some(((first + offset) as u32, q, feature));
                     }
                 }
+            }
+        }
+        best.map(|(index, q, feature)| {
+            let tri = &self.triangles[index as usize];
+            (sign_by_feature_a(tri, p, q, feature), index)
+        })
+    }
+
+    /// Every triangle whose computed distance to `p` is at most `reach`, as `(distance,
+    /// index)`, nearest first (ties by index): a sample's candidate list
+    /// (`super::coherent`). Boxes are pruned with a margin, so no triangle within `reach` is
+    /// missed.
+    pub(crate) fn triangles_within(&self, p: Vec3A, reach: f32) -> Box<[(f32, u32)]> {
+        let reach_d2 = reach * reach * PLANE_REJECT_MARGIN;
+        let mut found = Vec::new();
+        let mut stack = [0u32; MAX_STACK];
+        let mut len = 0usize;
+        if node_distance_squared(p, &self.nodes[0]) <= reach_d2 {
+            len = 1;
+        }
+        while len > 0 {
+            len -= 1;
+            let node = &self.nodes[stack[len] as usize];
+            if node.count == 0 {
+                for child in [node.first, node.first + 1] {
+                    if node_distance_squared(p, &self.nodes[child as usize]) <= reach_d2 {
+                        stack[len] = child;
+                        len += 1;
+                    }
+                }
+                continue;
+            }
+            let first = node.first as usize;
+            for index in first..first + node.count as usize {
+                let tri = &self.triangles[index];
+                let (q, _) = closest_point_a(p, load_a(&tri.a), load_a(&tri.b), load_a(&tri.c));
+                let d = (p - q).length();
+                if d <= reach {
+                    found.push((d, index as u32));
+                }
+            }
+        }
+        found.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        found.into_boxed_slice()
+    }
+
+    /// [`DistanceField::closest_or_stop_a`] over a candidate list instead of the BVH: the
+    /// same answer when `candidates` holds every triangle that may be nearest to `p`.
+    ///
+    /// `candidates` are `(distance from a reference point, index)`, nearest first, and `p`
+    /// lies within `offset` of that reference point, so a candidate at `d` is at least
+    /// `d − offset` from `p`: the scan stops at the first one that cannot come below the
+    /// best so far. The caller guarantees completeness (the list holds every triangle within
+    /// `|sd(p)| + offset` of the reference point), so the nearest triangle is in it and
+    /// the distance, the sign and the stop rule are those of the BVH search. Of triangles
+    /// at bit-equal distances the BVH keeps the first it meets, the list the nearest to the
+    /// reference point: they share the closest point (an edge or a vertex) and its
+    /// pseudo-normal, so the signed distance is the same.
+    pub(crate) fn closest_or_stop_listed(
+        &self,
+        p: Vec3A,
+        (radius, stop_d2): (f32, f32),
+        candidates: &[(f32, u32)],
+        offset: f32,
+        stats: &mut QueryStats,
+    ) -> Option<(f32, u32)> {
+        stats.searches += 1;
+        let mut best_d2 = radius * radius;
+        let mut best: Option<(u32, Vec3A, Feature)> = None;
+        for &(d, index) in candidates {
+            let floor = d - offset - LIST_SLACK;
+            if floor > 0.0 && floor * floor >= best_d2 {
+                break;
+            }
+            let tri = &self.triangles[index as usize];
+            let a = load_a(&tri.a);
+            let plane = (p - a).dot(load_a(&tri.normal_face));
+            if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
+                continue;
+            }
+            stats.triangle_tests += 1;
+            let (q, feature) = closest_point_a(p, a, load_a(&tri.b), load_a(&tri.c));
+            let d2 = (p - q).length_squared();
+            if d2 < best_d2 {
+                if d2 <= stop_d2 {
+                    return None;
+                }
+                best_d2 = d2;
+                best = Some((index, q, feature));
             }
         }
         best.map(|(index, q, feature)| {
