@@ -50,7 +50,7 @@ const EXACT_REACH: f32 = 0.02;
 
 /// How far (metres) a sample may lie from its reference point for its search to scan the
 /// sample's candidate list: larger lists serve more particles but cost more to scan.
-pub const CANDIDATE_OFFSET: f32 = 0.002;
+pub const CANDIDATE_OFFSET: f32 = 0.003;
 
 /// Samples whose reference distance is larger than this (metres, in magnitude) get no
 /// candidate list (it would hold too many triangles): their searches use the BVH.
@@ -59,6 +59,13 @@ const CANDIDATE_MAX_DISTANCE: f32 = 0.008;
 /// The candidate triangles of one sample: `(distance from its reference point, index)`,
 /// nearest first.
 pub type Candidates = Box<[(f32, u32)]>;
+
+/// Outside points are placed exactly only within this distance (metres) above the cutoff;
+/// beyond it they get the search radius as lower bound, which rules them out for every
+/// particle whose δ is below it (a search of a far point with the grid's radius visits a
+/// large part of the BVH, and the exact value there serves only particles far from the
+/// reference).
+const PLACE_REACH: f32 = 0.008;
 
 /// One set's reference distances, in the set's cluster order.
 #[derive(Clone, Debug, Default)]
@@ -267,6 +274,14 @@ fn place_set(field: &DistanceField, set: &SampleSet, t: &Pose, d_max: f32, out: 
         let (lo, hi) = field.bounds_a(p);
         let (lower, upper) = if lo >= d_max + EXACT_REACH {
             (lo, f32::INFINITY)
+        } else if lo > 0.0 && hi > d_max + PLACE_REACH {
+            // Outside (lo > 0): a search within d_max + PLACE_REACH finds the nearest
+            // triangle if it lies within, and otherwise bounds sd from below by the radius.
+            let radius = d_max + PLACE_REACH;
+            match field.closest_or_stop_a(p, radius, -1.0, &mut stats) {
+                Some((sd, _)) => (sd - BOUNDS_EPS, sd + BOUNDS_EPS),
+                None => (lo.max(radius - BOUNDS_EPS), f32::INFINITY),
+            }
         } else {
             // The grid guarantees a triangle within max(−lo, hi): the search is exact.
             match field.closest_or_stop_a(p, (-lo).max(hi), -1.0, &mut stats) {

@@ -12,13 +12,16 @@
 //! but far fewer samples need a search, and those that do get a smaller radius.
 //!
 //! Only nodes near the object are ever computed (a sample's other bounds must leave its
-//! minimum undecided), each the first time a sample needs it: a cube is allocated on first
-//! use (all values unknown, NaN), and a value is computed where it is unknown. Two threads
-//! may compute the same value at once; both store the same bits (the value depends on the
-//! node alone), so results never depend on the threads.
+//! minimum undecided), each the first time a sample needs it (all values start unknown,
+//! NaN). Cubes exist only for coarse nodes whose value is at most the grid's padding less
+//! one cell (`d_max + cell`): a point nearest to a farther node has a coarse lower bound
+//! above `d_max` and is never refined. They lie in one flat array, found through a dense
+//! table of cube indices per coarse node, so a lookup is two loads (a boxed cube per node
+//! cost a pointer chase and a lock word more, and the weighing is bound by these loads).
+//! Two threads may compute the same value at once; both store the same bits (the value
+//! depends on the node alone), so results never depend on the threads.
 
 use std::sync::atomic::{AtomicU32, Ordering};
-use std::sync::OnceLock;
 
 use glam::Vec3A;
 
@@ -32,16 +35,22 @@ pub const FINE_SUBDIVISION: u32 = 4;
 pub struct FineGrid {
     /// Sub-cubes per axis of a coarse cell.
     sub: u32,
-    /// Per coarse node (the coarse grid's index), the `sub³` fine values of its cube as
-    /// `f32` bits, `a + sub * (b + sub * c)`, NaN until computed.
-    cubes: Vec<OnceLock<Box<[AtomicU32]>>>,
+    /// Per coarse node (the coarse grid's index), the index of its cube, or [`NO_CUBE`]
+    /// for a node too far from the surface to be refined.
+    slots: Vec<u32>,
+    /// The cubes' `sub³` fine values each, `a + sub * (b + sub * c)` within a cube, as
+    /// `f32` bits, NaN until computed.
+    values: Vec<AtomicU32>,
 }
+
+/// The slot of a coarse node without a cube.
+const NO_CUBE: u32 = u32::MAX;
 
 impl std::fmt::Debug for FineGrid {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FineGrid")
             .field("sub", &self.sub)
-            .field("cubes", &self.cubes.len())
+            .field("cubes", &(self.values.len() / (self.sub.pow(3) as usize)))
             .field("filled", &self.filled())
             .finish()
     }
@@ -55,19 +64,36 @@ impl FineGrid {
 
     /// An empty fine grid that splits each coarse cell `sub` ways per axis (at least 1).
     pub fn with_subdivision(field: &DistanceField, sub: u32) -> Self {
-        let nodes = field.grid_values.len();
-        Self {
-            sub: sub.max(1),
-            cubes: (0..nodes).map(|_| OnceLock::new()).collect(),
-        }
+        let sub = sub.max(1);
+        let grid = &field.grid;
+        // The grid pads the object's box by d_max + 2 cell: nodes above d_max + cell (less
+        // a cell's rounding margin, so no needed node is left out) are never refined.
+        let pad = (field.aabb_min - glam::Vec3::from_array(grid.origin)).min_element();
+        let reach = pad - grid.cell;
+        let mut cubes = 0u32;
+        let slots: Vec<u32> = field
+            .grid_values
+            .iter()
+            .map(|&g| {
+                if g <= reach || !g.is_finite() {
+                    cubes += 1;
+                    cubes - 1
+                } else {
+                    NO_CUBE
+                }
+            })
+            .collect();
+        let per_cube = (sub * sub * sub) as usize;
+        let values = (0..cubes as usize * per_cube)
+            .map(|_| AtomicU32::new(f32::NAN.to_bits()))
+            .collect();
+        Self { sub, slots, values }
     }
 
     /// Fine values computed so far.
     pub fn filled(&self) -> usize {
-        self.cubes
+        self.values
             .iter()
-            .filter_map(OnceLock::get)
-            .flat_map(|cube| cube.iter())
             .filter(|v| !f32::from_bits(v.load(Ordering::Relaxed)).is_nan())
             .count()
     }
@@ -87,14 +113,6 @@ impl FineGrid {
         Vec3A::from_array(grid.origin) + local * grid.cell
     }
 
-    /// A cube of unknown values.
-    fn unknown_cube(&self) -> Box<[AtomicU32]> {
-        let sub = self.sub as usize;
-        (0..sub * sub * sub)
-            .map(|_| AtomicU32::new(f32::NAN.to_bits()))
-            .collect()
-    }
-
     /// The fine bounds (lower, upper) of the distance at a plain point, as the weighing reads
     /// them (tests, reports); `None` outside the grid.
     pub fn bounds(&self, field: &DistanceField, p: glam::Vec3) -> Option<(f32, f32)> {
@@ -102,13 +120,17 @@ impl FineGrid {
     }
 
     /// Bounds `(lo, hi)` with `lo <= sd(p) <= hi` from the fine node nearest to `p` in the
-    /// cube of `p`'s coarse node (filled now if it was not); `None` outside the coarse grid
-    /// (the caller keeps its own bounds) or where a fine value is not finite.
+    /// cube of `p`'s coarse node (filled now if it was not); `None` outside the coarse grid,
+    /// where the coarse node has no cube (the caller keeps its own bounds) or where a fine
+    /// value is not finite.
     #[inline]
     pub(crate) fn bounds_a(&self, field: &DistanceField, p: Vec3A) -> Option<(f32, f32)> {
         let (coarse, index, rel) = field.grid_node_a(p)?;
         let sub = self.sub;
-        let cube = self.cubes[index].get_or_init(|| self.unknown_cube());
+        let slot = self.slots[index];
+        if slot == NO_CUBE {
+            return None;
+        }
         let top = (sub - 1) as f32;
         // Where `p` sits in its node's cube, in sub-cubes (clamped: any node bounds `p`).
         let local = ((rel + 0.5
@@ -118,7 +140,8 @@ impl FineGrid {
             .min(Vec3A::splat(top));
         let fine = [local.x as u32, local.y as u32, local.z as u32];
         let node = self.node(field, coarse, fine);
-        let slot = &cube[(fine[0] + sub * (fine[1] + sub * fine[2])) as usize];
+        let cube = slot as usize * (sub * sub * sub) as usize;
+        let slot = &self.values[cube + (fine[0] + sub * (fine[1] + sub * fine[2])) as usize];
         let mut g = f32::from_bits(slot.load(Ordering::Relaxed));
         if g.is_nan() {
             g = field.signed_distance(node.into());
