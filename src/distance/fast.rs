@@ -313,17 +313,20 @@ impl Pair<'_> {
                     continue;
                 }
                 let p = self.placement.apply(set.points[k as usize]);
-                let (lo, hi) = self.field.bounds_a(p);
-                // The reference bounds with this sample's own offset (tighter than δ).
+                // The reference bounds with this sample's own offset (tighter than δ) first:
+                // where they rule the sample out, its grid bounds (a load from a large
+                // array) could neither let it in nor lower the cap (hi >= sd >= lo >= m).
                 let (lo, hi) = match self.reference {
                     Some((r, _)) => {
                         let delta = r.sample_delta(position, p);
-                        (
-                            lo.max(r.set.lower[position] - delta),
-                            hi.min(r.set.upper[position] + delta),
-                        )
+                        let reference_lo = r.set.lower[position] - delta;
+                        if reference_lo >= min.m {
+                            continue;
+                        }
+                        let (lo, hi) = self.field.bounds_a(p);
+                        (lo.max(reference_lo), hi.min(r.set.upper[position] + delta))
                     }
-                    None => (lo, hi),
+                    None => self.field.bounds_a(p),
                 };
                 min.m = min.m.min(hi);
                 if lo < min.m {

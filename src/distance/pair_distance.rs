@@ -39,7 +39,9 @@
 //! - in a tracker's weighing ([`pair_distance_coherent`]): the pair's closest sample at the
 //!   last weighing is searched first (a warm start: its exact distance caps the minimum at
 //!   once), and the cloud's reference bounds ([`super::coherent`]) rule out samples and
-//!   clusters with one subtraction each.
+//!   clusters with one subtraction each; a sample that lies near its reference point is
+//!   searched in its candidate list (the triangles that can be its nearest, nearest to the
+//!   reference point first) instead of the BVH: the same answer, without the descent.
 //!
 //! On 1,000 particles the fast path runs 2.5-3.6x faster than the reference loop (same
 //! distances), with half to a third of its searches. The shader keeps the loop above. The
