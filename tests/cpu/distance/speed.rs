@@ -258,7 +258,8 @@ fn reference_bounded_pairs_give_the_reference_distances() {
 
 /// The fine grid near the surface (`src/distance/fine.rs`) changes no distance on real and
 /// bundled models, wide and filter-like clouds, and saves searches; its bounds bracket the
-/// exact signed distance within half a sub-cube's diagonal.
+/// exact signed distance within half a sub-cube's diagonal wherever a point lies within
+/// `d_max` of the surface.
 #[test]
 fn fine_grid_pairs_give_the_reference_distances() {
     for (hand, object) in [(ALLEGRO, MUSTARD), (BUNDLED_HAND, BUNDLED_BOTTLE)] {
@@ -302,12 +303,19 @@ fn fine_grid_pairs_give_the_reference_distances() {
         let half_diagonal = 0.5 * 3f32.sqrt() * field.grid.cell / FINE_SUBDIVISION as f32;
         let mut g = super::rng(5);
         let pad = glam::Vec3::splat(0.01);
-        let mut inside_grid = 0;
+        let mut near = 0;
         for _ in 0..3000 {
             let p = super::random_in_box(&mut g, field.aabb_min - pad, field.aabb_max + pad);
-            if let Some((lo, hi)) = fine.bounds(field, p) {
-                inside_grid += 1;
-                let sd = field.signed_distance(p);
+            let sd = field.signed_distance(p);
+            // Cubes exist near the surface only (within d_max + cell): every point within
+            // d_max has fine bounds, farther ones may not.
+            near += usize::from(sd <= d_max);
+            let bounds = fine.bounds(field, p);
+            assert!(
+                bounds.is_some() || sd > d_max,
+                "{object}: no fine bounds at {p}, {sd} m from the surface"
+            );
+            if let Some((lo, hi)) = bounds {
                 assert!(
                     lo <= sd && sd <= hi,
                     "{object}: {lo} <= {sd} <= {hi} at {p}"
@@ -318,10 +326,7 @@ fn fine_grid_pairs_give_the_reference_distances() {
                 );
             }
         }
-        assert!(
-            inside_grid > 2500,
-            "{object}: {inside_grid} points in the grid"
-        );
+        assert!(near > 1000, "{object}: {near} points within d_max");
     }
 }
 
