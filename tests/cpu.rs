@@ -8,6 +8,7 @@ mod cpu {
     pub mod distance;
     pub mod docs;
     pub mod eval;
+    pub mod eval_particles;
     pub mod eval_shard;
     pub mod fidelity;
     pub mod filter;

@@ -147,6 +147,19 @@ def test_evaluate_returns_the_cli_json():
     assert without_timing(got) == without_timing(json.loads(out.stdout))
 
 
+def test_one_default_particle_count_for_the_binding_and_the_commands():
+    # TrackerConfig::default().particles: the Tracker without a config, and simulate and
+    # evaluate without --particles, run the same count.
+    tracker = inhand.Tracker.from_files(HAND, BOTTLE, init=[0, 0, 0.1, 0, 0, 0, 1])
+    n = tracker.particles().shape[0]
+    assert f"{n} particles" in repr(tracker)
+    assert inhand.simulate(seconds=0.5, runs=1)["particles"] == n
+    matrix = inhand.evaluate(
+        hands=[HAND], objects=[BOTTLE], conditions="perfect", runs=1, seconds=0.5
+    )
+    assert matrix["particles"] == n and matrix["cells"][0]["particles"] == n
+
+
 TIMING_KEYS = {
     "steps_per_second", "real_time_factor", "min_real_time_factor", "wall_seconds",
     "truth_seconds",

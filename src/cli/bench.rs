@@ -286,6 +286,7 @@ fn line(row: &Row) -> String {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<ExitCode> {
+    let args = args.with_default_particles();
     if let Some(n) = args.particles.iter().find(|&&n| n == 0) {
         return Err(Error::invalid(
             "--particles",

@@ -15,8 +15,9 @@ pub struct Args {
     pub object: PathBuf,
     #[command(flatten)]
     pub mesh: super::common::MeshArgs,
-    /// Particle counts, comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
+    /// Particle counts, comma separated. Default: 1000,10000,100000; with --step, the
+    /// tracker's default count (`TrackerConfig::default().particles`).
+    #[arg(long, value_delimiter = ',')]
     pub particles: Vec<usize>,
     /// Backends, comma separated: gpu, cpu (the fast CPU backend), parry (the reference).
     /// Default: gpu,cpu,parry; with --step: cpu.
@@ -49,4 +50,22 @@ pub struct Args {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The weighing bench's particle counts without `--particles`.
+const WEIGHING_PARTICLES: [usize; 3] = [1000, 10_000, 100_000];
+
+impl Args {
+    /// `--particles`, or its default: with `--step`, the tracker's default count (what
+    /// `simulate`, `evaluate` and `track` run), else [`WEIGHING_PARTICLES`].
+    pub fn with_default_particles(mut self) -> Args {
+        if self.particles.is_empty() {
+            self.particles = if self.step {
+                vec![inhand::filter::TrackerConfig::default().particles]
+            } else {
+                WEIGHING_PARTICLES.to_vec()
+            };
+        }
+        self
+    }
 }

@@ -61,9 +61,12 @@ pub struct Args {
     /// Simulated seconds per run (a physics run lasts at least its phases).
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     seconds: f32,
-    /// Particles of the tracker.
-    #[arg(long, default_value_t = SimConfig::default().particles)]
-    particles: usize,
+    /// Particles of the tracker; several, comma separated (`200,1000,5000`), make a particle
+    /// axis: every cell at each count, one table and one heat map block per count, the count
+    /// in every cell of the JSON and CSV (the accuracy-vs-particles curve). Default:
+    /// `TrackerConfig::default().particles`.
+    #[arg(long, value_delimiter = ',', default_values_t = [TrackerConfig::default().particles])]
+    particles: Vec<usize>,
     /// Master seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -165,11 +168,12 @@ fn matrix_spec(args: &Args) -> inhand::Result<MatrixSpec> {
         base: SimConfig {
             runs,
             seconds,
-            particles: args.particles,
+            particles: args.particles.first().copied().unwrap_or_default(),
             seed: args.seed,
             tracker,
             ..SimConfig::default()
         },
+        particles: args.particles.clone(),
     })
 }
 

@@ -179,8 +179,8 @@ struct PhysicsArgs {
 #[derive(clap::Args, Debug)]
 #[command(next_help_heading = "Tracker")]
 struct TrackerArgs {
-    /// Particles of the tracker.
-    #[arg(long, default_value_t = 200)]
+    /// Particles of the tracker (default: `TrackerConfig::default().particles`).
+    #[arg(long, default_value_t = inhand::filter::TrackerConfig::default().particles)]
     particles: usize,
     /// Initial guess position error, millimetres.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]

@@ -1,10 +1,10 @@
-//! Runs an evaluation matrix: every hand x object x condition, R runs each, in parallel over
-//! the cores.
+//! Runs an evaluation matrix: every hand x object x condition, R runs each, at each count of
+//! the particle axis ([`MatrixSpec::particles`]), in parallel over the cores.
 //!
 //! The true trajectory depends on the hand, the object and the condition's motion, timing
-//! and tactile mode, not on its measurement noise or initial error
+//! and tactile mode, not on its measurement noise, initial error or particle count
 //! ([`SimConfig::truth_key`]): it is simulated once per distinct key and shared by every run
-//! of every cell that has it. Then every (cell, run) is one job of a parallel loop; a run is
+//! of every cell that has it (the cells of one condition at every count among them). Then every (cell, run) is one job of a parallel loop; a run is
 //! deterministic whatever the thread it lands on, so the figures do not depend on the
 //! number of cores, only the steps/s do (they are measured under the matrix's own load).
 //!
@@ -113,6 +113,7 @@ fn run_share(
                 &hands[cell.hand].name,
                 &display_name(&spec.objects[cell.object]),
                 &spec.conditions[cell.condition],
+                cell.config.particles,
                 setup.map(|s| s.truth.len),
                 &runs,
                 setup.and_then(|s| physics_cell(s, &runs)),
@@ -146,7 +147,7 @@ fn run_share(
 /// shard of every truth.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShardPlan {
-    /// Every cell's truth (hand-major, then object, then condition): its index among the
+    /// Every cell's truth (particle-count-major, then hand, object, condition): its index among the
     /// matrix's truths, numbered in the order of their first cell.
     pub truth_of_cell: Vec<usize>,
     /// Every truth's shard.
@@ -167,17 +168,20 @@ impl ShardPlan {
     fn of(cells: &[Cell], count: usize) -> ShardPlan {
         let truth_of_cell = truth_groups(cells);
         let truths = truth_of_cell.iter().max().map_or(0, |&t| t + 1);
-        // The work of a truth, in tracked steps: every run of every cell sharing it, and a
-        // physics truth's own simulation (one per run), about one tracked run's worth.
+        // The work of a truth, in particle-steps: every run of every cell sharing it (a
+        // step's work grows with its particles), and a physics truth's own simulation (one
+        // per run), about one tracked run's worth at the matrix's first count. One count
+        // scales every cost alike: the plan is the one of the steps alone.
+        let unit = cells.first().map_or(1, |c| c.config.particles as u64);
         let mut costs = vec![0u64; truths];
         let mut simulated = vec![false; truths];
         for (cell, &t) in cells.iter().zip(&truth_of_cell) {
             let steps = cell.config.steps() as u64;
             let runs = cell.config.runs as u64;
-            costs[t] += runs * steps;
+            costs[t] += runs * steps * cell.config.particles as u64;
             if cell.config.scenario.is_physics() && !simulated[t] {
                 simulated[t] = true;
-                costs[t] += runs * steps;
+                costs[t] += runs * steps * unit;
             }
         }
         ShardPlan {
@@ -201,20 +205,36 @@ impl ShardPlan {
     }
 }
 
-/// Every cell, hand-major, then object, then condition, each configuration validated.
+/// Every cell, particle-count-major (the axis' order), then hand, object and condition,
+/// each configuration validated; refuses a count given twice (its tables would be one).
 fn matrix_cells(spec: &MatrixSpec, hands: usize, objects: usize) -> Result<Vec<Cell>> {
+    let counts = spec.particle_counts();
+    for (k, n) in counts.iter().enumerate() {
+        if counts[..k].contains(n) {
+            return Err(crate::Error::invalid(
+                "--particles",
+                format!("{n} is given twice: each count of the axis once"),
+            ));
+        }
+    }
     let mut cells = Vec::new();
-    for hand in 0..hands {
-        for object in 0..objects {
-            for (condition, c) in spec.conditions.iter().enumerate() {
-                let config = c.apply(&spec.base);
-                config.validate()?;
-                cells.push(Cell {
-                    hand,
-                    object,
-                    condition,
-                    config,
-                });
+    for &particles in &counts {
+        let base = SimConfig {
+            particles,
+            ..spec.base.clone()
+        };
+        for hand in 0..hands {
+            for object in 0..objects {
+                for (condition, c) in spec.conditions.iter().enumerate() {
+                    let config = c.apply(&base);
+                    config.validate()?;
+                    cells.push(Cell {
+                        hand,
+                        object,
+                        condition,
+                        config,
+                    });
+                }
             }
         }
     }

@@ -2,10 +2,12 @@
 //! against doing nothing (the initial guess held) and against the palm-attached guess.
 //!
 //! - [`conditions`]: the named conditions, each a preset of `inhand simulate`'s flags;
-//! - [`spec`]: what a matrix covers (hands, objects, conditions, the base configuration);
+//! - [`spec`]: what a matrix covers (hands, objects, conditions, the particle axis, the base
+//!   configuration);
 //! - [`matrix`]: runs the matrix in parallel, one truth per distinct trajectory;
 //! - [`physics`]: a physics cell's ratio window, a drop's judgement, the truth's fidelity;
-//! - [`table`]: per-cell figures, the summary, the table and CSV forms;
+//! - [`table`]: per-cell figures, the summary (and one per count of the particle axis), the
+//!   table and CSV forms;
 //! - [`shard`]: `--shard K/N`, a deterministic share of the matrix split by truth;
 //! - [`read_back`]: a report's JSON read back (a shard's cells);
 //! - [`mod@merge`]: `inhand evaluate merge`, the shards put back together.
@@ -26,4 +28,6 @@ pub use matrix::{run_matrix, run_shard, ShardPlan};
 pub use merge::{merge, read_shard, ShardFile};
 pub use shard::{MatrixRecord, Shard, ShardInfo};
 pub use spec::MatrixSpec;
-pub use table::{CellResult, MatrixHeader, MatrixReport, CELL_TARGET_RATIO, MEDIAN_TARGET_RATIO};
+pub use table::{
+    CellResult, CountSummary, MatrixHeader, MatrixReport, CELL_TARGET_RATIO, MEDIAN_TARGET_RATIO,
+};

@@ -125,6 +125,8 @@ pub struct MatrixRecord {
     pub objects: Vec<String>,
     /// The conditions' names, in column order.
     pub conditions: Vec<String>,
+    /// The particle axis: the counts every cell is run at, in order.
+    pub particles: Vec<usize>,
     /// The configuration every condition starts from (runs, seconds, particles, seed, the
     /// tracker's parameters, ...), as `SimConfig` serializes it.
     pub base: serde_json::Value,
@@ -145,6 +147,7 @@ impl MatrixRecord {
             hands: paths(&spec.hands),
             objects: paths(&spec.objects),
             conditions: spec.conditions.iter().map(|c| c.name.clone()).collect(),
+            particles: spec.particle_counts(),
             base: serde_json::to_value(&spec.base)
                 .map_err(|e| Error::invalid("--shard", e.to_string()))?,
         })
@@ -181,7 +184,7 @@ pub struct ShardInfo {
     /// The matrix's truths.
     pub total_truths: usize,
     /// The cells this shard holds, in the order of its `cells`: their indices in the whole
-    /// matrix (hand-major, then object, then condition).
+    /// matrix (particle-count-major, then hand, object, condition).
     pub cells: Vec<usize>,
     /// The matrix's cells.
     pub total_cells: usize,

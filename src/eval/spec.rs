@@ -18,4 +18,18 @@ pub struct MatrixSpec {
     /// The configuration every condition starts from (runs, seconds, particles, seed, the
     /// tracker's parameters).
     pub base: SimConfig,
+    /// The particle axis (`evaluate --particles 200,1000,5000`): every cell is run at each
+    /// of these counts, in this order; empty: at `base.particles` alone.
+    pub particles: Vec<usize>,
+}
+
+impl MatrixSpec {
+    /// The particle counts of the matrix, in order: the axis, or `base.particles` alone.
+    pub fn particle_counts(&self) -> Vec<usize> {
+        if self.particles.is_empty() {
+            vec![self.base.particles]
+        } else {
+            self.particles.clone()
+        }
+    }
 }

@@ -35,6 +35,8 @@ pub struct CellResult {
     pub condition: String,
     /// The simulate flags of the condition.
     pub condition_flags: String,
+    /// The tracker's particles in this cell (its count on the matrix's particle axis).
+    pub particles: usize,
     /// Runs that finished.
     pub runs: usize,
     /// Tracker steps per run (measurements that arrived).
@@ -66,6 +68,7 @@ impl Serialize for CellResult {
             object: &'a str,
             condition: &'a str,
             condition_flags: &'a str,
+            particles: usize,
             runs: usize,
             steps: Option<usize>,
             error: Option<&'a str>,
@@ -102,6 +105,7 @@ impl Serialize for CellResult {
             object: &self.object,
             condition: &self.condition,
             condition_flags: &self.condition_flags,
+            particles: self.particles,
             runs: self.runs,
             steps: self.steps,
             error: self.error.as_deref(),
@@ -147,6 +151,7 @@ impl CellResult {
         hand: &str,
         object: &str,
         condition: &Condition,
+        particles: usize,
         steps: Option<usize>,
         runs: &[std::result::Result<RunResult, String>],
         physics: Option<PhysicsCell>,
@@ -166,6 +171,7 @@ impl CellResult {
             object: object.to_string(),
             condition: condition.name.clone(),
             condition_flags: condition.description(),
+            particles,
             runs: ok.len(),
             steps,
             error,
@@ -218,11 +224,15 @@ pub struct MatrixReport {
     pub runs: usize,
     /// Simulated seconds per run.
     pub seconds: f32,
-    /// Particles of the tracker.
+    /// Particles of the tracker: the first count of `particle_counts` (the only one without
+    /// a particle axis).
     pub particles: usize,
+    /// The particle axis: every count the cells were run at, in order (one without an axis).
+    #[serde(default)]
+    pub particle_counts: Vec<usize>,
     /// Master seed.
     pub seed: u64,
-    /// Every cell, hand-major, then object, then condition.
+    /// Every cell, particle-count-major, then hand, object, condition.
     pub cells: Vec<CellResult>,
     /// Distinct true trajectories simulated.
     pub truths: usize,
@@ -236,10 +246,46 @@ pub struct MatrixReport {
     pub median_ratio: Option<f32>,
     /// Largest ratio of those cells (the worst cell).
     pub worst_ratio: Option<f32>,
+    /// With a particle axis of two counts or more: the summary of each count's cells (the
+    /// figures above are over every cell, all counts together); empty, and no key in the
+    /// JSON, without one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub by_particles: Vec<CountSummary>,
     /// A shard's share of the matrix (`inhand evaluate --shard K/N`); `None`, and no key in
     /// the JSON, for a whole matrix.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<ShardInfo>,
+}
+
+/// The summary of the cells of one count of a particle axis (`evaluate --particles
+/// 200,1000,5000`): what its own table's summary says.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CountSummary {
+    /// The count.
+    pub particles: usize,
+    /// Its cells.
+    pub cells: usize,
+    /// Its cells meeting the per-cell target.
+    pub cells_passing: usize,
+    /// Its median ratio (drop cells aside).
+    pub median_ratio: Option<f32>,
+    /// Its largest ratio (drop cells aside).
+    pub worst_ratio: Option<f32>,
+    /// The median of its cells' steps/s (under the matrix's load).
+    pub median_steps_per_second: Option<f32>,
+}
+
+/// The median of `values` (the mean of the middle two for an even count); `None` when empty.
+fn median(mut values: Vec<f32>) -> Option<f32> {
+    values.sort_by(f32::total_cmp);
+    let n = values.len();
+    (n > 0).then(|| {
+        if n % 2 == 1 {
+            values[n / 2]
+        } else {
+            0.5 * (values[n / 2 - 1] + values[n / 2])
+        }
+    })
 }
 
 /// What a report says of its matrix besides its cells: from its spec, or read back from a
@@ -252,8 +298,8 @@ pub struct MatrixHeader {
     pub runs: usize,
     /// Simulated seconds per run.
     pub seconds: f32,
-    /// Particles of the tracker.
-    pub particles: usize,
+    /// The particle axis (one count without an axis).
+    pub particle_counts: Vec<usize>,
     /// Master seed.
     pub seed: u64,
 }
@@ -265,7 +311,7 @@ impl MatrixHeader {
             conditions: spec.conditions.iter().map(|c| c.name.clone()).collect(),
             runs: spec.base.runs,
             seconds: spec.base.seconds,
-            particles: spec.base.particles,
+            particle_counts: spec.particle_counts(),
             seed: spec.base.seed,
         }
     }
@@ -295,7 +341,7 @@ impl MatrixReport {
             conditions: self.conditions.clone(),
             runs: self.runs,
             seconds: self.seconds,
-            particles: self.particles,
+            particle_counts: self.counts(),
             seed: self.seed,
         }
     }
@@ -309,20 +355,41 @@ impl MatrixReport {
         truth_seconds: f64,
         wall_seconds: f64,
     ) -> MatrixReport {
-        let mut ratios: Vec<f32> = cells
-            .iter()
-            .filter(|c| c.in_median())
-            .filter_map(|c| c.ratio)
-            .collect();
-        ratios.sort_by(f32::total_cmp);
-        let median_ratio = (!ratios.is_empty()).then(|| {
-            let n = ratios.len();
-            if n % 2 == 1 {
-                ratios[n / 2]
-            } else {
-                0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
-            }
-        });
+        let ratios = |cells: &[&CellResult]| -> Vec<f32> {
+            cells
+                .iter()
+                .filter(|c| c.in_median())
+                .filter_map(|c| c.ratio)
+                .collect()
+        };
+        let all: Vec<&CellResult> = cells.iter().collect();
+        let every_ratio = ratios(&all);
+        let by_particles = match header.particle_counts.len() {
+            0 | 1 => Vec::new(),
+            _ => header
+                .particle_counts
+                .iter()
+                .map(|&n| {
+                    let of_count: Vec<&CellResult> =
+                        cells.iter().filter(|c| c.particles == n).collect();
+                    let r = ratios(&of_count);
+                    CountSummary {
+                        particles: n,
+                        cells: of_count.len(),
+                        cells_passing: of_count.iter().filter(|c| c.passes()).count(),
+                        worst_ratio: r.iter().copied().max_by(f32::total_cmp),
+                        median_ratio: median(r),
+                        median_steps_per_second: median(
+                            of_count
+                                .iter()
+                                .filter(|c| c.runs > 0)
+                                .map(|c| c.figures.mean.steps_per_second)
+                                .collect(),
+                        ),
+                    }
+                })
+                .collect(),
+        };
         let names = |f: &dyn Fn(&CellResult) -> &str| {
             let mut v: Vec<String> = Vec::new();
             for c in &cells {
@@ -340,11 +407,13 @@ impl MatrixReport {
             conditions: header.conditions,
             runs: header.runs,
             seconds: header.seconds,
-            particles: header.particles,
+            particles: header.particle_counts.first().copied().unwrap_or(0),
+            particle_counts: header.particle_counts,
             seed: header.seed,
             cells_passing: cells.iter().filter(|c| c.passes()).count(),
-            worst_ratio: ratios.last().copied(),
-            median_ratio,
+            worst_ratio: every_ratio.iter().copied().max_by(f32::total_cmp),
+            median_ratio: median(every_ratio),
+            by_particles,
             cells,
             truths,
             truth_seconds,
@@ -353,9 +422,70 @@ impl MatrixReport {
         }
     }
 
+    /// The particle axis: `particle_counts`, or `particles` alone in a report that has no
+    /// axis key.
+    pub fn counts(&self) -> Vec<usize> {
+        if self.particle_counts.is_empty() {
+            vec![self.particles]
+        } else {
+            self.particle_counts.clone()
+        }
+    }
+
+    /// The report of the cells run at `particles` alone (one count of the axis), its summary
+    /// over them; the timing is the whole report's.
+    pub fn of_count(&self, particles: usize) -> MatrixReport {
+        let header = MatrixHeader {
+            particle_counts: vec![particles],
+            ..self.header()
+        };
+        let cells = self
+            .cells
+            .iter()
+            .filter(|c| c.particles == particles)
+            .cloned()
+            .collect();
+        MatrixReport::assemble(
+            header,
+            cells,
+            self.truths,
+            self.truth_seconds,
+            self.wall_seconds,
+        )
+    }
+
     /// The readable table: one line per cell (a physics cell's truth, and a drop cell's
-    /// flags, on lines of their own under it), then the summary.
+    /// flags, on lines of their own under it), then the summary; with a particle axis, one
+    /// table per count, then a line per count.
     pub fn table(&self) -> String {
+        let counts = self.counts();
+        if counts.len() < 2 {
+            return self.count_table();
+        }
+        let mut out = String::new();
+        for &n in &counts {
+            out.push_str(&format!("== {n} particles ==\n"));
+            out.push_str(&self.of_count(n).count_table());
+            out.push('\n');
+        }
+        out.push_str("particle axis (per count: cells <= ratio target, median and worst ratio, median steps/s):\n");
+        let opt = |v: Option<f32>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
+        for c in &self.by_particles {
+            out.push_str(&format!(
+                "  {:>6} particles: {} of {} cells, median {}, worst {}, {} steps/s\n",
+                c.particles,
+                c.cells_passing,
+                c.cells,
+                opt(c.median_ratio, 3),
+                opt(c.worst_ratio, 3),
+                opt(c.median_steps_per_second, 0),
+            ));
+        }
+        out
+    }
+
+    /// The table of a report of one count.
+    fn count_table(&self) -> String {
         let mut out = String::new();
         out.push_str(&format!(
             "{:<16} {:<16} {:<30} {:>11} {:>9} {:>8} {:>6} {:>15} {:>9} {:>9} {:>7}\n",
@@ -403,15 +533,26 @@ impl MatrixReport {
             .iter()
             .filter(|c| c.ratio.is_some())
             .max_by(|a, b| a.ratio.unwrap_or(0.0).total_cmp(&b.ratio.unwrap_or(0.0)));
+        let counts = self.counts();
+        let (axis, particles) = match counts.len() {
+            1 => (String::new(), counts[0].to_string()),
+            k => (
+                format!(" x {k}"),
+                counts
+                    .iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(","),
+            ),
+        };
         let mut out = format!(
-            "cells: {} x {} x {} = {}, {ran} ran, {} runs each, {} s, {} particles, seed {}\n",
+            "cells: {} x {} x {}{axis} = {}, {ran} ran, {} runs each, {} s, {particles} particles, seed {}\n",
             self.hands.len(),
             self.objects.len(),
             self.conditions.len(),
             self.cells.len(),
             self.runs,
             self.seconds,
-            self.particles,
             self.seed
         );
         out.push_str(&format!(
@@ -515,7 +656,7 @@ impl MatrixReport {
     /// empty for a scripted cell).
     pub fn csv(&self) -> String {
         let mut out = String::from(
-            "hand,object,condition,runs,steps,add_s_mm,add_s_std_mm,no_filter_add_s_mm,palm_add_s_mm,ratio,rms_position_mm,rms_rotation_deg,no_filter_rms_position_mm,no_filter_rms_rotation_deg,flagged_steps,false_alarm_steps,acquiring_steps,converged_runs,convergence_s,steps_per_second,",
+            "hand,object,condition,particles,runs,steps,add_s_mm,add_s_std_mm,no_filter_add_s_mm,palm_add_s_mm,ratio,rms_position_mm,rms_rotation_deg,no_filter_rms_position_mm,no_filter_rms_rotation_deg,flagged_steps,false_alarm_steps,acquiring_steps,converged_runs,convergence_s,steps_per_second,",
         );
         out.push_str(PHYSICS_COLUMNS);
         out.push_str(",error\n");
@@ -523,10 +664,11 @@ impl MatrixReport {
         for c in &self.cells {
             let f = &c.figures.mean;
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
                 c.hand,
                 c.object,
                 c.condition,
+                c.particles,
                 c.runs,
                 c.steps.map_or(String::new(), |s| s.to_string()),
                 f.tracker.add_s_mm,

@@ -107,8 +107,10 @@ pub enum EstimateMode {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
-    /// Number of particles N, constant over the run. Default 500 (the paper found 20 enough
-    /// on its CPU; the GPU backend makes thousands cheap).
+    /// Number of particles N, constant over the run. Default 1000, the one default of
+    /// `simulate`, `evaluate`, `track`, `bench --step` and the Python binding: acquisition
+    /// (vision's guess 15 mm / 10° off) is a search that 200 particles lose and that a
+    /// count near real time on two CPU cores finds (docs/evaluate.md, "The particle count").
     pub particles: usize,
     /// Seed of every random draw (initial cloud, process noise, resampling, recovery).
     /// Same seed + CPU backend ⇒ bit-identical estimates. Default 0.
@@ -172,7 +174,7 @@ pub struct TrackerConfig {
 impl Default for TrackerConfig {
     fn default() -> Self {
         Self {
-            particles: 500,
+            particles: 1000,
             seed: 0,
             init: InitialGuess::single(Pose::IDENTITY, Spread::isotropic(0.005, 0.1)),
             model: ModelParams::default(),

@@ -1,7 +1,8 @@
 //! The heat map of an evaluation matrix (`inhand evaluate --plot`): rows hand / object,
 //! columns conditions, each cell coloured by the ratio filter ADD-S / no-filter ADD-S on a
 //! log scale (green at <= 0.25, yellow at 0.5, red at >= 1: worse than doing nothing) and
-//! labelled with the ratio.
+//! labelled with the ratio; with a particle axis (`evaluate --particles 200,1000,5000`), one
+//! such block per count.
 
 use std::path::Path;
 
@@ -35,45 +36,68 @@ pub fn ratio_colour(ratio: Option<f32>) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// Draws the heat map of `report` into a PNG at `path`.
+/// Draws the heat map of `report` into a PNG at `path`: with a particle axis, one block per
+/// count, one under the other, each with its title and summary.
 pub fn plot_heatmap(path: &Path, report: &MatrixReport) -> Result<()> {
     ensure_font()?;
     if report.cells.is_empty() {
         return Err(Error::invalid("--plot", "the matrix has no cells"));
     }
+    let counts = report.counts();
+    let blocks: Vec<MatrixReport> = if counts.len() < 2 {
+        vec![report.clone()]
+    } else {
+        counts.iter().map(|&n| report.of_count(n)).collect()
+    };
+    // Every count has the same rows and columns: the blocks are of one size.
+    let rows = report.hands.len() * report.objects.len();
+    let columns = report.conditions.len();
+    let (cell_w, cell_h, left, top) = (92i32, 34i32, 290i32, 150i32);
+    let width = (left + cell_w * columns as i32 + 20) as u32;
+    let block_height = (top + cell_h * rows as i32 + 60) as u32;
+    let height = block_height * blocks.len() as u32;
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+    let areas = root.split_evenly((blocks.len(), 1));
+    for (area, block) in areas.iter().zip(&blocks) {
+        draw_block(area, block, (cell_w, cell_h, left, top)).map_err(|e| plot_error(path, e))?;
+    }
+    root.present().map_err(|e| plot_error(path, e))?;
+    Ok(())
+}
+
+/// Draws the heat map of one count's `report` on `area` (cells `cell_w` x `cell_h` pixels,
+/// the grid `left` and `top` from its corner).
+fn draw_block<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    report: &MatrixReport,
+    (cell_w, cell_h, left, top): (i32, i32, i32, i32),
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let rows: Vec<(String, String)> = report
         .hands
         .iter()
         .flat_map(|h| report.objects.iter().map(move |o| (h.clone(), o.clone())))
         .collect();
     let columns = &report.conditions;
-    let (cell_w, cell_h, left, top) = (92i32, 34i32, 290i32, 150i32);
-    let width = (left + cell_w * columns.len() as i32 + 20) as u32;
-    let height = (top + cell_h * rows.len() as i32 + 60) as u32;
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let title = format!(
         "filter ADD-S / no-filter ADD-S ({} runs x {} s, {} particles)",
         report.runs, report.seconds, report.particles
     );
-    root.draw(&Text::new(title, (10, 10), (FONT_FAMILY, 20)))
-        .map_err(|e| plot_error(path, e))?;
+    area.draw(&Text::new(title, (10, 10), (FONT_FAMILY, 20)))?;
     let header = TextStyle::from((FONT_FAMILY, 14).into_font()).transform(FontTransform::Rotate270);
     for (c, name) in columns.iter().enumerate() {
         let x = left + c as i32 * cell_w + cell_w / 2;
-        root.draw(&Text::new(name.clone(), (x - 7, top - 6), header.clone()))
-            .map_err(|e| plot_error(path, e))?;
+        area.draw(&Text::new(name.clone(), (x - 7, top - 6), header.clone()))?;
     }
     let centred =
         TextStyle::from((FONT_FAMILY, 15).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
     for (r, (hand, object)) in rows.iter().enumerate() {
         let y = top + r as i32 * cell_h;
-        root.draw(&Text::new(
+        area.draw(&Text::new(
             format!("{hand} / {object}"),
             (10, y + cell_h / 2 - 8),
             (FONT_FAMILY, 15),
-        ))
-        .map_err(|e| plot_error(path, e))?;
+        ))?;
         for (c, condition) in columns.iter().enumerate() {
             let cell = report
                 .cells
@@ -81,18 +105,16 @@ pub fn plot_heatmap(path: &Path, report: &MatrixReport) -> Result<()> {
                 .find(|x| &x.hand == hand && &x.object == object && &x.condition == condition);
             let ratio = cell.and_then(|x| x.ratio);
             let x = left + c as i32 * cell_w;
-            root.draw(&Rectangle::new(
+            area.draw(&Rectangle::new(
                 [(x + 1, y + 1), (x + cell_w - 1, y + cell_h - 1)],
                 ratio_colour(ratio).filled(),
-            ))
-            .map_err(|e| plot_error(path, e))?;
+            ))?;
             let label = ratio.map_or("-".to_string(), |v| format!("{v:.2}"));
-            root.draw(&Text::new(
+            area.draw(&Text::new(
                 label,
                 (x + cell_w / 2, y + cell_h / 2),
                 centred.clone(),
-            ))
-            .map_err(|e| plot_error(path, e))?;
+            ))?;
         }
     }
     let footer = format!(
@@ -104,12 +126,10 @@ pub fn plot_heatmap(path: &Path, report: &MatrixReport) -> Result<()> {
             .map_or("-".to_string(), |r| format!("{r:.2}")),
         report.wall_seconds
     );
-    root.draw(&Text::new(
+    area.draw(&Text::new(
         footer,
         (10, top + cell_h * rows.len() as i32 + 20),
         (FONT_FAMILY, 15),
-    ))
-    .map_err(|e| plot_error(path, e))?;
-    root.present().map_err(|e| plot_error(path, e))?;
+    ))?;
     Ok(())
 }

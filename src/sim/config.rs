@@ -63,7 +63,8 @@ impl Default for SimConfig {
     fn default() -> Self {
         Self {
             scenario: Scenario::PowerGrasp,
-            particles: 200,
+            // The tracker's default: one count for every command.
+            particles: TrackerConfig::default().particles,
             seconds: 30.0,
             rate_hz: 20.0,
             joint_bias_deg: 0.0,

@@ -184,6 +184,7 @@ fn a_small_matrix_reports_every_cell_with_its_baselines() {
             particles: 40,
             ..SimConfig::default()
         },
+        particles: Vec::new(),
     };
     let report = run_matrix(&spec, &|_, _| {}).unwrap();
     assert_eq!(report.cells.len(), 3);
@@ -382,6 +383,7 @@ fn a_physics_cells_ratio_is_the_tracker_over_no_filter_from_first_contact_on() {
         objects: vec![bottle.clone()],
         conditions: condition.clone(),
         base: base.clone(),
+        particles: Vec::new(),
     };
     let report = run_matrix(&spec, &|_, _| {}).unwrap();
     let cell = &report.cells[0];
@@ -464,6 +466,7 @@ fn cell(condition: &str, ratio: f32, scenario: Option<Scenario>) -> CellResult {
         "hand",
         "bottle",
         &Condition::parse(condition).unwrap(),
+        200,
         Some(10),
         &[Ok(run)],
         physics,
@@ -476,6 +479,7 @@ fn report_of(cells: Vec<CellResult>) -> MatrixReport {
         objects: Vec::new(),
         conditions: Vec::new(),
         base: SimConfig::default(),
+        particles: Vec::new(),
     };
     MatrixReport::new(&spec, cells, 1, 0.0, 0.0)
 }
@@ -504,6 +508,7 @@ fn drop_cells_are_judged_by_their_flags_and_left_out_of_the_median() {
         "hand",
         "bottle",
         &Condition::parse("drop").unwrap(),
+        200,
         Some(10),
         &[Ok(flagged_early)],
         Some(physics),

@@ -145,6 +145,7 @@ fn default_spec() -> MatrixSpec {
             runs: 3,
             ..SimConfig::default()
         },
+        particles: Vec::new(),
     }
 }
 
@@ -229,6 +230,7 @@ fn full_cell(condition: &str, physics: bool, seed: f32) -> CellResult {
         object: format!("object{seed}"),
         condition: condition.into(),
         condition_flags: Condition::parse(condition).unwrap().description(),
+        particles: SimConfig::default().particles,
         runs: 2,
         steps: Some(301),
         error: (seed > 0.5).then(|| "a run failed: \"no grasp\"".to_string()),
@@ -268,6 +270,7 @@ fn a_reports_json_reads_back_into_the_same_report() {
             .map(|c| Condition::parse(c).unwrap())
             .collect(),
         base: SimConfig::default(),
+        particles: Vec::new(),
     };
     let cells = vec![
         full_cell("perfect", false, 0.0),
