@@ -114,7 +114,8 @@ struct CloudArgs {
 /// mustard bottle (issue 23's two).
 const PARTICLE_HANDS: &str =
     "assets/hands/inhand_hand/inhand_hand.urdf,assets/third_party/allegro_hand/allegro_hand_right.urdf";
-const PARTICLE_OBJECTS: &str = "assets/objects/bottle.obj,assets/third_party/ycb/mustard_bottle.obj";
+const PARTICLE_OBJECTS: &str =
+    "assets/objects/bottle.obj,assets/third_party/ycb/mustard_bottle.obj";
 
 #[derive(clap::Args, Debug)]
 struct ParticlesArgs {

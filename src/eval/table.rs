@@ -271,8 +271,9 @@ pub struct CountSummary {
     pub median_ratio: Option<f32>,
     /// Its largest ratio (drop cells aside).
     pub worst_ratio: Option<f32>,
-    /// The median of its cells' steps/s (under the matrix's load).
-    pub median_steps_per_second: Option<f32>,
+    /// The median of its cells' steps/s (under the matrix's load; named as the cells' own
+    /// timing key, which comparisons of reports leave out).
+    pub steps_per_second: Option<f32>,
 }
 
 /// The median of `values` (the mean of the middle two for an even count); `None` when empty.
@@ -379,7 +380,7 @@ impl MatrixReport {
                         cells_passing: of_count.iter().filter(|c| c.passes()).count(),
                         worst_ratio: r.iter().copied().max_by(f32::total_cmp),
                         median_ratio: median(r),
-                        median_steps_per_second: median(
+                        steps_per_second: median(
                             of_count
                                 .iter()
                                 .filter(|c| c.runs > 0)
@@ -469,7 +470,8 @@ impl MatrixReport {
             out.push('\n');
         }
         out.push_str("particle axis (per count: cells <= ratio target, median and worst ratio, median steps/s):\n");
-        let opt = |v: Option<f32>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
+        let opt =
+            |v: Option<f32>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
         for c in &self.by_particles {
             out.push_str(&format!(
                 "  {:>6} particles: {} of {} cells, median {}, worst {}, {} steps/s\n",
@@ -478,7 +480,7 @@ impl MatrixReport {
                 c.cells,
                 opt(c.median_ratio, 3),
                 opt(c.worst_ratio, 3),
-                opt(c.median_steps_per_second, 0),
+                opt(c.steps_per_second, 0),
             ));
         }
         out

@@ -166,7 +166,10 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_formatter(&|y| format!("{y:.0}"))
         .label_style((FONT_FAMILY, 14))
         .draw()?;
-    let target = [(lo / 1.5, LIFT_OFF_TARGET_MM), (hi * 1.5, LIFT_OFF_TARGET_MM)];
+    let target = [
+        (lo / 1.5, LIFT_OFF_TARGET_MM),
+        (hi * 1.5, LIFT_OFF_TARGET_MM),
+    ];
     chart
         .draw_series(DashedLineSeries::new(target, 3, 4, BLACK.stroke_width(1)))?
         .label(format!("target {LIFT_OFF_TARGET_MM} mm"))
@@ -191,8 +194,13 @@ fn draw_panel<DB: DrawingBackend>(
             .iter()
             .flat_map(|p| p.lift_off_mm.iter().map(|&v| (axis.of(p), f64::from(v))));
         chart.draw_series(runs.map(|p| Circle::new(p, 3, colour.mix(0.5).stroke_width(1))))?;
-        let baseline: Vec<f64> = series.iter().filter_map(|p| p.mean_no_filter_mm()).collect();
-        if let Some(b) = (!baseline.is_empty()).then(|| baseline.iter().sum::<f64>() / baseline.len() as f64) {
+        let baseline: Vec<f64> = series
+            .iter()
+            .filter_map(|p| p.mean_no_filter_mm())
+            .collect();
+        if let Some(b) =
+            (!baseline.is_empty()).then(|| baseline.iter().sum::<f64>() / baseline.len() as f64)
+        {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(lo / 1.5, b), (hi * 1.5, b)],

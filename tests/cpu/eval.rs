@@ -217,7 +217,7 @@ fn a_small_matrix_reports_every_cell_with_its_baselines() {
     );
     let csv = report.csv();
     assert_eq!(csv.lines().count(), 4, "{csv}");
-    assert!(csv.starts_with("hand,object,condition,runs"));
+    assert!(csv.starts_with("hand,object,condition,particles,runs"));
     let json: serde_json::Value = serde_json::to_value(&report).unwrap();
     assert_eq!(json["cells"].as_array().unwrap().len(), 3);
     let png = dir.join("heat.png");

@@ -62,7 +62,15 @@ fn one_default_particle_count_for_every_command() {
     // `bench --step` without --particles times the default count (and the weighing bench
     // keeps its sweep).
     let out = stdout_of(&[
-        "bench", "--step", "--cases", "converged", "--steps", "1", "--warmup", "0", "--json",
+        "bench",
+        "--step",
+        "--cases",
+        "converged",
+        "--steps",
+        "1",
+        "--warmup",
+        "0",
+        "--json",
     ]);
     let value: Value = serde_json::from_str(&out).unwrap();
     let counts: Vec<u64> = value["results"]
@@ -71,7 +79,10 @@ fn one_default_particle_count_for_every_command() {
         .iter()
         .map(|r| r["particles"].as_u64().unwrap())
         .collect();
-    assert!(!counts.is_empty() && counts.iter().all(|&c| c == n as u64), "{counts:?}");
+    assert!(
+        !counts.is_empty() && counts.iter().all(|&c| c == n as u64),
+        "{counts:?}"
+    );
 }
 
 /// A matrix of one hand, one object, two conditions, 1 run of 1 s at `counts`.
@@ -103,7 +114,10 @@ fn cell_json(report: &MatrixReport, k: usize) -> Value {
 fn a_particle_axis_runs_every_cell_at_each_count_on_shared_truths() {
     let report = run_matrix(&spec(&[20, 80]), &|_, _| {}).unwrap();
     assert_eq!(report.cells.len(), 4);
-    assert_eq!(report.truths, 1, "the counts share the conditions' one truth");
+    assert_eq!(
+        report.truths, 1,
+        "the counts share the conditions' one truth"
+    );
     assert_eq!(report.particle_counts, vec![20, 80]);
     let counts: Vec<usize> = report.cells.iter().map(|c| c.particles).collect();
     assert_eq!(counts, vec![20, 20, 80, 80], "count-major");
@@ -111,9 +125,16 @@ fn a_particle_axis_runs_every_cell_at_each_count_on_shared_truths() {
     for (k, n) in [(0, 20), (2, 80)] {
         let alone = run_matrix(&spec(&[n]), &|_, _| {}).unwrap();
         for c in 0..2 {
-            assert_eq!(cell_json(&report, k + c), cell_json(&alone, c), "{n} particles");
+            assert_eq!(
+                cell_json(&report, k + c),
+                cell_json(&alone, c),
+                "{n} particles"
+            );
         }
-        assert!(alone.by_particles.is_empty(), "no axis, no per-count summary");
+        assert!(
+            alone.by_particles.is_empty(),
+            "no axis, no per-count summary"
+        );
     }
     // The count is applied: the same cell at 20 and 80 particles differs.
     assert_ne!(
@@ -129,7 +150,10 @@ fn a_particle_axis_runs_every_cell_at_each_count_on_shared_truths() {
     let table = report.table();
     for n in [20, 80] {
         assert!(table.contains(&format!("== {n} particles ==")), "{table}");
-        assert!(table.contains(&format!("1 runs each, 1 s, {n} particles")), "{table}");
+        assert!(
+            table.contains(&format!("1 runs each, 1 s, {n} particles")),
+            "{table}"
+        );
     }
     assert!(table.contains("particle axis"), "{table}");
     // The CSV and JSON carry the count per cell; the JSON reads back into the same report.
@@ -211,7 +235,10 @@ fn shards_of_a_particle_axis_merge_into_the_whole() {
             .map(|c| c["particles"].as_u64().unwrap())
             .collect();
         assert_eq!(held, vec![20, 40], "shard {k}");
-        assert_eq!(shard["shard"]["matrix"]["particles"], serde_json::json!([20, 40]));
+        assert_eq!(
+            shard["shard"]["matrix"]["particles"],
+            serde_json::json!([20, 40])
+        );
         files.push(path.display().to_string());
     }
     let mut args = vec!["evaluate", "merge", "--json"];
@@ -285,7 +312,10 @@ fn figures_particles_draws_lift_off_against_count_and_step_time() {
         assert!(p["median_step_seconds"].as_f64().unwrap() > 0.0, "{p}");
     }
     // The no-filter baseline does not depend on the count; the same truth is shared.
-    assert_eq!(points[0]["no_filter_lift_off_mm"], points[1]["no_filter_lift_off_mm"]);
+    assert_eq!(
+        points[0]["no_filter_lift_off_mm"],
+        points[1]["no_filter_lift_off_mm"]
+    );
     assert!(png_height(&out) > 0);
     // A hand without its object is refused before any run.
     let refused = inhand(&[
