@@ -103,6 +103,7 @@ pub fn object_body_cached(object: &ObjectModel, config: &PhysicsConfig) -> Resul
         config.restitution,
     ]);
     d.bytes(&config.decomposition_resolution.to_le_bytes());
+    d.text(&format!("{:?}", config.object_collider));
     let key = format!("{:016x}", d.0);
     let bodies = BODIES.get_or_init(Default::default);
     if let Some(body) = bodies.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {

@@ -68,6 +68,27 @@ impl Default for Phases {
     }
 }
 
+/// The object's collider against the hand.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectCollider {
+    /// The object mesh itself (parry's `TriMesh`, oriented, internal edges fixed): the
+    /// surface the tracker's signed distances measure (a hollow shell: slow, and a link
+    /// pushed past a triangle falls in).
+    Mesh,
+    /// A V-HACD convex decomposition fitted to the mesh: V-HACD partitions the object, and
+    /// each part's hull is rebuilt from the mesh vertices nearest it (every triangle's
+    /// vertices go to the parts of each of them), so the hulls hold every triangle of the
+    /// mesh and bulge past it only across concavities (the hull when the mesh is convex).
+    #[default]
+    Fitted,
+    /// V-HACD's own hulls (the hull when the mesh is convex): built from voxels, they stray
+    /// from the mesh by up to several voxels, inwards too (measured: 894 of the bundled
+    /// bottle's 7,810 vertices outside them, by up to 4.5 mm; 12 mm on the YCB mustard
+    /// bottle).
+    Decomposition,
+}
+
 /// Everything the physics truth needs besides the hand, the object and the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -125,6 +146,16 @@ pub struct PhysicsConfig {
     /// Natural frequency of the contacts' regularising spring, Hz (rapier's default, 30 Hz,
     /// lets a 10 N grip sink a finger millimetres into a 0.3 kg object). Default 120.
     pub contact_frequency_hz: f32,
+    /// The object's collider against the hand. Default [`ObjectCollider::Fitted`].
+    pub object_collider: ObjectCollider,
+    /// Damping ratio of the contacts' regularising spring (rapier's default, 10, corrects
+    /// 5 % of a penetration per substep at 120 Hz: a finger closing on the object sank
+    /// millimetres before the spring caught up). Default 1.
+    pub contact_damping_ratio: f32,
+    /// Rapier's contact recycling: a pair that moved less than 2.5 % of the length unit keeps
+    /// its old contact points (faster, but a finger creeping into the object keeps stale
+    /// points, and its penetration grows unseen until the pair moves enough). Default false.
+    pub contact_recycling: bool,
     /// V-HACD voxel resolution of the object's decomposition (voxels along its longest
     /// side: 128 over the mustard bottle's 190 mm is 1.5 mm, the scale of the hulls' error).
     /// Default 128.
@@ -155,6 +186,9 @@ impl Default for PhysicsConfig {
             tactile_radius_m: 0.004,
             length_unit_m: 0.05,
             contact_frequency_hz: 120.0,
+            contact_damping_ratio: 1.0,
+            contact_recycling: false,
+            object_collider: ObjectCollider::Fitted,
             decomposition_resolution: 128,
             phases: Phases::default(),
         }
@@ -218,6 +252,7 @@ impl PhysicsConfig {
         positive("physics.tactile_radius_m", self.tactile_radius_m)?;
         positive("physics.length_unit_m", self.length_unit_m)?;
         positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
+        non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
         if !(16..=512).contains(&self.decomposition_resolution) {
             return Err(Error::invalid(
                 "physics.decomposition_resolution",

@@ -442,9 +442,17 @@ impl HandBody {
             .collect()
     }
 
-    /// Sets every actuated joint's position target (documented order) and its effort limit:
-    /// its own limit, or its `caps` entry (N·m or N) where that is lower.
-    pub fn set_targets(&self, world: &mut PhysicsWorld, targets: &[f32], caps: &[f32]) {
+    /// Sets every actuated joint's position target and the target's velocity (documented
+    /// order; the velocity feeds forward, so a free finger follows a moving target without the
+    /// lag its damping alone would cause) and its effort limit: its own limit, or its `caps`
+    /// entry (N·m or N) where that is lower.
+    pub fn set_targets(
+        &self,
+        world: &mut PhysicsWorld,
+        targets: &[f32],
+        velocities: &[f32],
+        caps: &[f32],
+    ) {
         let ids: Vec<usize> = self
             .actuators
             .iter()
@@ -460,9 +468,16 @@ impl HandBody {
             .multibody_joints
             .get_multibody_mut(self.multibody)
             .expect("the multibody exists");
-        for (((a, &id), &target), &cap) in self.actuators.iter().zip(&ids).zip(targets).zip(caps) {
+        for ((((a, &id), &target), &velocity), &cap) in self
+            .actuators
+            .iter()
+            .zip(&ids)
+            .zip(targets)
+            .zip(velocities)
+            .zip(caps)
+        {
             let data = &mut mb.link_mut(id).expect("link exists").joint.data;
-            data.set_motor_position(a.axis, target, self.stiffness, self.damping);
+            data.set_motor(a.axis, target, velocity, self.stiffness, self.damping);
             data.set_motor_max_force(a.axis, a.effort.min(cap));
         }
     }

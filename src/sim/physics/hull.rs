@@ -41,6 +41,12 @@ pub const FACE_COS: f32 = 0.984_807_7;
 /// [`StableHull::from_points`]).
 pub const HULL_CELL_M: f32 = 0.0015;
 
+/// How far outside a hull a point it was built from may lie after the thinning, metres.
+pub const HULL_TOLERANCE_M: f32 = 0.0002;
+
+/// How many times [`StableHull::from_points`] puts back the points outside its hull.
+pub const HULL_REFITS: usize = 3;
+
 impl StableHull {
     /// The convex hull of `points`, or `None` when it is degenerate (flat or empty).
     ///
@@ -49,9 +55,28 @@ impl StableHull {
     /// density (7,810 vertices, 1,664 on its hull) keeps a few hundred, and contact queries
     /// scan a hull's vertices, so this is most of the physics' speed; the hull moves inward
     /// by at most the sagitta between kept points (under 0.05 mm on a 31 mm radius).
+    ///
+    /// A point dropped by the thinning can lie outside the thinned hull by up to a cell's
+    /// diagonal (measured: link and object vertices 2-4 mm out, which is how deep a link's
+    /// mesh then sinks into the object's while the hulls only touch), so every point more
+    /// than [`HULL_TOLERANCE_M`] outside is put back and the hull rebuilt, until none is (at
+    /// most [`HULL_REFITS`] times).
     pub fn from_points(points: &[Vector]) -> Option<StableHull> {
-        let thinned = thin(points, HULL_CELL_M);
-        ConvexPolyhedron::from_convex_hull(&thinned).map(|inner| StableHull { inner })
+        let mut kept = thin(points, HULL_CELL_M);
+        let mut inner = ConvexPolyhedron::from_convex_hull(&kept)?;
+        for _ in 0..HULL_REFITS {
+            let outside: Vec<Vector> = points
+                .iter()
+                .copied()
+                .filter(|p| outside_distance(&inner, *p) > HULL_TOLERANCE_M)
+                .collect();
+            if outside.is_empty() {
+                break;
+            }
+            kept.extend(outside);
+            inner = ConvexPolyhedron::from_convex_hull(&kept)?;
+        }
+        Some(StableHull { inner })
     }
 
     /// The polyhedron.
@@ -176,6 +201,20 @@ impl StableHull {
 
 /// Of the points in each cube of side `cell`, the one farthest from the centroid of all
 /// (ties: the first), in the order of their cubes' first appearance (deterministic).
+/// How far `p` lies outside the face planes of `hull`, metres (the largest signed distance
+/// to a face's plane: 0 or less inside; a lower bound of the distance outside).
+pub fn outside_distance(hull: &ConvexPolyhedron, p: Vector) -> f32 {
+    let ids = hull.vertices_adj_to_face();
+    let points = hull.points();
+    hull.faces()
+        .iter()
+        .map(|face| {
+            let on = points[ids[face.first_vertex_or_edge as usize] as usize];
+            face.normal.dot(p - on)
+        })
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
 fn thin(points: &[Vector], cell: f32) -> Vec<Vector> {
     if points.is_empty() {
         return Vec::new();

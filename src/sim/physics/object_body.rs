@@ -14,11 +14,12 @@
 
 use glam::Vec3;
 use parry3d::mass_properties::MassProperties;
+use parry3d::shape::TriMeshFlags;
 use parry3d::transformation::vhacd::VHACDParameters;
 use rapier3d::prelude::{ColliderBuilder, SharedShape};
 
-use super::config::PhysicsConfig;
-use super::hull::StableHull;
+use super::config::{ObjectCollider, PhysicsConfig};
+use super::hull::{outside_distance, StableHull};
 use crate::object::ObjectModel;
 use crate::{Error, Result};
 
@@ -57,6 +58,71 @@ pub fn decomposition_parameters(resolution: u32) -> VHACDParameters {
         max_convex_hulls: 32,
         ..VHACDParameters::default()
     }
+}
+
+/// The parts of a decomposition (each its pose and points, the points in the part's frame)
+/// rebuilt from the mesh: each vertex goes to the part nearest it (every part that holds it),
+/// each triangle's vertices to the parts of each of them, and a part's points become its
+/// vertices (in the part's frame; a part left with fewer than four keeps its own points).
+fn fitted_parts(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    raw: &[(rapier3d::math::Pose, Vec<Vec3>)],
+) -> Vec<(rapier3d::math::Pose, Vec<Vec3>)> {
+    let hulls: Vec<Option<parry3d::shape::ConvexPolyhedron>> = raw
+        .iter()
+        .map(|(_, points)| parry3d::shape::ConvexPolyhedron::from_convex_hull(points))
+        .collect();
+    // Per vertex, the parts it belongs to.
+    let owners: Vec<Vec<usize>> = positions
+        .iter()
+        .map(|p| {
+            let distances: Vec<f32> = raw
+                .iter()
+                .zip(&hulls)
+                .map(|((pose, _), hull)| match hull {
+                    Some(h) => outside_distance(h, pose.inverse_transform_point(*p)).max(0.0),
+                    None => f32::INFINITY,
+                })
+                .collect();
+            let nearest = distances.iter().copied().fold(f32::INFINITY, f32::min);
+            (0..raw.len())
+                .filter(|&i| distances[i] <= 0.0 || distances[i] == nearest)
+                .collect()
+        })
+        .collect();
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); raw.len()];
+    for (v, parts) in owners.iter().enumerate() {
+        for &i in parts {
+            members[i].push(v as u32);
+        }
+    }
+    for t in triangles {
+        for &a in t {
+            for &i in &owners[a as usize] {
+                members[i].extend(t.iter().copied());
+            }
+        }
+    }
+    raw.iter()
+        .zip(members)
+        .map(|((pose, own), mut vertices)| {
+            vertices.sort_unstable();
+            vertices.dedup();
+            let points: Vec<Vec3> = vertices
+                .iter()
+                .map(|&v| pose.inverse_transform_point(positions[v as usize]))
+                .collect();
+            (
+                *pose,
+                if points.len() >= 4 {
+                    points
+                } else {
+                    own.clone()
+                },
+            )
+        })
+        .collect()
 }
 
 impl ObjectBody {
@@ -106,7 +172,17 @@ impl ObjectBody {
             .collect();
         let table_hull = StableHull::from_points(&based).unwrap_or_else(|| hull.clone());
         let hull_shape = SharedShape::new(hull.clone());
-        let (shape, parts) = if convex {
+        let (shape, parts) = if config.object_collider == ObjectCollider::Mesh {
+            let flags = TriMeshFlags::ORIENTED | TriMeshFlags::FIX_INTERNAL_EDGES;
+            let shape = SharedShape::trimesh_with_flags(mesh.positions.clone(), indices, flags)
+                .map_err(|e| {
+                    Error::invalid(
+                        "--object",
+                        format!("object '{}': its mesh cannot collide: {e}", object.name),
+                    )
+                })?;
+            (shape, 1)
+        } else if convex {
             (hull_shape.clone(), 1)
         } else {
             let decomposed = SharedShape::convex_decomposition_with_params(
@@ -115,17 +191,30 @@ impl ObjectBody {
                 &decomposition_parameters(config.decomposition_resolution),
             );
             // Each part as a stable hull (see [`super::hull`]).
-            let parts: Vec<(rapier3d::math::Pose, SharedShape)> = match decomposed.as_compound() {
+            let raw: Vec<(rapier3d::math::Pose, Vec<Vec3>)> = match decomposed.as_compound() {
                 Some(compound) => compound
                     .shapes()
                     .iter()
                     .filter_map(|(pose, part)| {
-                        let points = part.as_convex_polyhedron()?.points();
-                        Some((*pose, SharedShape::new(StableHull::from_points(points)?)))
+                        Some((*pose, part.as_convex_polyhedron()?.points().to_vec()))
                     })
                     .collect(),
-                None => vec![(rapier3d::math::Pose::IDENTITY, SharedShape::new(hull))],
+                None => Vec::new(),
             };
+            let raw = if config.object_collider == ObjectCollider::Fitted {
+                fitted_parts(&mesh.positions, &indices, &raw)
+            } else {
+                raw
+            };
+            let mut parts: Vec<(rapier3d::math::Pose, SharedShape)> = raw
+                .iter()
+                .filter_map(|(pose, points)| {
+                    Some((*pose, SharedShape::new(StableHull::from_points(points)?)))
+                })
+                .collect();
+            if parts.is_empty() {
+                parts.push((rapier3d::math::Pose::IDENTITY, SharedShape::new(hull)));
+            }
             let count = parts.len();
             (SharedShape::compound(parts), count)
         };
@@ -134,7 +223,7 @@ impl ObjectBody {
             hull: SharedShape::new(table_hull),
             mass,
             parts,
-            decomposed: !convex,
+            decomposed: config.object_collider != ObjectCollider::Mesh && !convex,
         })
     }
 

@@ -78,6 +78,7 @@ pub fn simulate(
         .then(|| SlipControl::new(plan.timeline.event, &config.phases, plan.grip_torque()));
     let mut physics_steps = 0u64;
     let mut out = Vec::with_capacity(steps);
+    let mut pressed = PressedLinks::new(hand.links.len());
     for k in 0..steps {
         let t_measure = k as f32 * dt_measure;
         // Step the physics up to the measurement instant.
@@ -94,12 +95,19 @@ pub fn simulate(
                 }
                 None => command.caps,
             };
+            let velocities: Vec<f32> = plan
+                .targets(t + dt)
+                .iter()
+                .zip(&command.targets)
+                .map(|(next, now)| (next - now) / dt)
+                .collect();
             world
                 .hand
-                .set_targets(&mut world.world, &command.targets, &caps);
+                .set_targets(&mut world.world, &command.targets, &velocities, &caps);
             let next = plan.palm_world(t + dt);
             world.hand.drive_palm(&mut world.world, &next, dt);
             world.step();
+            pressed.note(&world.contacts().hand);
             physics_steps += 1;
         }
         let contacts = world.contacts();
@@ -120,11 +128,7 @@ pub fn simulate(
             object_world: world.object_world(),
             q,
             targets: plan.targets(t_measure),
-            contacts: contacts
-                .hand
-                .into_iter()
-                .filter(|c| c.force > 0.0)
-                .collect(),
+            contacts: pressed.take(contacts.hand),
             table_force: contacts.table_force,
             speed,
             angular_speed,
@@ -140,6 +144,50 @@ pub fn simulate(
         slid_m: slip.as_ref().map_or(0.0, |s| s.slid_m),
         wall_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The links that pressed on the object during one measurement interval: a link's contact
+/// carries force in one physics step and none in the next now and then (its manifold point
+/// changes while it keeps pressing), so the contacts of the interval's last step alone drop a
+/// pressing finger for a measurement (a squeezed joint then reads as a free one that lags
+/// its target by tens of degrees). A link pressing at some step of the interval keeps the
+/// contacts of the last step it pressed.
+struct PressedLinks {
+    /// Per URDF link, its force-carrying contacts of the last physics step it had some.
+    latest: Vec<Vec<LinkContact>>,
+}
+
+impl PressedLinks {
+    fn new(links: usize) -> Self {
+        Self {
+            latest: vec![Vec::new(); links],
+        }
+    }
+
+    /// Notes the contacts of one physics step.
+    fn note(&mut self, contacts: &[LinkContact]) {
+        let mut fresh = vec![false; self.latest.len()];
+        for c in contacts.iter().filter(|c| c.force > 0.0) {
+            if !fresh[c.link] {
+                fresh[c.link] = true;
+                self.latest[c.link].clear();
+            }
+            self.latest[c.link].push(*c);
+        }
+    }
+
+    /// The interval's contacts: those of its last step that carry force, and for each link
+    /// without one there, its latest of the interval; then a new interval starts.
+    fn take(&mut self, last: Vec<LinkContact>) -> Vec<LinkContact> {
+        let mut out: Vec<LinkContact> = last.into_iter().filter(|c| c.force > 0.0).collect();
+        for (link, latest) in self.latest.iter_mut().enumerate() {
+            if !out.iter().any(|c| c.link == link) {
+                out.append(latest);
+            }
+            latest.clear();
+        }
+        out
+    }
 }
 
 /// The simulated joints within their limits: the solver lets a joint press past its limit by
