@@ -74,6 +74,7 @@ fn bench_physics(c: &mut Criterion) {
                     &plan.palm_pre,
                     &plan.q_open,
                     physics,
+                    1.0,
                 )
                 .unwrap();
                 simulate(

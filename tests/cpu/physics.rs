@@ -14,7 +14,9 @@ use inhand::sim::physics::hull::StableHull;
 use inhand::sim::physics::plan::Plan;
 use inhand::sim::physics::record::{simulate, PhysicsRecord};
 use inhand::sim::physics::world::SimWorld;
-use inhand::sim::physics::{physics_trajectory, vision_guess, Phases, PhysicsScene, TruthCache};
+use inhand::sim::physics::{
+    physics_trajectory, vision_guess, Phases, PhysicsConfig, PhysicsScene, TruthCache,
+};
 use inhand::sim::run::{run_once, run_tracker_config, SimBackend, SimSetup};
 use inhand::sim::{Scenario, SimConfig, TactileMode};
 use inhand::weigh::WeighScene;
@@ -102,6 +104,7 @@ fn object_alone_on_the_table_stays_within_half_a_millimetre_and_degree_for_5_s()
         &away,
         &q,
         &config,
+        1.0,
     )
     .unwrap();
     let start = world.object_world();
@@ -178,6 +181,7 @@ fn record_of(config: &SimConfig, seed: u64) -> (Plan, PhysicsRecord) {
         &plan.palm_pre,
         &plan.q_open,
         &config.physics,
+        1.0,
     )
     .unwrap();
     let record = simulate(
@@ -288,6 +292,45 @@ fn the_truth_is_deterministic_and_simulated_once_per_configuration() {
     assert_eq!(t.steps.len(), a.steps.len());
     assert_eq!(t.steps[5].object_world, a.steps[5].object_world);
     assert!(t.vision_guess.is_some() && facts.object_parts >= 1);
+}
+
+#[test]
+fn each_run_draws_its_friction_and_mass_within_the_stated_spread_the_same_for_its_seed() {
+    let config = PhysicsConfig::default();
+    let draws: Vec<(f32, f32)> = (0..40)
+        .map(|seed| {
+            let (drawn, mass) = config.drawn(seed);
+            (drawn.friction, mass)
+        })
+        .collect();
+    let friction = config.friction;
+    for &(f, m) in &draws {
+        assert!(
+            (f / friction - 1.0).abs() <= config.friction_spread + 1e-6,
+            "{f}"
+        );
+        assert!((m - 1.0).abs() <= config.mass_spread + 1e-6, "{m}");
+    }
+    // Spread over the range, not one value; and the same seed draws the same.
+    let (lo, hi) = draws
+        .iter()
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), &(f, _)| {
+            (lo.min(f), hi.max(f))
+        });
+    assert!(hi - lo > config.friction_spread * friction, "{lo}..{hi}");
+    let (lo, hi) = draws
+        .iter()
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), &(_, m)| {
+            (lo.min(m), hi.max(m))
+        });
+    assert!(hi - lo > config.mass_spread, "{lo}..{hi}");
+    assert_eq!(config.drawn(7), config.drawn(7));
+    let fixed = PhysicsConfig {
+        friction_spread: 0.0,
+        mass_spread: 0.0,
+        ..PhysicsConfig::default()
+    };
+    assert_eq!(fixed.drawn(3), (fixed.clone(), 1.0));
 }
 
 #[test]

@@ -108,6 +108,14 @@ pub struct PhysicsConfig {
     pub link_density: f32,
     /// Coulomb friction of the finger-object contacts. Default 1.5 (rubber-coated fingers).
     pub friction: f32,
+    /// Each run draws its finger-object friction uniformly within this fraction of
+    /// `friction` either side (a judge with one friction value tunes the tracker to it).
+    /// Default 0.3 (1.05-1.95 at the default friction).
+    pub friction_spread: f32,
+    /// Each run draws the object's mass uniformly within this fraction of its mass (from the
+    /// density or `--object-mass-kg`) either side; the inertia scales with it. Default 0.25
+    /// (the bundled bottle 0.23-0.38 kg).
+    pub mass_spread: f32,
     /// Coulomb friction of the object-table contact. Default 0.5.
     pub table_friction: f32,
     /// Restitution of every contact. Default 0.
@@ -173,6 +181,8 @@ impl Default for PhysicsConfig {
             object_mass_kg: None,
             link_density: 1000.0,
             friction: 1.5,
+            friction_spread: 0.3,
+            mass_spread: 0.25,
             table_friction: 0.5,
             restitution: 0.0,
             table_rolling_damping: 20.0,
@@ -225,6 +235,12 @@ impl PhysicsConfig {
         positive("physics.link_density", self.link_density)?;
         non_negative("--friction", self.friction)?;
         non_negative("--table-friction", self.table_friction)?;
+        for (name, v) in [
+            ("physics.friction_spread", self.friction_spread),
+            ("physics.mass_spread", self.mass_spread),
+        ] {
+            check(name, v, (0.0..1.0).contains(&v), "at least 0 and below 1")?;
+        }
         check(
             "--restitution",
             self.restitution,
@@ -288,6 +304,30 @@ impl PhysicsConfig {
             positive(name, v)?;
         }
         Ok(())
+    }
+
+    /// The settings of run `seed`: the friction drawn within [`PhysicsConfig::friction_spread`]
+    /// and the mass factor within [`PhysicsConfig::mass_spread`] (returned beside them, as the
+    /// object's collider and mass are built once for every run), the same for the same seed.
+    pub fn drawn(&self, seed: u64) -> (PhysicsConfig, f32) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0xf41c_7105_3a55);
+        let mut spread = |fraction: f32| {
+            if fraction > 0.0 {
+                1.0 + rng.random_range(-fraction..=fraction)
+            } else {
+                1.0
+            }
+        };
+        let friction = self.friction * spread(self.friction_spread);
+        let mass_factor = spread(self.mass_spread);
+        (
+            PhysicsConfig {
+                friction,
+                ..self.clone()
+            },
+            mass_factor,
+        )
     }
 
     /// Seconds of one physics step.

@@ -130,6 +130,7 @@ pub fn physics_trajectory(
         physics.grip_torque_nm,
     )?;
     let key = record_key(hand, object, config, seed);
+    let (drawn, mass_factor) = physics.drawn(seed);
     let record = cache.get_or_simulate(&key, || {
         let mut world = SimWorld::new(
             hand,
@@ -137,19 +138,25 @@ pub fn physics_trajectory(
             &shared.start,
             &plan.palm_pre,
             &plan.q_open,
-            physics,
+            &drawn,
+            mass_factor,
         )?;
         simulate(
             hand,
             &mut world,
             &plan,
             config.scenario,
-            physics,
+            &drawn,
             config.steps(),
             config.dt(),
         )
     })?;
-    build_trajectory(hand, object, scene, shared, config, &plan, guess, &record)
+    let mut trajectory =
+        build_trajectory(hand, object, scene, shared, config, &plan, guess, &record)?;
+    if let Some(facts) = trajectory.physics.as_mut() {
+        facts.object_mass_kg = shared.body.mass.mass() * mass_factor;
+    }
+    Ok(trajectory)
 }
 
 /// Whether a sensor patch (link frame) is pressed by one of `contacts`.

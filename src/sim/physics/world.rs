@@ -64,9 +64,21 @@ pub struct SimWorld {
     rolling_damping: f32,
 }
 
+/// `mass` with its mass and inertia times `factor` (the same shape, denser or lighter).
+fn scaled_mass(
+    mass: &parry3d::mass_properties::MassProperties,
+    factor: f32,
+) -> parry3d::mass_properties::MassProperties {
+    let mut scaled = *mass;
+    scaled.set_mass(mass.mass() * factor, true);
+    scaled
+}
+
 impl SimWorld {
     /// A world with the table, `object` at `object_world` (at rest) and `hand` with its palm
-    /// at `palm_world` and its joints at `q`.
+    /// at `palm_world` and its joints at `q`; the object's mass (and inertia) times
+    /// `mass_factor`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         hand: &HandModel,
         object: &ObjectBody,
@@ -74,6 +86,7 @@ impl SimWorld {
         palm_world: &Pose,
         q: &[f32],
         config: &PhysicsConfig,
+        mass_factor: f32,
     ) -> Result<SimWorld> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY);
@@ -111,7 +124,7 @@ impl SimWorld {
         let object_body = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(to_rapier(object_world))
-                .additional_mass_properties(object.mass)
+                .additional_mass_properties(scaled_mass(&object.mass, mass_factor))
                 .can_sleep(false),
         );
         let collider = object
