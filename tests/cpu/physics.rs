@@ -174,14 +174,16 @@ fn record_of(config: &SimConfig, seed: u64) -> (Plan, PhysicsRecord) {
         config.physics.grip_torque_nm,
     )
     .unwrap();
+    // The run's own friction and mass, as the truth draws them for the seed.
+    let (drawn, mass_factor) = config.physics.drawn(seed);
     let mut world = SimWorld::new(
         &b.hand,
         &b.physics.body,
         &b.physics.start,
         &plan.palm_pre,
         &plan.q_open,
-        &config.physics,
-        1.0,
+        &drawn,
+        mass_factor,
     )
     .unwrap();
     let record = simulate(
@@ -189,7 +191,7 @@ fn record_of(config: &SimConfig, seed: u64) -> (Plan, PhysicsRecord) {
         &mut world,
         &plan,
         config.scenario,
-        &config.physics,
+        &drawn,
         config.steps(),
         config.dt(),
     )

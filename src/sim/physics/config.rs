@@ -156,7 +156,7 @@ pub struct PhysicsConfig {
     pub contact_frequency_hz: f32,
     /// The object's collider against the hand. Default [`ObjectCollider::Fitted`].
     pub object_collider: ObjectCollider,
-    /// Damping ratio of the contacts' regularising spring (rapier's default, 10, corrects
+    /// Damping ratio of the hand-object contacts' regularising spring (rapier's default, 10, corrects
     /// 5 % of a penetration per substep at 120 Hz: a finger closing on the object sank
     /// millimetres before the spring caught up). Default 1.
     pub contact_damping_ratio: f32,

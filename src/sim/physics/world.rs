@@ -96,8 +96,9 @@ impl SimWorld {
         params.length_unit = config.length_unit_m;
         params.contact_softness.natural_frequency = config.contact_frequency_hz;
         params.static_contact_softness.natural_frequency = config.contact_frequency_hz;
+        // The hand's contacts only: the table's keep rapier's damping (with 1 there a
+        // standing bottle walked 5.7 mm in 5 s).
         params.contact_softness.damping_ratio = config.contact_damping_ratio;
-        params.static_contact_softness.damping_ratio = config.contact_damping_ratio;
         params.contact_recycling = config.contact_recycling;
         let centre = object_world.translation;
         let table_body = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
