@@ -162,7 +162,9 @@ pub struct PhysicsConfig {
     pub contact_damping_ratio: f32,
     /// Rapier's contact recycling: a pair that moved less than 2.5 % of the length unit keeps
     /// its old contact points (faster, but a finger creeping into the object keeps stale
-    /// points, and its penetration grows unseen until the pair moves enough). Default false.
+    /// points, and its penetration grows unseen until the pair moves enough). Default true:
+    /// with it off the object standing alone on the table walks 8.6 mm in 5 s (its table
+    /// contacts are regenerated every step and jitter), which breaks the truth's first test.
     pub contact_recycling: bool,
     /// V-HACD voxel resolution of the object's decomposition (voxels along its longest
     /// side: 128 over the mustard bottle's 190 mm is 1.5 mm, the scale of the hulls' error).
@@ -197,7 +199,7 @@ impl Default for PhysicsConfig {
             length_unit_m: 0.05,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 1.0,
-            contact_recycling: false,
+            contact_recycling: true,
             object_collider: ObjectCollider::Fitted,
             decomposition_resolution: 128,
             phases: Phases::default(),
