@@ -8,8 +8,11 @@ mod cpu {
     pub mod distance;
     pub mod docs;
     pub mod eval;
+    pub mod eval_shard;
+    pub mod fidelity;
     pub mod filter;
     pub mod hand;
+    pub mod hold;
     pub mod house;
     pub mod io;
     pub mod mesh;
@@ -17,6 +20,8 @@ mod cpu {
     pub mod noise;
     pub mod physics;
     pub mod robust;
+    pub mod scripted_truth;
     pub mod sim;
+    pub mod step_unchanged;
     pub mod unchanged;
 }

@@ -50,6 +50,8 @@ struct ScenarioArgs {
     /// precision-grasp).
     #[arg(long)]
     object: Option<PathBuf>,
+    #[command(flatten)]
+    mesh: super::common::MeshArgs,
     /// Experiment.
     #[arg(long, value_enum, default_value = "power-grasp")]
     scenario: Scenario,
@@ -338,7 +340,7 @@ fn simulate(
         .object
         .clone()
         .unwrap_or_else(|| bundled(bundled_object(args.scenario.scenario)));
-    let setup = SimSetup::load(&hand, &object, config)?;
+    let setup = SimSetup::load_with(&hand, &object, config, &args.scenario.mesh.options()?)?;
     let (backend, backend_name) = match args.tracker.backend {
         BackendArg::Cpu => (SimBackend::Cpu, "cpu".to_string()),
         BackendArg::Gpu => {
@@ -365,8 +367,8 @@ fn simulate(
         &backend,
         &options,
         |done, total| advance(&bar, done, total),
-        |run, _, step| match trajectory.as_deref_mut() {
-            Some(writer) if run == 0 => writer.write(step),
+        |run, truth, step| match trajectory.as_deref_mut() {
+            Some(writer) if run == 0 => writer.write(truth, step),
             _ => Ok(()),
         },
     )?;
@@ -385,7 +387,7 @@ fn simulate(
     if args.output.json {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::invalid("--json", e.to_string()))?;
-        println!("{text}");
+        super::common::print_json(&text);
     } else {
         print!("{}", report.summary());
     }

@@ -46,6 +46,20 @@ pub struct PhysicsReport {
     pub p99_hand_penetration_mm: f32,
     /// Deepest object-table collider penetration, mm.
     pub max_table_penetration_mm: f32,
+    /// Largest over the runs of the 99th percentile, over the steps in contact, of the
+    /// deepest link surface sample inside the object mesh, mm (see
+    /// [`super::physics::Fidelity::p99_mesh_penetration_mm`]; the issue's target <= 0.5).
+    pub max_p99_mesh_penetration_mm: f32,
+    /// Deepest link surface sample inside the object mesh over the runs, mm (<= 1.5).
+    pub max_mesh_penetration_mm: f32,
+    /// Deepest object mesh vertex inside a link mesh over the runs, mm (<= 1.5).
+    pub max_object_in_link_mm: f32,
+    /// Largest over the runs of the fraction of firing pads whose patch is more than 1 mm
+    /// from the object mesh.
+    pub max_tactile_false_fire_fraction: f32,
+    /// Largest over the runs of the fraction of pads touching the object mesh that do not
+    /// fire.
+    pub max_tactile_missed_touch_fraction: f32,
     /// RMS joint tracking error in free motion, degrees (mean over runs).
     pub free_joint_error_rms_deg: f32,
     /// Largest free-motion joint error, degrees.
@@ -64,6 +78,19 @@ pub struct PhysicsReport {
     pub after_slide: Option<Triple>,
     /// Mean slide in the hand, mm (slip).
     pub slid_mm: Option<f32>,
+    /// hold: smallest turn of the object in the grasp over the runs, degrees (issue 22: at
+    /// least 5 in every run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_hold_turn_deg: Option<f32>,
+    /// hold: smallest slide in the grasp over the runs, mm (at least 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_hold_slide_mm: Option<f32>,
+    /// hold: largest fraction of a push's physics steps without a link touching the object.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_hold_untouched_fraction: Option<f32>,
+    /// hold: tracker and baselines over the push (mean over the runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold: Option<Triple>,
     /// Flags before the object left the hand, summed over the runs (drop).
     pub flags_before_removal: Option<usize>,
     /// Runs whose truth never lifted the object off the table.
@@ -121,6 +148,11 @@ impl PhysicsReport {
             max_hand_penetration_mm: fmax(&|f| f.max_hand_penetration_mm),
             p99_hand_penetration_mm: fmax(&|f| f.p99_hand_penetration_mm),
             max_table_penetration_mm: fmax(&|f| f.max_table_penetration_mm),
+            max_p99_mesh_penetration_mm: fmax(&|f| f.fidelity.p99_mesh_penetration_mm),
+            max_mesh_penetration_mm: fmax(&|f| f.fidelity.max_mesh_penetration_mm),
+            max_object_in_link_mm: fmax(&|f| f.fidelity.max_object_in_link_mm),
+            max_tactile_false_fire_fraction: fmax(&|f| f.fidelity.tactile_false_fire_fraction),
+            max_tactile_missed_touch_fraction: fmax(&|f| f.fidelity.tactile_missed_touch_fraction),
             free_joint_error_rms_deg: mean_of(facts().map(|f| f.free_joint_error_rms_deg))
                 .unwrap_or(0.0),
             free_joint_error_max_deg: fmax(&|f| f.free_joint_error_max_deg),
@@ -138,6 +170,19 @@ impl PhysicsReport {
             flags_before_removal: tracker()
                 .filter_map(|t| t.flags_before_removal)
                 .reduce(|a, b| a + b),
+            min_hold_turn_deg: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_turn_deg)
+                .reduce(f32::min),
+            min_hold_slide_mm: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_slide_mm)
+                .reduce(f32::min),
+            max_hold_untouched_fraction: facts()
+                .filter_map(|f| f.hold)
+                .map(|h| h.hold_untouched_fraction)
+                .reduce(f32::max),
+            hold: mean_triple(tracker().filter_map(|t| t.hold.as_ref())),
             runs_without_lift_off: facts().filter(|f| f.lift_off_s.is_none()).count(),
             per_run,
         })
@@ -171,6 +216,15 @@ impl PhysicsReport {
             self.min_real_time_factor,
         );
         s += &format!(
+            "  on the tracker's meshes: link samples in the object {:.2} mm (99th percentile in contact; max {:.2} mm), object vertices in a link {:.2} mm; \
+             pads firing more than 1 mm off the mesh {:.1}%, touching and silent {:.1}% (worst run)\n",
+            self.max_p99_mesh_penetration_mm,
+            self.max_mesh_penetration_mm,
+            self.max_object_in_link_mm,
+            self.max_tactile_false_fire_fraction * 100.0,
+            self.max_tactile_missed_touch_fraction * 100.0,
+        );
+        s += &format!(
             "  acquisition, first contact to lift-off, relative to the palm: tilt {} (min {}), translation {} (min {}); {} run(s) never lifted off\n",
             opt(self.acquisition_tilt_deg, "°"),
             opt(self.min_acquisition_tilt_deg, "°"),
@@ -192,6 +246,13 @@ impl PhysicsReport {
                 "  slide in the hand {}; ADD-S after it settled: tracker {}\n",
                 opt(self.slid_mm, "mm"),
                 triple(&self.after_slide)
+            );
+        }
+        if let (Some(turn), Some(slide)) = (self.min_hold_turn_deg, self.min_hold_slide_mm) {
+            s += &format!(
+                "  hold: the push turned the object {turn:.1}° and slid it {slide:.1} mm in the grasp (least over the runs; untouched {:.1} % of the push at most); ADD-S over the push: tracker {}\n",
+                100.0 * self.max_hold_untouched_fraction.unwrap_or(0.0),
+                triple(&self.hold)
             );
         }
         if let Some(flags) = self.flags_before_removal {

@@ -17,6 +17,7 @@ use super::metrics::{AnomalySummary, ErrorSummary};
 use super::physics_report::PhysicsReport;
 use super::run::{RunResult, SimSetup, TruthSummary};
 use super::step::TrackedStep;
+use super::truth_run::{TrueStep, TrueTrajectory};
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -27,6 +28,9 @@ pub struct PerRun {
     pub run: usize,
     /// Seed of the run.
     pub seed: u64,
+    /// Largest slip of a contact over the object while it lasted in this run's truth, mm
+    /// (the truth is the same for every run of a scripted scenario).
+    pub max_contact_slip_mm: f32,
     /// What the run measured (written under the per-run keys: `run_keys`).
     #[serde(flatten, serialize_with = "run_keys")]
     pub figures: RunFigures,
@@ -68,6 +72,10 @@ pub struct SimReport {
     pub digits_touching: usize,
     /// Contact points the IK follows.
     pub contacts: usize,
+    /// Largest slip of a contact over the object while it lasted, over the truth's steps and
+    /// the runs, mm ([`super::measure::ContactSlipMeter`]: how far a touching link point moved
+    /// in the object frame from where it first touched; the tracker's grasp model assumes 0).
+    pub max_contact_slip_mm: f32,
     /// Largest IK residual over the truth, mm.
     pub max_ik_residual_mm: f32,
     /// Largest |distance − grasp distance| of a wrapped phalanx over the run, mm (how far the
@@ -191,6 +199,7 @@ impl SimReport {
             .iter()
             .map(|r| r.truth)
             .fold(TruthSummary::default(), |a, b| TruthSummary {
+                max_contact_slip: a.max_contact_slip.max(b.max_contact_slip),
                 max_ik_residual: a.max_ik_residual.max(b.max_ik_residual),
                 max_touch_error: a.max_touch_error.max(b.max_touch_error),
                 max_true_penetration: a.max_true_penetration.max(b.max_true_penetration),
@@ -212,6 +221,7 @@ impl SimReport {
             seed: c.seed,
             digits_touching: truth.grasp.digits_touching,
             contacts: truth.contacts.len(),
+            max_contact_slip_mm: truth_facts.max_contact_slip * 1e3,
             max_ik_residual_mm: truth_facts.max_ik_residual * 1e3,
             max_touch_error_mm: truth_facts.max_touch_error * 1e3,
             max_true_penetration_mm: truth_facts.max_true_penetration * 1e3,
@@ -222,6 +232,7 @@ impl SimReport {
                 .map(|r| PerRun {
                     run: r.run,
                     seed: r.seed,
+                    max_contact_slip_mm: r.truth.max_contact_slip * 1e3,
                     figures: r.figures.clone(),
                 })
                 .collect(),
@@ -236,6 +247,7 @@ impl SimReport {
     /// [`Error::InvalidInput`] naming the figure (and the run).
     pub fn check_finite(&self) -> Result<()> {
         let mut figures: Vec<(String, f32)> = vec![
+            ("max_contact_slip_mm".into(), self.max_contact_slip_mm),
             ("max_ik_residual_mm".into(), self.max_ik_residual_mm),
             ("max_touch_error_mm".into(), self.max_touch_error_mm),
             (
@@ -305,8 +317,8 @@ impl SimReport {
             self.seed
         );
         s += &format!(
-            "  grasp: {} digits touching, {} contact points; truth: contact slip <= {:.2} mm, touch error <= {:.2} mm, link penetration <= {:.2} mm\n",
-            self.digits_touching, self.contacts, self.max_ik_residual_mm, self.max_touch_error_mm, self.max_true_penetration_mm
+            "  grasp: {} digits touching, {} contact points; truth: contact slip <= {:.2} mm (IK residual {:.2} mm), touch error <= {:.2} mm, link penetration <= {:.2} mm\n",
+            self.digits_touching, self.contacts, self.max_contact_slip_mm, self.max_ik_residual_mm, self.max_touch_error_mm, self.max_true_penetration_mm
         );
         let axis = self
             .symmetry_axis
@@ -361,12 +373,13 @@ struct PoseLine {
 }
 
 #[derive(Serialize)]
-struct TrajectoryLine {
+struct TrajectoryLine<'a> {
     t: f32,
     truth: PoseLine,
     estimate: PoseLine,
     palm: PoseLine,
     plausible: bool,
+    q_true: &'a [f32],
 }
 
 fn pose_line(p: &Pose) -> PoseLine {
@@ -379,7 +392,11 @@ fn pose_line(p: &Pose) -> PoseLine {
 /// Writes the trajectory file of `inhand simulate --trajectory` as the run goes: one JSON
 /// line per step (time, true and estimated object poses and the palm pose in the world,
 /// metres, quaternion `[x, y, z, w]` (the object's motion in the palm is `palm⁻¹ · truth`),
-/// and the plausibility flag). The file is created by
+/// the plausibility flag, and `q_true`: the true actuated joints, radians, in the hand's
+/// documented order ([`crate::hand::HandModel::actuated_joints`]), before any bias or noise
+/// of the measurement; with the palm pose they place every link, so that the truth's figures
+/// (penetrations, `physics.per_run[i].truth`) can be rechecked from the file). The file is
+/// created by
 /// [`TrajectoryWriter::create`], before the run, so a path that cannot be written fails at
 /// once.
 pub struct TrajectoryWriter {
@@ -400,17 +417,19 @@ impl TrajectoryWriter {
         })
     }
 
-    /// Appends the line of one step.
+    /// Appends the line of one step: `truth` the true step the tracker was given, `step`
+    /// what it made of it.
     ///
     /// # Errors
     /// [`Error::Write`] naming the file.
-    pub fn write(&mut self, step: &TrackedStep) -> Result<()> {
+    pub fn write(&mut self, truth: &TrueStep, step: &TrackedStep) -> Result<()> {
         let line = TrajectoryLine {
             t: step.t,
             truth: pose_line(&step.truth),
             estimate: pose_line(&step.estimate),
             palm: pose_line(&step.palm),
             plausible: step.plausible,
+            q_true: &truth.q,
         };
         let text = serde_json::to_string(&line)
             .map_err(|e| Error::invalid("--trajectory", e.to_string()))?;
@@ -426,14 +445,26 @@ impl TrajectoryWriter {
     }
 }
 
-/// Writes the lines of [`TrajectoryWriter`] for a run whose steps were kept.
+/// Writes the lines of [`TrajectoryWriter`] for a run whose steps were kept, against its
+/// truth (`truth.steps`, one per tracked step).
 ///
 /// # Errors
-/// [`Error::Write`] naming the file.
-pub fn write_trajectory(path: &Path, run: &RunResult) -> Result<()> {
+/// [`Error::Write`] naming the file; [`Error::InvalidInput`] when the run and the truth do not
+/// have the same number of steps.
+pub fn write_trajectory(path: &Path, run: &RunResult, truth: &TrueTrajectory) -> Result<()> {
+    if truth.steps.len() != run.steps.len() {
+        return Err(Error::invalid(
+            "trajectory",
+            format!(
+                "the run kept {} steps, its truth has {}",
+                run.steps.len(),
+                truth.steps.len()
+            ),
+        ));
+    }
     let mut writer = TrajectoryWriter::create(path)?;
-    for step in &run.steps {
-        writer.write(step)?;
+    for (true_step, step) in truth.steps.iter().zip(&run.steps) {
+        writer.write(true_step, step)?;
     }
     writer.finish()
 }

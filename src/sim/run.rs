@@ -29,7 +29,8 @@ use serde::Serialize;
 use super::config::SimConfig;
 use super::digits::HandLayout;
 use super::figures::RunFigures;
-use super::measure::{JointSensor, SimMeasurement};
+use super::grasp::TOUCH_DISTANCE;
+use super::measure::{ContactSlipMeter, JointSensor, SimMeasurement};
 use super::metrics::{AnomalyAccumulator, ErrorAccumulator, ErrorModel};
 use super::phases::phase_figures;
 use super::physics::{physics_trajectory, PhysicsScene, TruthCache};
@@ -40,7 +41,7 @@ use super::truth_run::{TrueStep, TruthPlan};
 use crate::filter::memory::{available_memory, MemoryEstimate};
 use crate::filter::{BackendChoice, Tracker, TrackerConfig};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
-use crate::object::ObjectModel;
+use crate::object::{MeshOptions, ObjectModel};
 use crate::pose::Pose;
 use crate::weigh::WeighScene;
 use crate::Result;
@@ -69,9 +70,19 @@ pub struct SimSetup {
 impl SimSetup {
     /// Loads the hand and object files and computes the truth.
     pub fn load(hand_path: &Path, object_path: &Path, config: SimConfig) -> Result<SimSetup> {
+        Self::load_with(hand_path, object_path, config, &MeshOptions::default())
+    }
+
+    /// [`SimSetup::load`], the object checked as `mesh` says.
+    pub fn load_with(
+        hand_path: &Path,
+        object_path: &Path,
+        config: SimConfig,
+        mesh: &MeshOptions,
+    ) -> Result<SimSetup> {
         config.validate()?;
         let hand = HandModel::load_urdf(hand_path, &HandOptions::default())?;
-        let object = ObjectModel::load(object_path, glam::Vec3::ONE)?;
+        let object = ObjectModel::load_with(object_path, glam::Vec3::ONE, mesh)?;
         Self::new(Arc::new(hand), Arc::new(object), config)
     }
 
@@ -236,7 +247,10 @@ impl SimBackend {
 /// Facts about the truth of a run, gathered as its steps pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct TruthSummary {
-    /// Largest IK residual (contact slip), metres.
+    /// Largest slip of a contact over the object while it lasted, metres
+    /// ([`super::measure::ContactSlipMeter`], from the steps' geometry).
+    pub max_contact_slip: f32,
+    /// Largest IK residual (a contact point's distance from where the IK keeps it), metres.
     pub max_ik_residual: f32,
     /// Largest touch error of a wrapped phalanx, metres.
     pub max_touch_error: f32,
@@ -529,11 +543,15 @@ fn run_group(
         .map(|&index| RunState::new(setup, index, &first, backend, plan.removal_step))
         .collect::<Result<Vec<_>>>()?;
     let mut truth_summary = TruthSummary::default();
+    let mut slip_meter =
+        ContactSlipMeter::new(setup.hand.clone(), setup.scene.clone(), TOUCH_DISTANCE);
     let mut palm_at_attach = None;
     let mut true_step = Some(first);
     let mut k = 0;
     while let Some(truth) = true_step.take() {
         truth_summary.push(&truth);
+        let slip = slip_meter.observe(&truth.palm_world, &truth.q, &truth.object_world)?;
+        truth_summary.max_contact_slip = truth_summary.max_contact_slip.max(slip);
         if k == plan.attach_step {
             palm_at_attach = Some(truth.palm_world);
         }

@@ -5,7 +5,8 @@
 use std::process::Command;
 
 /// Today's long flags of `inhand simulate` (without `--help`), sorted; recorded from
-/// `inhand simulate --help` before the flags were grouped.
+/// `inhand simulate --help` before the flags were grouped, plus `--mesh-tolerance-mm` (issue
+/// 25, shared by every command taking `--object`).
 const FLAGS: &[&str] = &[
     "--backend",
     "--dropouts",
@@ -19,6 +20,7 @@ const FLAGS: &[&str] = &[
     "--joint-noise-deg",
     "--json",
     "--lift-mm",
+    "--mesh-tolerance-mm",
     "--motion-period",
     "--no-self-calibration",
     "--normal-offset-mm",
@@ -131,5 +133,5 @@ fn simulate_long_flags_are_unchanged() {
     flags.sort();
     let before: Vec<String> = FLAGS.iter().map(|f| f.to_string()).collect();
     assert_eq!(flags, before);
-    assert_eq!(flags.len(), 44);
+    assert_eq!(flags.len(), 45);
 }

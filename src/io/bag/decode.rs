@@ -1,18 +1,22 @@
 //! Reading a bag's topics: joint messages matched by name, the TF buffer, tactile and truth
 //! samples, sorted by stamp.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::io::BufReader;
+use std::io::Read;
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
 
+use super::message::{Cut, RawMessage, Visit};
+use super::sniff::ZSTD_MAGIC;
 use super::BagOptions;
 use crate::io::cdr::CdrError;
 use crate::io::reading::{JointNames, JointRole};
 use crate::io::ros::{self, JointState, PoseStamped, RosType, TfMessage, WrenchStamped};
 use crate::io::tf::{TfBuffer, Transform64};
 use crate::io::time::stamp_to_nanos;
+use crate::limits::MAX_COORDINATE_M;
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -59,28 +63,94 @@ pub(super) struct Topics {
     pub(super) truth: Vec<Stamped<Pose>>,
     pub(super) has_truth: bool,
     pub(super) ignored: BTreeSet<String>,
+    /// Tactile sensors whose topic has no header (stamped by log time).
+    pub(super) headerless: BTreeSet<String>,
+    /// Every topic of the file with its schema name.
+    pub(super) seen_topics: BTreeMap<String, String>,
 }
 
-/// Reads every message of the file at `path`, decoding the topics `options` names (joints,
-/// `/tf`, `/tf_static`, truth, tactile) and skipping the others, then checks that the joint
-/// topic and every tactile topic were there and sorts each topic by stamp.
+/// Reads every message of the bag at `path` (any container: [`super::open`]),
+/// decoding the topics `options` names (joints, `/tf`, `/tf_static`, truth, tactile) and
+/// skipping the others, then checks that the joint topic and every tactile topic were there
+/// and sorts each topic by stamp. A bag cut short gives what precedes the cut, and the cut.
 pub(super) fn decode_topics(
     path: &Path,
     names: &JointNames,
     options: &BagOptions,
-) -> Result<Topics> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+) -> Result<(Topics, Option<Cut>)> {
+    decode_with(path, names, options, |visit| {
+        super::open::read_messages(path, visit)
+    })
+}
+
+/// [`decode_topics`] on the messages `read` delivers (a file, a directory, bytes in memory);
+/// `path` names the bag in errors.
+pub(super) fn decode_with(
+    path: &Path,
+    names: &JointNames,
+    options: &BagOptions,
+    read: impl FnOnce(&mut Visit<'_>) -> Result<Option<Cut>>,
+) -> Result<(Topics, Option<Cut>)> {
     let mut decoder = Decoder::new(path, names, options);
-    for message in mcap::io::MessageReader::new(BufReader::new(file)) {
-        let message = message.map_err(|e| {
-            Error::invalid(
-                path.display().to_string(),
-                format!("not a readable MCAP file: {e}"),
-            )
-        })?;
-        decoder.read(&message)?;
+    let mut last_log = 0u64;
+    let cut = read(&mut |m| {
+        last_log = last_log.max(m.log_time);
+        decoder.read(m)
+    })?;
+    let mut topics = decoder.finish(cut.as_ref())?;
+    if let Some(cut) = &cut {
+        // The recorder writes in receive order: what was received before the last message
+        // read is all there, but the other topics of that last instant may lie beyond the
+        // cut, so joint messages stamped at or after it are dropped.
+        let last = i64::try_from(last_log).unwrap_or(i64::MAX);
+        topics.joints.retain(|j| j.nanos < last);
+        if topics.joints.is_empty() {
+            return Err(Error::invalid(
+                format!("{}: topic '{}'", path.display(), options.joints_topic),
+                format!(
+                    "the file is cut short at byte {} ({}) before a complete step",
+                    cut.at_byte, cut.reason
+                ),
+            ));
+        }
     }
-    decoder.finish()
+    Ok((topics, cut))
+}
+
+/// The largest message decompressed (rosbag2's message compression), bytes: the wanted
+/// topics' messages are a few hundred bytes; a corrupt frame must not fill the memory.
+const MAX_MESSAGE_BYTES: u64 = 64 << 20;
+
+/// A message's data: as it is, or decompressed when it is a zstd frame (rosbag2's message
+/// compression; CDR data starts with its encapsulation header, 00 01 00 00 for
+/// little-endian, never with zstd's magic).
+fn message_data<'d>(
+    path: &Path,
+    topic: &str,
+    index: usize,
+    data: &'d [u8],
+) -> Result<Cow<'d, [u8]>> {
+    if !data.starts_with(ZSTD_MAGIC) {
+        return Ok(Cow::Borrowed(data));
+    }
+    let fail = |e: String| {
+        Error::invalid(
+            format!("{}: topic '{topic}' message {index}", path.display()),
+            format!("zstd-compressed (rosbag2 message compression), but {e}"),
+        )
+    };
+    let decoder = zstd::stream::read::Decoder::new(data).map_err(|e| fail(e.to_string()))?;
+    let mut out = Vec::new();
+    decoder
+        .take(MAX_MESSAGE_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| fail(format!("it does not decompress: {e}")))?;
+    if out.len() as u64 > MAX_MESSAGE_BYTES {
+        return Err(fail(format!(
+            "it decompresses to more than {MAX_MESSAGE_BYTES} bytes"
+        )));
+    }
+    Ok(Cow::Owned(out))
 }
 
 /// The topics a bag is read for and what has been decoded from them so far.
@@ -169,6 +239,8 @@ impl<'a> Decoder<'a> {
                 truth: Vec::new(),
                 has_truth: false,
                 ignored: BTreeSet::new(),
+                headerless: BTreeSet::new(),
+                seen_topics: BTreeMap::new(),
             },
         }
     }
@@ -183,16 +255,13 @@ impl<'a> Decoder<'a> {
     }
 
     /// Notes the message's topic, and decodes the message if its topic is wanted.
-    fn read(&mut self, message: &mcap::Message<'_>) -> Result<()> {
-        let channel = &message.channel;
-        let topic = channel.topic.as_str();
-        let schema_name = channel
-            .schema
-            .as_ref()
-            .map_or(String::new(), |s| s.name.clone());
-        self.seen_topics
-            .entry(topic.to_owned())
-            .or_insert_with(|| schema_name.clone());
+    fn read(&mut self, message: &RawMessage<'_>) -> Result<()> {
+        let topic = message.topic;
+        let schema_name = message.type_name;
+        if !self.seen_topics.contains_key(topic) {
+            self.seen_topics
+                .insert(topic.to_owned(), schema_name.to_owned());
+        }
         if !self.wanted(topic) {
             return Ok(());
         }
@@ -201,20 +270,21 @@ impl<'a> Decoder<'a> {
             *c += 1;
             *c - 1
         };
+        let data = message_data(self.path, topic, index, message.data)?;
         let m = Message {
             path: self.path,
             topic,
             index,
-            schema_name: &schema_name,
-            data: &message.data,
+            schema_name,
+            data: &data,
             log_nanos: i64::try_from(message.log_time).unwrap_or(i64::MAX),
         };
-        if channel.message_encoding != ros::MESSAGE_ENCODING {
+        if message.encoding != ros::MESSAGE_ENCODING {
             return Err(Error::invalid(
                 m.field(),
                 format!(
                     "message encoding '{}' is not CDR (a ROS 2 bag writes 'cdr')",
-                    channel.message_encoding
+                    message.encoding
                 ),
             ));
         }
@@ -254,6 +324,11 @@ impl<'a> Decoder<'a> {
         let msg = TfMessage::decode(m.data).map_err(|e| m.cdr_error(e))?;
         for t in &msg.transforms {
             let nanos = m.header_nanos(&t.header)?;
+            check_coordinates(
+                m,
+                &format!("transform to '{}'", t.child_frame_id),
+                t.translation,
+            )?;
             let [x, y, z, w] = t.rotation;
             let transform = Transform64 {
                 rotation: DQuat::from_xyzw(x, y, z, w),
@@ -276,7 +351,19 @@ impl<'a> Decoder<'a> {
         m.expect(&[RosType::PoseStamped])?;
         let msg = PoseStamped::decode(m.data).map_err(|e| m.cdr_error(e))?;
         let nanos = m.header_nanos(&msg.header)?;
+        check_coordinates(m, "position", msg.position)?;
         let [x, y, z, w] = msg.orientation;
+        if !msg.orientation.iter().all(|v| v.is_finite())
+            || DQuat::from_array(msg.orientation).length() < 0.5
+        {
+            return Err(Error::invalid(
+                format!("{} message {}", m.field(), m.index),
+                format!(
+                    "orientation {:?} is not a rotation quaternion",
+                    msg.orientation
+                ),
+            ));
+        }
         let pose = Transform64 {
             rotation: DQuat::from_xyzw(x, y, z, w),
             translation: DVec3::from_array(msg.position),
@@ -290,6 +377,9 @@ impl<'a> Decoder<'a> {
     /// A message of `sensor`'s tactile topic: contact or not.
     fn tactile_message(&mut self, m: &Message<'_>, sensor: &str) -> Result<()> {
         let (nanos, active) = tactile_contact(m, self.options.tactile_threshold)?;
+        if RosType::from_name(m.schema_name) != Some(RosType::WrenchStamped) {
+            self.topics.headerless.insert(sensor.to_owned());
+        }
         self.topics
             .tactile
             .get_mut(sensor)
@@ -303,7 +393,7 @@ impl<'a> Decoder<'a> {
 
     /// Refuses a file without joint messages or without a tactile topic asked for, then
     /// sorts every topic by stamp.
-    fn finish(self) -> Result<Topics> {
+    fn finish(self, cut: Option<&Cut>) -> Result<Topics> {
         let Decoder {
             path,
             options,
@@ -322,8 +412,15 @@ impl<'a> Decoder<'a> {
             return Err(Error::invalid(
                 format!("{}: topic '{}'", path.display(), options.joints_topic),
                 format!(
-                    "has no JointState messages (topics in the file: {}); set --joints-topic",
-                    listing()
+                    "has no JointState messages (topics in the file: {}); {}",
+                    listing(),
+                    match cut {
+                        Some(cut) => format!(
+                            "the file is cut short at byte {} ({}) before any",
+                            cut.at_byte, cut.reason
+                        ),
+                        None => "set --joints-topic".to_owned(),
+                    }
                 ),
             ));
         }
@@ -345,8 +442,21 @@ impl<'a> Decoder<'a> {
             samples.sort_by_key(|s| s.nanos);
         }
         topics.truth.sort_by_key(|s| s.nanos);
+        topics.seen_topics = seen_topics;
         Ok(topics)
     }
+}
+
+/// Refuses a position beyond [`MAX_COORDINATE_M`] of the origin (and a non-finite one):
+/// the tracker's poses are f32, and such a palm or truth is no hand in reach.
+fn check_coordinates(m: &Message<'_>, what: &str, p: [f64; 3]) -> Result<()> {
+    if p.iter().all(|v| v.abs() <= f64::from(MAX_COORDINATE_M)) {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        format!("{} message {}", m.field(), m.index),
+        format!("{what}: {p:?} lies beyond {MAX_COORDINATE_M} m of the origin"),
+    ))
 }
 
 /// The stamp and contact of a tactile message: a `Bool` as it is, a `Float32` / `Float64`
@@ -400,10 +510,11 @@ fn decode_joints(
     for (name, &position) in msg.name.iter().zip(&msg.position) {
         match names.role(name) {
             JointRole::Actuated(slot) => {
-                if !position.is_finite() {
+                // The tracker's joints are f32: 1e300 is finite here but not there.
+                if !(position as f32).is_finite() {
                     return Err(Error::invalid(
                         format!("{} joint '{name}'", field()),
-                        format!("position {position} is not a finite number"),
+                        format!("position {position} is not a finite number (as f32)"),
                     ));
                 }
                 if values[slot].is_some() {

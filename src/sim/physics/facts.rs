@@ -6,6 +6,8 @@
 use glam::Vec3;
 use serde::Serialize;
 
+use super::fidelity::{percentile, Fidelity};
+use super::hold::HoldFacts;
 use super::plan::Timeline;
 use super::record::PhysicsRecord;
 use crate::hand::HandModel;
@@ -86,8 +88,15 @@ pub struct PhysicsFacts {
     pub slide_settled_s: Option<f32>,
     /// See `first_contact_s`.
     pub left_hand_s: Option<f32>,
+    /// hold: the push's figures (absent in the other scenarios).
+    #[serde(flatten)]
+    pub hold: Option<HoldFacts>,
     /// Simulated seconds per wall-clock second of the physics.
     pub real_time_factor: f32,
+    /// How faithful the truth is to the tracker's model: penetrations measured on the
+    /// tracker's meshes and tactile consistency ([`super::fidelity`]).
+    #[serde(flatten)]
+    pub fidelity: Fidelity,
     /// The event steps.
     #[serde(skip)]
     pub events: Events,
@@ -193,6 +202,9 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         acquisition_tilt_deg,
         acquisition_translation_mm,
         slid_mm: (input.scenario == Scenario::Slip).then_some(record.slid_m * 1e3),
+        hold: record
+            .hold
+            .map(|h| HoldFacts::new(&h, steps.iter().map(|s| s.t))),
         first_contact_s: time(first_contact),
         lift_off_s: time(lift_off),
         release_s: time(release),
@@ -234,17 +246,6 @@ fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32
         free_max,
         blocked_max,
     )
-}
-
-/// The `q` quantile of `values` (nearest rank; 0 when empty).
-fn percentile(values: impl Iterator<Item = f32>, q: f32) -> f32 {
-    let mut v: Vec<f32> = values.collect();
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f32::total_cmp);
-    let rank = ((q * v.len() as f32).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
 }
 
 /// Per actuated joint (documented order), the links its motion moves.
