@@ -138,13 +138,16 @@ fn the_push_turns_and_slides_the_held_bottle_which_stays_in_the_hand() {
         config.physics.grip_torque_nm,
     )
     .unwrap();
+    // The run's own friction and mass, as the truth draws them for the seed.
+    let (drawn, mass_factor) = config.physics.drawn(1);
     let mut world = SimWorld::new(
         &hand,
         &physics.body,
         &physics.start,
         &plan.palm_pre,
         &plan.q_open,
-        &config.physics,
+        &drawn,
+        mass_factor,
     )
     .unwrap();
     let record = simulate(
@@ -152,7 +155,7 @@ fn the_push_turns_and_slides_the_held_bottle_which_stays_in_the_hand() {
         &mut world,
         &plan,
         Scenario::Hold,
-        &config.physics,
+        &drawn,
         config.steps(),
         config.dt(),
     )
