@@ -130,9 +130,11 @@ pub struct PhysicsConfig {
     pub physics_rate_hz: f32,
     /// Solver iterations (substeps) per physics step. Default 2.
     pub solver_iterations: usize,
-    /// Joint position-controller stiffness, N·m/rad (N/m for prismatic joints). Default 3.
+    /// Joint position-controller stiffness, N·m/rad (N/m for prismatic joints). Default 30
+    /// (at 3 a closing Allegro finger lagged its target 3.4°; the grip's compliance is its
+    /// torque cap, not this spring).
     pub joint_stiffness: f32,
-    /// Joint controller damping, N·m·s/rad. Default 0.05.
+    /// Joint controller damping, N·m·s/rad. Default 0.1.
     pub joint_damping: f32,
     /// Effort limit of joints whose URDF `<limit effort>` is missing or zero, N·m (N).
     /// Default 2.
@@ -151,21 +153,42 @@ pub struct PhysicsConfig {
     /// Rapier's length unit, metres: its allowed penetration (0.5 %) and contact prediction
     /// distance (2 %) scale with it. Default 0.05 (0.25 mm and 1 mm).
     pub length_unit_m: f32,
-    /// Natural frequency of the contacts' regularising spring, Hz (rapier's default, 30 Hz,
-    /// lets a 10 N grip sink a finger millimetres into a 0.3 kg object). Default 120.
+    /// Natural frequency of the hand's contacts' regularising spring, Hz: the spring's
+    /// stiffness is about the effective mass times (2π f)², and a fingertip's effective mass
+    /// is grams (rapier's default, 30 Hz, let a 10 N grip sink a finger millimetres; at 120
+    /// the bundled fingers sank 0.9 mm at the 99th percentile, at 480 0.2 mm). Default 480.
     pub contact_frequency_hz: f32,
+    /// Natural frequency of the table's contacts (with the object and the hand), Hz: the
+    /// table keeps its own, as a stiffer table made the standing object jitter. Default 120.
+    pub table_contact_frequency_hz: f32,
+    /// Penetration rapier leaves uncorrected in every contact, metres (its
+    /// `normalized_allowed_linear_error` times the length unit). Default 0.25 mm.
+    pub allowed_penetration_m: f32,
     /// The object's collider against the hand. Default [`ObjectCollider::Fitted`].
     pub object_collider: ObjectCollider,
     /// Damping ratio of the hand-object contacts' regularising spring (rapier's default, 10, corrects
     /// 5 % of a penetration per substep at 120 Hz: a finger closing on the object sank
     /// millimetres before the spring caught up). Default 1.
     pub contact_damping_ratio: f32,
-    /// Rapier's contact recycling: a pair that moved less than 2.5 % of the length unit keeps
-    /// its old contact points (faster, but a finger creeping into the object keeps stale
-    /// points, and its penetration grows unseen until the pair moves enough). Default true:
-    /// with it off the object standing alone on the table walks 8.6 mm in 5 s (its table
-    /// contacts are regenerated every step and jitter), which breaks the truth's first test.
+    /// Rapier's contact recycling, a world setting: a pair that moved less than 5 % of the
+    /// length unit keeps its old contact points. Default true: with it off the object
+    /// standing alone on the table walks 8.6 mm in 5 s (its table contacts are regenerated
+    /// every step and jitter), which breaks the truth's first test.
     pub contact_recycling: bool,
+    /// Rapier's contact clustering: the manifolds of a pair that share (nearly) a normal are
+    /// merged into one of at most 4 points before the solver sees them.
+    pub contact_clustering: bool,
+    /// A face of a link's hull is the support feature of a contact only within this many
+    /// degrees of the contact normal (else an edge or a vertex). Default 10.
+    pub link_face_deg: f32,
+    /// A link hull's face feature starts at its vertex deepest along the contact normal.
+    pub link_deepest_first: bool,
+    /// Whether the hand's contacts are recycled too. Default false: the hand's colliders
+    /// carry an active physics hook, and rapier never recycles a pair with one (0.36,
+    /// `narrow_phase/pair_update.rs`), so their points are fresh every step while the
+    /// table's keep recycling (recycled, a finger creeping into the object kept stale points
+    /// and sank unseen: bundled p99 4.1 mm against 0.35 mm fresh in the same run).
+    pub hand_contact_recycling: bool,
     /// V-HACD voxel resolution of the object's decomposition (voxels along its longest
     /// side: 128 over the mustard bottle's 190 mm is 1.5 mm, the scale of the hulls' error).
     /// Default 128.
@@ -190,16 +213,22 @@ impl Default for PhysicsConfig {
             table_rolling_damping: 20.0,
             physics_rate_hz: 400.0,
             solver_iterations: 2,
-            joint_stiffness: 3.0,
-            joint_damping: 0.05,
+            joint_stiffness: 30.0,
+            joint_damping: 0.1,
             default_effort: 2.0,
             grip_torque_nm: 0.5,
             tactile_force_n: 0.05,
             tactile_radius_m: 0.004,
             length_unit_m: 0.05,
-            contact_frequency_hz: 120.0,
+            contact_frequency_hz: 480.0,
             contact_damping_ratio: 1.0,
             contact_recycling: true,
+            hand_contact_recycling: false,
+            contact_clustering: true,
+            link_face_deg: 10.0,
+            link_deepest_first: false,
+            table_contact_frequency_hz: 120.0,
+            allowed_penetration_m: 0.000_25,
             object_collider: ObjectCollider::Fitted,
             decomposition_resolution: 128,
             phases: Phases::default(),
@@ -270,6 +299,17 @@ impl PhysicsConfig {
         positive("physics.tactile_radius_m", self.tactile_radius_m)?;
         positive("physics.length_unit_m", self.length_unit_m)?;
         positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
+        positive(
+            "physics.table_contact_frequency_hz",
+            self.table_contact_frequency_hz,
+        )?;
+        non_negative("physics.allowed_penetration_m", self.allowed_penetration_m)?;
+        check(
+            "physics.link_face_deg",
+            self.link_face_deg,
+            (0.0..=45.0).contains(&self.link_face_deg),
+            "between 0 and 45 degrees",
+        )?;
         non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
         if !(16..=512).contains(&self.decomposition_resolution) {
             return Err(Error::invalid(

@@ -61,10 +61,15 @@ pub struct PhysicsFacts {
     /// Deepest object-table collider penetration, mm.
     pub max_table_penetration_mm: f32,
     /// RMS over the steps and joints of |simulated − commanded| for joints of digits that
-    /// touch nothing (how well the controllers track in free motion), degrees.
+    /// touch nothing and have touched nothing for [`RELEASE_S`] (how well the controllers
+    /// track in free motion), degrees.
     pub free_joint_error_rms_deg: f32,
     /// Largest such error, degrees.
     pub free_joint_error_max_deg: f32,
+    /// Largest |simulated − commanded| of a joint within [`RELEASE_S`] after its digit last
+    /// pressed on the object, degrees: a grip joint let go by the object runs to its closing
+    /// limit at its torque cap, a transient of a torque-limited motor, not a tracking error.
+    pub released_joint_error_max_deg: f32,
     /// Largest |simulated − commanded| of a joint pressing on the object (the grip's
     /// squeeze: the object stops the finger), degrees.
     pub blocked_joint_error_max_deg: f32,
@@ -181,7 +186,7 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         ),
         _ => (None, None),
     };
-    let (free_rms, free_max, blocked_max) = joint_errors(record, input.joint_links);
+    let (free_rms, free_max, released_max, blocked_max) = joint_errors(record, input.joint_links);
     let time = |k: Option<usize>| k.map(|k| steps[k].t);
     let seconds = steps.last().map_or(0.0, |s| s.t);
     PhysicsFacts {
@@ -199,6 +204,7 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
         free_joint_error_rms_deg: free_rms,
         free_joint_error_max_deg: free_max,
         blocked_joint_error_max_deg: blocked_max,
+        released_joint_error_max_deg: released_max,
         acquisition_tilt_deg,
         acquisition_translation_mm,
         slid_mm: (input.scenario == Scenario::Slip).then_some(record.slid_m * 1e3),
@@ -223,17 +229,28 @@ pub fn facts(record: &PhysicsRecord, input: &FactsInput) -> PhysicsFacts {
     }
 }
 
+/// How long after its digit last pressed on the object a joint counts as released rather
+/// than free, seconds: a grip joint (target at its closing limit, torque capped) let go runs
+/// there at its cap against its damping (0.5 N·m / 0.1 N·m·s = 5 rad/s: a 90° gap closes
+/// in 0.3 s).
+pub const RELEASE_S: f32 = 0.35;
+
 /// Joint tracking over the record, degrees: the RMS and largest error of the free joints
-/// (those that move only links touching nothing; `joint_links`: per actuated joint, the
-/// links it moves) and the largest error of a blocked one.
-fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32, f32) {
-    let (mut free_sq, mut free_n, mut free_max, mut blocked_max) = (0.0f64, 0usize, 0.0f32, 0.0f32);
+/// (those that move only links touching nothing, and touching nothing for [`RELEASE_S`];
+/// `joint_links`: per actuated joint, the links it moves), the largest error of a released
+/// one and that of a blocked one.
+fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32, f32, f32) {
+    let (mut free_sq, mut free_n) = (0.0f64, 0usize);
+    let (mut free_max, mut released_max, mut blocked_max) = (0.0f32, 0.0f32, 0.0f32);
+    let mut last_blocked = vec![f32::NEG_INFINITY; joint_links.len()];
     for s in &record.steps {
         for (j, (q, target)) in s.q.iter().zip(&s.targets).enumerate() {
             let e = (q - target).abs().to_degrees();
-            let blocked = s.contacts.iter().any(|c| joint_links[j].contains(&c.link));
-            if blocked {
+            if s.contacts.iter().any(|c| joint_links[j].contains(&c.link)) {
+                last_blocked[j] = s.t;
                 blocked_max = blocked_max.max(e);
+            } else if s.t - last_blocked[j] <= RELEASE_S {
+                released_max = released_max.max(e);
             } else {
                 free_sq += f64::from(e * e);
                 free_n += 1;
@@ -244,6 +261,7 @@ fn joint_errors(record: &PhysicsRecord, joint_links: &[Vec<usize>]) -> (f32, f32
     (
         (free_sq / free_n.max(1) as f64).sqrt() as f32,
         free_max,
+        released_max,
         blocked_max,
     )
 }

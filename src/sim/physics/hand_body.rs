@@ -26,7 +26,7 @@
 
 use glam::{Quat, Vec3};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group, InteractionGroups,
+    ActiveHooks, ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group, InteractionGroups,
     InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
     MultibodyDofCoupling, MultibodyIndex, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
     SharedShape,
@@ -208,11 +208,19 @@ fn insert_link_collider(
             ),
         )
     })?;
+    let hull = hull.for_contacts(config.link_face_deg, config.link_deepest_first);
     let collider = ColliderBuilder::new(SharedShape::new(hull))
         .density(config.link_density)
         .friction(config.friction)
         .restitution(config.restitution)
         .collision_groups(hand_groups());
+    // An active hook (a no-op one: `PhysicsWorld::step` passes `()`) keeps rapier from
+    // recycling this collider's contacts, which the world's setting cannot do per pair.
+    let collider = if config.hand_contact_recycling {
+        collider
+    } else {
+        collider.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+    };
     Ok(Some(world.colliders.insert_with_parent(
         collider,
         body,

@@ -29,6 +29,12 @@ use parry3d::shape::{
 #[derive(Clone, Debug)]
 pub struct StableHull {
     inner: ConvexPolyhedron,
+    /// A face is the support feature within this cosine of the direction ([`FACE_COS`]
+    /// unless [`StableHull::for_contacts`] changed it).
+    face_cos: f32,
+    /// A face feature starts at its vertex deepest along the direction (else at the one
+    /// nearest the contact point), so that a tilted face's deepest corner is a contact.
+    deepest_first: bool,
 }
 
 /// A face is the support feature when its normal is within this angle's cosine of the
@@ -76,7 +82,22 @@ impl StableHull {
             kept.extend(outside);
             inner = ConvexPolyhedron::from_convex_hull(&kept)?;
         }
-        Some(StableHull { inner })
+        Some(StableHull {
+            inner,
+            face_cos: FACE_COS,
+            deepest_first: false,
+        })
+    }
+
+    /// The same hull with a face the support feature only within `face_deg` degrees of the
+    /// contact normal, its deepest vertex first when `deepest_first` (a finger's rounded hull
+    /// against a curved object: a face tilted by several degrees, four of whose vertices
+    /// stood for it, left the deepest corner out of the manifold, and the solver let the
+    /// link sink millimetres while its contact points read none).
+    pub fn for_contacts(mut self, face_deg: f32, deepest_first: bool) -> StableHull {
+        self.face_cos = face_deg.to_radians().cos();
+        self.deepest_first = deepest_first;
+        self
     }
 
     /// The polyhedron.
@@ -127,8 +148,8 @@ impl StableHull {
     fn feature(&self, dir: Vector, hint: Option<Vector>, out: &mut PolygonalFeature) {
         let points = self.inner.points();
         let best = self.best_face(dir);
-        if self.inner.faces()[best].normal.dot(dir) >= FACE_COS {
-            self.face_feature(best, hint, out);
+        if self.inner.faces()[best].normal.dot(dir) >= self.face_cos {
+            self.face_feature(best, dir, hint, out);
             return;
         }
         match self.inner.support_feature_id_toward(dir) {
@@ -149,8 +170,8 @@ impl StableHull {
                 out.fid = PackedFeatureId::UNKNOWN;
                 out.num_vertices = 2;
             }
-            FeatureId::Face(f) => self.face_feature(f as usize, hint, out),
-            FeatureId::Unknown => self.face_feature(self.best_face(dir), hint, out),
+            FeatureId::Face(f) => self.face_feature(f as usize, dir, hint, out),
+            FeatureId::Unknown => self.face_feature(self.best_face(dir), dir, hint, out),
         }
     }
 
@@ -170,7 +191,13 @@ impl StableHull {
     }
 
     /// Face `best` as at most four of its vertices (see [`StableHull::feature`]).
-    fn face_feature(&self, best: usize, hint: Option<Vector>, out: &mut PolygonalFeature) {
+    fn face_feature(
+        &self,
+        best: usize,
+        dir: Vector,
+        hint: Option<Vector>,
+        out: &mut PolygonalFeature,
+    ) {
         let face = &self.inner.faces()[best];
         let first = face.first_vertex_or_edge as usize;
         let n = face.num_vertices_or_edges as usize;
@@ -179,6 +206,13 @@ impl StableHull {
         let points = self.inner.points();
         let count = n.min(4);
         let offset = match hint {
+            _ if self.deepest_first && n > 4 => (0..n)
+                .max_by(|&a, &b| {
+                    let da = points[vertices[a] as usize].dot(dir);
+                    let db = points[vertices[b] as usize].dot(dir);
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0),
             Some(h) if n > 4 => (0..n)
                 .min_by(|&a, &b| {
                     let da = points[vertices[a] as usize].distance_squared(h);
@@ -306,6 +340,7 @@ impl Shape for StableHull {
     fn scale_dyn(&self, scale: Vector, _num_subdivisions: u32) -> Option<Box<dyn Shape>> {
         Some(Box::new(StableHull {
             inner: self.inner.clone().scaled(scale)?,
+            ..self.clone()
         }))
     }
 

@@ -95,11 +95,13 @@ impl SimWorld {
         params.num_solver_iterations = config.solver_iterations;
         params.length_unit = config.length_unit_m;
         params.contact_softness.natural_frequency = config.contact_frequency_hz;
-        params.static_contact_softness.natural_frequency = config.contact_frequency_hz;
+        params.static_contact_softness.natural_frequency = config.table_contact_frequency_hz;
+        params.normalized_allowed_linear_error = config.allowed_penetration_m / config.length_unit_m;
         // The hand's contacts only: the table's keep rapier's damping (with 1 there a
         // standing bottle walked 5.7 mm in 5 s).
         params.contact_softness.damping_ratio = config.contact_damping_ratio;
         params.contact_recycling = config.contact_recycling;
+        params.contact_clustering = config.contact_clustering;
         let centre = object_world.translation;
         let table_body = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
             centre.x,
