@@ -1,7 +1,7 @@
 //! Tests of the physics truth (src/sim/physics): the object at rest on the table, the stable
-//! hull support, a closed power grasp lifting the bundled bottle, determinism and the record
-//! cache, refused settings, truth sharing, and a tracked run on its own truth. Simulated
-//! durations are short (CI's budget).
+//! hull support, the hand's contacts fresh while the table's recycle, a closed power grasp
+//! lifting the bundled bottle, determinism and the record cache, refused settings, truth
+//! sharing, and a tracked run on its own truth. Simulated durations are short (CI's budget).
 
 use crate::cpu::common::inhand_json;
 use std::path::Path;
@@ -124,6 +124,71 @@ fn object_alone_on_the_table_stays_within_half_a_millimetre_and_degree_for_5_s()
         "{worst_mm} mm, {worst_deg}°"
     );
     assert!(world.on_table() && !world.touched());
+}
+
+#[test]
+fn the_hands_contacts_are_fresh_every_step_while_the_tables_are_recycled() {
+    use rapier3d::prelude::ActiveHooks;
+    let b = bundled();
+    let away = Pose::from_translation(Vec3::new(0.0, 0.0, 1.0));
+    let q = b.physics.grasps[0].layout.q_open.clone();
+    let world_with = |config: &PhysicsConfig| {
+        SimWorld::new(
+            &b.hand,
+            &b.physics.body,
+            &b.physics.start,
+            &away,
+            &q,
+            config,
+            1.0,
+        )
+        .unwrap()
+    };
+    let config = PhysicsConfig::default();
+    let world = world_with(&config);
+    let params = &world.world.integration_parameters;
+    // Recycling stays on for the world (the table's pair), the hand opts out by its hook
+    // (rapier 0.36 never recycles a pair with an active hook).
+    assert!(params.contact_recycling);
+    assert!(!world.hand.colliders().is_empty());
+    let hooked = |w: &SimWorld| {
+        w.hand
+            .colliders()
+            .iter()
+            .filter(|(h, _)| {
+                w.world.colliders[*h]
+                    .active_hooks()
+                    .contains(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+            })
+            .count()
+    };
+    assert_eq!(hooked(&world), world.hand.colliders().len());
+    let hooked_others = world
+        .world
+        .colliders
+        .iter()
+        .filter(|(h, c)| {
+            !world.hand.colliders().iter().any(|(l, _)| l == h) && !c.active_hooks().is_empty()
+        })
+        .count();
+    assert_eq!(
+        hooked_others, 0,
+        "the object's and the table's colliders keep recycling"
+    );
+    // The hand's contacts and the table's have their own stiffness.
+    assert_eq!(
+        params.contact_softness.natural_frequency,
+        config.contact_frequency_hz
+    );
+    assert_eq!(
+        params.static_contact_softness.natural_frequency,
+        config.table_contact_frequency_hz
+    );
+    let recycled = PhysicsConfig {
+        hand_contact_recycling: true,
+        ..PhysicsConfig::default()
+    };
+    assert_eq!(hooked(&world_with(&recycled)), 0);
 }
 
 /// The area of the quadrilateral (or smaller polygon) of a feature, m².

@@ -26,8 +26,8 @@
 
 use glam::{Quat, Vec3};
 use rapier3d::prelude::{
-    ActiveHooks, ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group, InteractionGroups,
-    InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
+    ActiveHooks, ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group,
+    InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
     MultibodyDofCoupling, MultibodyIndex, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
     SharedShape,
 };

@@ -96,7 +96,8 @@ impl SimWorld {
         params.length_unit = config.length_unit_m;
         params.contact_softness.natural_frequency = config.contact_frequency_hz;
         params.static_contact_softness.natural_frequency = config.table_contact_frequency_hz;
-        params.normalized_allowed_linear_error = config.allowed_penetration_m / config.length_unit_m;
+        params.normalized_allowed_linear_error =
+            config.allowed_penetration_m / config.length_unit_m;
         // The hand's contacts only: the table's keep rapier's damping (with 1 there a
         // standing bottle walked 5.7 mm in 5 s).
         params.contact_softness.damping_ratio = config.contact_damping_ratio;
