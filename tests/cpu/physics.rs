@@ -1,7 +1,7 @@
 //! Tests of the physics truth (src/sim/physics): the object at rest on the table, the stable
-//! hull support, a closed power grasp lifting the bundled bottle, determinism and the record
-//! cache, refused settings, truth sharing, and a tracked run on its own truth. Simulated
-//! durations are short (CI's budget).
+//! hull support, the hand's contacts fresh while the table's recycle, a closed power grasp
+//! lifting the bundled bottle, determinism and the record cache, refused settings, truth
+//! sharing, and a tracked run on its own truth. Simulated durations are short (CI's budget).
 
 use crate::cpu::common::inhand_json;
 use std::path::Path;
@@ -15,7 +15,9 @@ use inhand::sim::physics::hull::StableHull;
 use inhand::sim::physics::plan::Plan;
 use inhand::sim::physics::record::{simulate, PhysicsRecord};
 use inhand::sim::physics::world::SimWorld;
-use inhand::sim::physics::{physics_trajectory, vision_guess, Phases, PhysicsScene, TruthCache};
+use inhand::sim::physics::{
+    physics_trajectory, vision_guess, Phases, PhysicsConfig, PhysicsScene, TruthCache,
+};
 use inhand::sim::run::{run_once, run_tracker_config, SimBackend, SimSetup};
 use inhand::sim::{Scenario, SimConfig, TactileMode};
 use inhand::weigh::WeighScene;
@@ -103,6 +105,7 @@ fn object_alone_on_the_table_stays_within_half_a_millimetre_and_degree_for_5_s()
         &away,
         &q,
         &config,
+        1.0,
     )
     .unwrap();
     let start = world.object_world();
@@ -121,6 +124,71 @@ fn object_alone_on_the_table_stays_within_half_a_millimetre_and_degree_for_5_s()
         "{worst_mm} mm, {worst_deg}°"
     );
     assert!(world.on_table() && !world.touched());
+}
+
+#[test]
+fn the_hands_contacts_are_fresh_every_step_while_the_tables_are_recycled() {
+    use rapier3d::prelude::ActiveHooks;
+    let b = bundled();
+    let away = Pose::from_translation(Vec3::new(0.0, 0.0, 1.0));
+    let q = b.physics.grasps[0].layout.q_open.clone();
+    let world_with = |config: &PhysicsConfig| {
+        SimWorld::new(
+            &b.hand,
+            &b.physics.body,
+            &b.physics.start,
+            &away,
+            &q,
+            config,
+            1.0,
+        )
+        .unwrap()
+    };
+    let config = PhysicsConfig::default();
+    let world = world_with(&config);
+    let params = &world.world.integration_parameters;
+    // Recycling stays on for the world (the table's pair), the hand opts out by its hook
+    // (rapier 0.36 never recycles a pair with an active hook).
+    assert!(params.contact_recycling);
+    assert!(!world.hand.colliders().is_empty());
+    let hooked = |w: &SimWorld| {
+        w.hand
+            .colliders()
+            .iter()
+            .filter(|(h, _)| {
+                w.world.colliders[*h]
+                    .active_hooks()
+                    .contains(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+            })
+            .count()
+    };
+    assert_eq!(hooked(&world), world.hand.colliders().len());
+    let hooked_others = world
+        .world
+        .colliders
+        .iter()
+        .filter(|(h, c)| {
+            !world.hand.colliders().iter().any(|(l, _)| l == h) && !c.active_hooks().is_empty()
+        })
+        .count();
+    assert_eq!(
+        hooked_others, 0,
+        "the object's and the table's colliders keep recycling"
+    );
+    // The hand's contacts and the table's have their own stiffness.
+    assert_eq!(
+        params.contact_softness.natural_frequency,
+        config.contact_frequency_hz
+    );
+    assert_eq!(
+        params.static_contact_softness.natural_frequency,
+        config.table_contact_frequency_hz
+    );
+    let recycled = PhysicsConfig {
+        hand_contact_recycling: true,
+        ..PhysicsConfig::default()
+    };
+    assert_eq!(hooked(&world_with(&recycled)), 0);
 }
 
 /// The area of the quadrilateral (or smaller polygon) of a feature, m².
@@ -172,13 +240,16 @@ fn record_of(config: &SimConfig, seed: u64) -> (Plan, PhysicsRecord) {
         config.physics.grip_torque_nm,
     )
     .unwrap();
+    // The run's own friction and mass, as the truth draws them for the seed.
+    let (drawn, mass_factor) = config.physics.drawn(seed);
     let mut world = SimWorld::new(
         &b.hand,
         &b.physics.body,
         &b.physics.start,
         &plan.palm_pre,
         &plan.q_open,
-        &config.physics,
+        &drawn,
+        mass_factor,
     )
     .unwrap();
     let record = simulate(
@@ -186,7 +257,7 @@ fn record_of(config: &SimConfig, seed: u64) -> (Plan, PhysicsRecord) {
         &mut world,
         &plan,
         config.scenario,
-        &config.physics,
+        &drawn,
         config.steps(),
         config.dt(),
     )
@@ -289,6 +360,45 @@ fn the_truth_is_deterministic_and_simulated_once_per_configuration() {
     assert_eq!(t.steps.len(), a.steps.len());
     assert_eq!(t.steps[5].object_world, a.steps[5].object_world);
     assert!(t.vision_guess.is_some() && facts.object_parts >= 1);
+}
+
+#[test]
+fn each_run_draws_its_friction_and_mass_within_the_stated_spread_the_same_for_its_seed() {
+    let config = PhysicsConfig::default();
+    let draws: Vec<(f32, f32)> = (0..40)
+        .map(|seed| {
+            let (drawn, mass) = config.drawn(seed);
+            (drawn.friction, mass)
+        })
+        .collect();
+    let friction = config.friction;
+    for &(f, m) in &draws {
+        assert!(
+            (f / friction - 1.0).abs() <= config.friction_spread + 1e-6,
+            "{f}"
+        );
+        assert!((m - 1.0).abs() <= config.mass_spread + 1e-6, "{m}");
+    }
+    // Spread over the range, not one value; and the same seed draws the same.
+    let (lo, hi) = draws
+        .iter()
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), &(f, _)| {
+            (lo.min(f), hi.max(f))
+        });
+    assert!(hi - lo > config.friction_spread * friction, "{lo}..{hi}");
+    let (lo, hi) = draws
+        .iter()
+        .fold((f32::INFINITY, 0.0f32), |(lo, hi), &(_, m)| {
+            (lo.min(m), hi.max(m))
+        });
+    assert!(hi - lo > config.mass_spread, "{lo}..{hi}");
+    assert_eq!(config.drawn(7), config.drawn(7));
+    let fixed = PhysicsConfig {
+        friction_spread: 0.0,
+        mass_spread: 0.0,
+        ..PhysicsConfig::default()
+    };
+    assert_eq!(fixed.drawn(3), (fixed.clone(), 1.0));
 }
 
 #[test]

@@ -68,6 +68,27 @@ impl Default for Phases {
     }
 }
 
+/// The object's collider against the hand.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectCollider {
+    /// The object mesh itself (parry's `TriMesh`, oriented, internal edges fixed): the
+    /// surface the tracker's signed distances measure (a hollow shell: slow, and a link
+    /// pushed past a triangle falls in).
+    Mesh,
+    /// A V-HACD convex decomposition fitted to the mesh: V-HACD partitions the object, and
+    /// each part's hull is rebuilt from the mesh vertices nearest it (every triangle's
+    /// vertices go to the parts of each of them), so the hulls hold every triangle of the
+    /// mesh and bulge past it only across concavities (the hull when the mesh is convex).
+    #[default]
+    Fitted,
+    /// V-HACD's own hulls (the hull when the mesh is convex): built from voxels, they stray
+    /// from the mesh by up to several voxels, inwards too (measured: 894 of the bundled
+    /// bottle's 7,810 vertices outside them, by up to 4.5 mm; 12 mm on the YCB mustard
+    /// bottle).
+    Decomposition,
+}
+
 /// Everything the physics truth needs besides the hand, the object and the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -87,6 +108,14 @@ pub struct PhysicsConfig {
     pub link_density: f32,
     /// Coulomb friction of the finger-object contacts. Default 1.5 (rubber-coated fingers).
     pub friction: f32,
+    /// Each run draws its finger-object friction uniformly within this fraction of
+    /// `friction` either side (a judge with one friction value tunes the tracker to it).
+    /// Default 0.3 (1.05-1.95 at the default friction).
+    pub friction_spread: f32,
+    /// Each run draws the object's mass uniformly within this fraction of its mass (from the
+    /// density or `--object-mass-kg`) either side; the inertia scales with it. Default 0.25
+    /// (the bundled bottle 0.23-0.38 kg).
+    pub mass_spread: f32,
     /// Coulomb friction of the object-table contact. Default 0.5.
     pub table_friction: f32,
     /// Restitution of every contact. Default 0.
@@ -101,9 +130,11 @@ pub struct PhysicsConfig {
     pub physics_rate_hz: f32,
     /// Solver iterations (substeps) per physics step. Default 2.
     pub solver_iterations: usize,
-    /// Joint position-controller stiffness, N·m/rad (N/m for prismatic joints). Default 3.
+    /// Joint position-controller stiffness, N·m/rad (N/m for prismatic joints). Default 30
+    /// (at 3 a closing Allegro finger lagged its target 3.4°; the grip's compliance is its
+    /// torque cap, not this spring).
     pub joint_stiffness: f32,
-    /// Joint controller damping, N·m·s/rad. Default 0.05.
+    /// Joint controller damping, N·m·s/rad. Default 0.1.
     pub joint_damping: f32,
     /// Effort limit of joints whose URDF `<limit effort>` is missing or zero, N·m (N).
     /// Default 2.
@@ -122,9 +153,42 @@ pub struct PhysicsConfig {
     /// Rapier's length unit, metres: its allowed penetration (0.5 %) and contact prediction
     /// distance (2 %) scale with it. Default 0.05 (0.25 mm and 1 mm).
     pub length_unit_m: f32,
-    /// Natural frequency of the contacts' regularising spring, Hz (rapier's default, 30 Hz,
-    /// lets a 10 N grip sink a finger millimetres into a 0.3 kg object). Default 120.
+    /// Natural frequency of the hand's contacts' regularising spring, Hz: the spring's
+    /// stiffness is about the effective mass times (2π f)², and a fingertip's effective mass
+    /// is grams (rapier's default, 30 Hz, let a 10 N grip sink a finger millimetres; at 120
+    /// the bundled fingers sank 0.9 mm at the 99th percentile, at 480 0.2 mm). Default 480.
     pub contact_frequency_hz: f32,
+    /// Natural frequency of the table's contacts (with the object and the hand), Hz: the
+    /// table keeps its own, as a stiffer table made the standing object jitter. Default 120.
+    pub table_contact_frequency_hz: f32,
+    /// Penetration rapier leaves uncorrected in every contact, metres (its
+    /// `normalized_allowed_linear_error` times the length unit). Default 0.25 mm.
+    pub allowed_penetration_m: f32,
+    /// The object's collider against the hand. Default [`ObjectCollider::Fitted`].
+    pub object_collider: ObjectCollider,
+    /// Damping ratio of the hand-object contacts' regularising spring (rapier's default, 10, corrects
+    /// 5 % of a penetration per substep at 120 Hz: a finger closing on the object sank
+    /// millimetres before the spring caught up). Default 1.
+    pub contact_damping_ratio: f32,
+    /// Rapier's contact recycling, a world setting: a pair that moved less than 5 % of the
+    /// length unit keeps its old contact points. Default true: with it off the object
+    /// standing alone on the table walks 8.6 mm in 5 s (its table contacts are regenerated
+    /// every step and jitter), which breaks the truth's first test.
+    pub contact_recycling: bool,
+    /// Rapier's contact clustering: the manifolds of a pair that share (nearly) a normal are
+    /// merged into one of at most 4 points before the solver sees them.
+    pub contact_clustering: bool,
+    /// A face of a link's hull is the support feature of a contact only within this many
+    /// degrees of the contact normal (else an edge or a vertex). Default 10.
+    pub link_face_deg: f32,
+    /// A link hull's face feature starts at its vertex deepest along the contact normal.
+    pub link_deepest_first: bool,
+    /// Whether the hand's contacts are recycled too. Default false: the hand's colliders
+    /// carry an active physics hook, and rapier never recycles a pair with one (0.36,
+    /// `narrow_phase/pair_update.rs`), so their points are fresh every step while the
+    /// table's keep recycling (recycled, a finger creeping into the object kept stale points
+    /// and sank unseen: bundled p99 4.1 mm against 0.35 mm fresh in the same run).
+    pub hand_contact_recycling: bool,
     /// V-HACD voxel resolution of the object's decomposition (voxels along its longest
     /// side: 128 over the mustard bottle's 190 mm is 1.5 mm, the scale of the hulls' error).
     /// Default 128.
@@ -142,19 +206,30 @@ impl Default for PhysicsConfig {
             object_mass_kg: None,
             link_density: 1000.0,
             friction: 1.5,
+            friction_spread: 0.3,
+            mass_spread: 0.25,
             table_friction: 0.5,
             restitution: 0.0,
             table_rolling_damping: 20.0,
             physics_rate_hz: 400.0,
             solver_iterations: 2,
-            joint_stiffness: 3.0,
-            joint_damping: 0.05,
+            joint_stiffness: 30.0,
+            joint_damping: 0.1,
             default_effort: 2.0,
             grip_torque_nm: 0.5,
             tactile_force_n: 0.05,
             tactile_radius_m: 0.004,
             length_unit_m: 0.05,
-            contact_frequency_hz: 120.0,
+            contact_frequency_hz: 480.0,
+            contact_damping_ratio: 1.0,
+            contact_recycling: true,
+            hand_contact_recycling: false,
+            contact_clustering: true,
+            link_face_deg: 10.0,
+            link_deepest_first: false,
+            table_contact_frequency_hz: 120.0,
+            allowed_penetration_m: 0.000_25,
+            object_collider: ObjectCollider::Fitted,
             decomposition_resolution: 128,
             phases: Phases::default(),
         }
@@ -191,6 +266,12 @@ impl PhysicsConfig {
         positive("physics.link_density", self.link_density)?;
         non_negative("--friction", self.friction)?;
         non_negative("--table-friction", self.table_friction)?;
+        for (name, v) in [
+            ("physics.friction_spread", self.friction_spread),
+            ("physics.mass_spread", self.mass_spread),
+        ] {
+            check(name, v, (0.0..1.0).contains(&v), "at least 0 and below 1")?;
+        }
         check(
             "--restitution",
             self.restitution,
@@ -218,6 +299,18 @@ impl PhysicsConfig {
         positive("physics.tactile_radius_m", self.tactile_radius_m)?;
         positive("physics.length_unit_m", self.length_unit_m)?;
         positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
+        positive(
+            "physics.table_contact_frequency_hz",
+            self.table_contact_frequency_hz,
+        )?;
+        non_negative("physics.allowed_penetration_m", self.allowed_penetration_m)?;
+        check(
+            "physics.link_face_deg",
+            self.link_face_deg,
+            (0.0..=45.0).contains(&self.link_face_deg),
+            "between 0 and 45 degrees",
+        )?;
+        non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
         if !(16..=512).contains(&self.decomposition_resolution) {
             return Err(Error::invalid(
                 "physics.decomposition_resolution",
@@ -253,6 +346,30 @@ impl PhysicsConfig {
             positive(name, v)?;
         }
         Ok(())
+    }
+
+    /// The settings of run `seed`: the friction drawn within [`PhysicsConfig::friction_spread`]
+    /// and the mass factor within [`PhysicsConfig::mass_spread`] (returned beside them, as the
+    /// object's collider and mass are built once for every run), the same for the same seed.
+    pub fn drawn(&self, seed: u64) -> (PhysicsConfig, f32) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0xf41c_7105_3a55);
+        let mut spread = |fraction: f32| {
+            if fraction > 0.0 {
+                1.0 + rng.random_range(-fraction..=fraction)
+            } else {
+                1.0
+            }
+        };
+        let friction = self.friction * spread(self.friction_spread);
+        let mass_factor = spread(self.mass_spread);
+        (
+            PhysicsConfig {
+                friction,
+                ..self.clone()
+            },
+            mass_factor,
+        )
     }
 
     /// Seconds of one physics step.

@@ -26,8 +26,8 @@
 
 use glam::{Quat, Vec3};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group, InteractionGroups,
-    InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
+    ActiveHooks, ColliderBuilder, ColliderHandle, GenericJoint, GenericJointBuilder, Group,
+    InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
     MultibodyDofCoupling, MultibodyIndex, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
     SharedShape,
 };
@@ -208,11 +208,19 @@ fn insert_link_collider(
             ),
         )
     })?;
+    let hull = hull.for_contacts(config.link_face_deg, config.link_deepest_first);
     let collider = ColliderBuilder::new(SharedShape::new(hull))
         .density(config.link_density)
         .friction(config.friction)
         .restitution(config.restitution)
         .collision_groups(hand_groups());
+    // An active hook (a no-op one: `PhysicsWorld::step` passes `()`) keeps rapier from
+    // recycling this collider's contacts, which the world's setting cannot do per pair.
+    let collider = if config.hand_contact_recycling {
+        collider
+    } else {
+        collider.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+    };
     Ok(Some(world.colliders.insert_with_parent(
         collider,
         body,
@@ -442,9 +450,17 @@ impl HandBody {
             .collect()
     }
 
-    /// Sets every actuated joint's position target (documented order) and its effort limit:
-    /// its own limit, or its `caps` entry (N·m or N) where that is lower.
-    pub fn set_targets(&self, world: &mut PhysicsWorld, targets: &[f32], caps: &[f32]) {
+    /// Sets every actuated joint's position target and the target's velocity (documented
+    /// order; the velocity feeds forward, so a free finger follows a moving target without the
+    /// lag its damping alone would cause) and its effort limit: its own limit, or its `caps`
+    /// entry (N·m or N) where that is lower.
+    pub fn set_targets(
+        &self,
+        world: &mut PhysicsWorld,
+        targets: &[f32],
+        velocities: &[f32],
+        caps: &[f32],
+    ) {
         let ids: Vec<usize> = self
             .actuators
             .iter()
@@ -460,9 +476,16 @@ impl HandBody {
             .multibody_joints
             .get_multibody_mut(self.multibody)
             .expect("the multibody exists");
-        for (((a, &id), &target), &cap) in self.actuators.iter().zip(&ids).zip(targets).zip(caps) {
+        for ((((a, &id), &target), &velocity), &cap) in self
+            .actuators
+            .iter()
+            .zip(&ids)
+            .zip(targets)
+            .zip(velocities)
+            .zip(caps)
+        {
             let data = &mut mb.link_mut(id).expect("link exists").joint.data;
-            data.set_motor_position(a.axis, target, self.stiffness, self.damping);
+            data.set_motor(a.axis, target, velocity, self.stiffness, self.damping);
             data.set_motor_max_force(a.axis, a.effort.min(cap));
         }
     }

@@ -29,6 +29,12 @@ use parry3d::shape::{
 #[derive(Clone, Debug)]
 pub struct StableHull {
     inner: ConvexPolyhedron,
+    /// A face is the support feature within this cosine of the direction ([`FACE_COS`]
+    /// unless [`StableHull::for_contacts`] changed it).
+    face_cos: f32,
+    /// A face feature starts at its vertex deepest along the direction (else at the one
+    /// nearest the contact point), so that a tilted face's deepest corner is a contact.
+    deepest_first: bool,
 }
 
 /// A face is the support feature when its normal is within this angle's cosine of the
@@ -41,6 +47,12 @@ pub const FACE_COS: f32 = 0.984_807_7;
 /// [`StableHull::from_points`]).
 pub const HULL_CELL_M: f32 = 0.0015;
 
+/// How far outside a hull a point it was built from may lie after the thinning, metres.
+pub const HULL_TOLERANCE_M: f32 = 0.0002;
+
+/// How many times [`StableHull::from_points`] puts back the points outside its hull.
+pub const HULL_REFITS: usize = 3;
+
 impl StableHull {
     /// The convex hull of `points`, or `None` when it is degenerate (flat or empty).
     ///
@@ -49,9 +61,43 @@ impl StableHull {
     /// density (7,810 vertices, 1,664 on its hull) keeps a few hundred, and contact queries
     /// scan a hull's vertices, so this is most of the physics' speed; the hull moves inward
     /// by at most the sagitta between kept points (under 0.05 mm on a 31 mm radius).
+    ///
+    /// A point dropped by the thinning can lie outside the thinned hull by up to a cell's
+    /// diagonal (measured: link and object vertices 2-4 mm out, which is how deep a link's
+    /// mesh then sinks into the object's while the hulls only touch), so every point more
+    /// than [`HULL_TOLERANCE_M`] outside is put back and the hull rebuilt, until none is (at
+    /// most [`HULL_REFITS`] times).
     pub fn from_points(points: &[Vector]) -> Option<StableHull> {
-        let thinned = thin(points, HULL_CELL_M);
-        ConvexPolyhedron::from_convex_hull(&thinned).map(|inner| StableHull { inner })
+        let mut kept = thin(points, HULL_CELL_M);
+        let mut inner = ConvexPolyhedron::from_convex_hull(&kept)?;
+        for _ in 0..HULL_REFITS {
+            let outside: Vec<Vector> = points
+                .iter()
+                .copied()
+                .filter(|p| outside_distance(&inner, *p) > HULL_TOLERANCE_M)
+                .collect();
+            if outside.is_empty() {
+                break;
+            }
+            kept.extend(outside);
+            inner = ConvexPolyhedron::from_convex_hull(&kept)?;
+        }
+        Some(StableHull {
+            inner,
+            face_cos: FACE_COS,
+            deepest_first: false,
+        })
+    }
+
+    /// The same hull with a face the support feature only within `face_deg` degrees of the
+    /// contact normal, its deepest vertex first when `deepest_first` (a finger's rounded hull
+    /// against a curved object: a face tilted by several degrees, four of whose vertices
+    /// stood for it, left the deepest corner out of the manifold, and the solver let the
+    /// link sink millimetres while its contact points read none).
+    pub fn for_contacts(mut self, face_deg: f32, deepest_first: bool) -> StableHull {
+        self.face_cos = face_deg.to_radians().cos();
+        self.deepest_first = deepest_first;
+        self
     }
 
     /// The polyhedron.
@@ -102,8 +148,8 @@ impl StableHull {
     fn feature(&self, dir: Vector, hint: Option<Vector>, out: &mut PolygonalFeature) {
         let points = self.inner.points();
         let best = self.best_face(dir);
-        if self.inner.faces()[best].normal.dot(dir) >= FACE_COS {
-            self.face_feature(best, hint, out);
+        if self.inner.faces()[best].normal.dot(dir) >= self.face_cos {
+            self.face_feature(best, dir, hint, out);
             return;
         }
         match self.inner.support_feature_id_toward(dir) {
@@ -124,8 +170,8 @@ impl StableHull {
                 out.fid = PackedFeatureId::UNKNOWN;
                 out.num_vertices = 2;
             }
-            FeatureId::Face(f) => self.face_feature(f as usize, hint, out),
-            FeatureId::Unknown => self.face_feature(self.best_face(dir), hint, out),
+            FeatureId::Face(f) => self.face_feature(f as usize, dir, hint, out),
+            FeatureId::Unknown => self.face_feature(self.best_face(dir), dir, hint, out),
         }
     }
 
@@ -145,7 +191,13 @@ impl StableHull {
     }
 
     /// Face `best` as at most four of its vertices (see [`StableHull::feature`]).
-    fn face_feature(&self, best: usize, hint: Option<Vector>, out: &mut PolygonalFeature) {
+    fn face_feature(
+        &self,
+        best: usize,
+        dir: Vector,
+        hint: Option<Vector>,
+        out: &mut PolygonalFeature,
+    ) {
         let face = &self.inner.faces()[best];
         let first = face.first_vertex_or_edge as usize;
         let n = face.num_vertices_or_edges as usize;
@@ -154,6 +206,13 @@ impl StableHull {
         let points = self.inner.points();
         let count = n.min(4);
         let offset = match hint {
+            _ if self.deepest_first && n > 4 => (0..n)
+                .max_by(|&a, &b| {
+                    let da = points[vertices[a] as usize].dot(dir);
+                    let db = points[vertices[b] as usize].dot(dir);
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0),
             Some(h) if n > 4 => (0..n)
                 .min_by(|&a, &b| {
                     let da = points[vertices[a] as usize].distance_squared(h);
@@ -176,6 +235,20 @@ impl StableHull {
 
 /// Of the points in each cube of side `cell`, the one farthest from the centroid of all
 /// (ties: the first), in the order of their cubes' first appearance (deterministic).
+/// How far `p` lies outside the face planes of `hull`, metres (the largest signed distance
+/// to a face's plane: 0 or less inside; a lower bound of the distance outside).
+pub fn outside_distance(hull: &ConvexPolyhedron, p: Vector) -> f32 {
+    let ids = hull.vertices_adj_to_face();
+    let points = hull.points();
+    hull.faces()
+        .iter()
+        .map(|face| {
+            let on = points[ids[face.first_vertex_or_edge as usize] as usize];
+            face.normal.dot(p - on)
+        })
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
 fn thin(points: &[Vector], cell: f32) -> Vec<Vector> {
     if points.is_empty() {
         return Vec::new();
@@ -267,6 +340,7 @@ impl Shape for StableHull {
     fn scale_dyn(&self, scale: Vector, _num_subdivisions: u32) -> Option<Box<dyn Shape>> {
         Some(Box::new(StableHull {
             inner: self.inner.clone().scaled(scale)?,
+            ..self.clone()
         }))
     }
 

@@ -64,9 +64,21 @@ pub struct SimWorld {
     rolling_damping: f32,
 }
 
+/// `mass` with its mass and inertia times `factor` (the same shape, denser or lighter).
+fn scaled_mass(
+    mass: &parry3d::mass_properties::MassProperties,
+    factor: f32,
+) -> parry3d::mass_properties::MassProperties {
+    let mut scaled = *mass;
+    scaled.set_mass(mass.mass() * factor, true);
+    scaled
+}
+
 impl SimWorld {
     /// A world with the table, `object` at `object_world` (at rest) and `hand` with its palm
-    /// at `palm_world` and its joints at `q`.
+    /// at `palm_world` and its joints at `q`; the object's mass (and inertia) times
+    /// `mass_factor`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         hand: &HandModel,
         object: &ObjectBody,
@@ -74,6 +86,7 @@ impl SimWorld {
         palm_world: &Pose,
         q: &[f32],
         config: &PhysicsConfig,
+        mass_factor: f32,
     ) -> Result<SimWorld> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -GRAVITY);
@@ -82,7 +95,14 @@ impl SimWorld {
         params.num_solver_iterations = config.solver_iterations;
         params.length_unit = config.length_unit_m;
         params.contact_softness.natural_frequency = config.contact_frequency_hz;
-        params.static_contact_softness.natural_frequency = config.contact_frequency_hz;
+        params.static_contact_softness.natural_frequency = config.table_contact_frequency_hz;
+        params.normalized_allowed_linear_error =
+            config.allowed_penetration_m / config.length_unit_m;
+        // The hand's contacts only: the table's keep rapier's damping (with 1 there a
+        // standing bottle walked 5.7 mm in 5 s).
+        params.contact_softness.damping_ratio = config.contact_damping_ratio;
+        params.contact_recycling = config.contact_recycling;
+        params.contact_clustering = config.contact_clustering;
         let centre = object_world.translation;
         let table_body = world.insert_body(RigidBodyBuilder::fixed().translation(Vec3::new(
             centre.x,
@@ -108,7 +128,7 @@ impl SimWorld {
         let object_body = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(to_rapier(object_world))
-                .additional_mass_properties(object.mass)
+                .additional_mass_properties(scaled_mass(&object.mass, mass_factor))
                 .can_sleep(false),
         );
         let collider = object
