@@ -24,4 +24,5 @@ mod cpu {
     pub mod sim;
     pub mod step_unchanged;
     pub mod unchanged;
+    pub mod vision;
 }

@@ -56,6 +56,10 @@ pub struct Estimate {
     /// Contacts that moved `pose` in this step's prediction (pairs within δ_contact plus
     /// active sensors).
     pub contacts: usize,
+    /// Whether a camera frame given to this step was rejected ([`crate::filter::fact`]);
+    /// `None` (and absent from JSON): no frame this step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vision_rejected: Option<bool>,
 }
 
 /// A log-likelihood as reported: finite, `f32::MIN` for −∞ or NaN.

@@ -7,6 +7,8 @@
 //!   with [`groups`] (particles with equal contact lists, which share one grasp solve);
 //! - [`grasp`]: the grasp matrix and its SVD pseudo-inverse;
 //! - [`resample`]: systematic SIR;
+//! - [`fact`]: the [`Fact`] trait (per-particle terms users add) and camera frames
+//!   ([`PoseObservation`]), applied at their stamp (issue 27);
 //! - [`estimate`]: the reported [`Estimate`], hysteresis, mean, covariance, ESS;
 //! - [`measurement`]: the input [`Measurement`];
 //! - [`joints`]: the joint readings' noise model and their Kalman filter (beyond the paper);
@@ -23,6 +25,7 @@
 pub mod backend;
 pub mod config;
 pub mod estimate;
+pub mod fact;
 pub mod grasp;
 pub mod joints;
 pub mod measurement;
@@ -39,6 +42,7 @@ pub mod uncertainty;
 pub use backend::BackendChoice;
 pub use config::{EstimateMode, NoiseScaling, ProcessNoise, TrackerConfig};
 pub use estimate::Estimate;
+pub use fact::{Fact, FactContext, FrameVerdict, PoseObservation, Rejection};
 pub use grasp::{CentredTwist, ContactMotion, GraspSolver};
 pub use joints::{JointFilter, JointNoiseConfig};
 pub use measurement::{JointReading, Measurement};

@@ -14,14 +14,17 @@
 //!    the prediction runs before the update (on the offsets of the previous step on both of
 //!    its sides), so a change of the offsets does not move the object.
 //! 4. `weighing.rs`: the N particles plus the kept estimate in slot N, with pairs.
-//! 5. `commit.rs`: the one place where the step's results become the tracker's state.
+//! 5. `commit.rs`: the one place where the step's results become the tracker's state;
+//!    then `facts.rs` adds the standing facts' and the camera frames' terms to the weighed
+//!    log-weights ([`super::fact`]).
 //! 6. Estimate: `statistics.rs` (weighted mean, tangent covariance, ESS), `choose.rs` (the
 //!    best particle replaces the kept estimate only if it beats it by `hysteresis_margin`),
 //!    `plausibility.rs`.
 //! 7. `recovery.rs` after `implausible_steps` implausible steps (the cloud re-drawn around
 //!    the estimate with the initial spread × `recovery_inflation`, then re-weighed so it has
 //!    contacts for the next prediction), otherwise `resampling.rs` (systematic, each copy
-//!    keeping its ancestor's pairs). With [`ResamplePolicy::BelowEss`] the log-weights of
+//!    keeping its ancestor's pairs); the cloud history of the late camera frames records
+//!    the step (`facts.rs`). With [`ResamplePolicy::BelowEss`] the log-weights of
 //!    steps without resampling accumulate, as importance sampling requires.
 //!
 //! The tracker holds the backend, the predictor, the generator and the state structs of the
@@ -43,6 +46,7 @@ use rand::SeedableRng;
 use super::backend::BackendChoice;
 use super::config::TrackerConfig;
 use super::estimate::{reportable, Estimate};
+use super::fact::{Fact, FrameVerdict, PoseObservation};
 use super::measurement::Measurement;
 use super::memory::MemoryEstimate;
 use super::offsets::JointOffsetEstimator;
@@ -52,6 +56,7 @@ use super::step::calibration::{calibrate, plan_next};
 use super::step::choose::choose;
 use super::step::cloud_state::{CloudState, Previous};
 use super::step::commit::commit;
+use super::step::facts::Facts;
 use super::step::joint_model::JointModel;
 use super::step::measure::measure;
 use super::step::plausibility::Plausibility;
@@ -90,6 +95,8 @@ pub struct Tracker {
     scratch: Scratch,
     /// Where the last step's time went.
     times: StepTimes,
+    /// The standing facts, the queued camera frames and the cloud history.
+    facts: Facts,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -164,6 +171,7 @@ impl Tracker {
             state,
             scratch,
             times: StepTimes::default(),
+            facts: Facts::default(),
         })
     }
 
@@ -226,6 +234,35 @@ impl Tracker {
             .map(JointOffsetEstimator::offsets)
     }
 
+    /// Adds a standing fact ([`super::fact`]): from the next step on, every step adds its
+    /// term to each particle's and the kept estimate's log-weight.
+    pub fn add_fact(&mut self, fact: Box<dyn Fact>) {
+        self.facts.standing.push(fact);
+    }
+
+    /// Gives a camera frame to the next step, which applies it at its stamp (on the cloud
+    /// history) unless it is rejected ([`super::fact`]); the first frame starts the history.
+    /// Errors (nothing queued): a non-finite stamp or pose, a covariance that is not
+    /// symmetric positive definite.
+    pub fn observe_pose(&mut self, frame: PoseObservation) -> Result<()> {
+        self.facts.observe(frame)
+    }
+
+    /// Keeps the cloud history over `seconds` from now on (before any frame is given, so that
+    /// the first late frame finds it); errors: not finite or negative.
+    pub fn set_fact_history(&mut self, seconds: f64) -> Result<()> {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(Error::invalid("fact history", format!("{seconds} s")));
+        }
+        self.facts.history_s = Some(seconds);
+        Ok(())
+    }
+
+    /// What became of the last step's camera frames, in stamp order.
+    pub fn last_frames(&self) -> &[FrameVerdict] {
+        &self.facts.verdicts
+    }
+
     /// Runs one filter step on `m` (module docs). Errors (state unchanged): a non-finite or
     /// decreasing time, a non-finite or non-unit palm pose, joint errors from forward
     /// kinematics (count, NaN, limits, unknown names), unknown tactile sensor names, a
@@ -251,6 +288,10 @@ impl Tracker {
         clock.add_device_wait(weigher.last_device_wait());
         // Nothing has changed before this line.
         let link_poses = commit(setup, pending, &mut self.rng, joints, state, scratch);
+        let gate = self.plausibility.last_plausible();
+        let vision_rejected = self
+            .facts
+            .apply(setup, state, scratch, &link_poses, m.t, gate);
         let stats = cloud_statistics(setup, state, scratch);
         let choice = choose(setup, state, scratch);
         let verdict = self.plausibility.judge(setup, state, scratch, &choice);
@@ -272,6 +313,9 @@ impl Tracker {
             resample(setup, &mut self.rng, state, scratch, &stats);
         }
         clock.lap(Phase::Resampling);
+        let recovered = verdict.recover;
+        self.facts
+            .record(m.t, state, scratch, &link_poses, recovered);
         state.previous = Some(Previous {
             t: m.t,
             link_poses_world: link_poses,
@@ -291,6 +335,7 @@ impl Tracker {
             ess: stats.ess as f32,
             recovered: verdict.recover,
             contacts: choice.contacts,
+            vision_rejected,
         })
     }
 }

@@ -10,14 +10,16 @@
 //!    the next step calibrates);
 //! 5. [`weighing`]: the particles and the kept estimate weighed with pairs;
 //! 6. [`commit`]: the one place where the step's results become the tracker's state;
+//!    then [`facts`]: the facts' terms added to the weighed log-weights;
 //! 7. [`statistics`]: weights, ESS, mean and covariance of the cloud;
 //! 8. [`choose`]: the reported pose, with hysteresis (and the mode mean);
 //! 9. [`plausibility`]: the implausible-step counts and the contradicting links;
-//! 10. [`resampling`], or [`recovery`] after `implausible_steps` implausible steps.
+//! 10. [`resampling`], or [`recovery`] after `implausible_steps` implausible steps; then
+//!     [`facts`] records the step in the cloud history of the late frames.
 //!
 //! State (each struct in the module that owns it, with its docs): [`setup::Setup`] (fixed),
 //! [`joint_model::JointModel`], [`cloud_state::CloudState`],
-//! [`plausibility::Plausibility`] and the reused buffers of [`scratch::Scratch`]; the phases
+//! [`plausibility::Plausibility`], [`facts::Facts`] and the reused buffers of [`scratch::Scratch`]; the phases
 //! before the commit write only [`pending::Pending`], the scratch buffers and this step's σ
 //! and sensor flags. New state belongs in these structs (or a new phase's own), not in new
 //! fields of the `Tracker`.
@@ -26,6 +28,7 @@ pub(crate) mod calibration;
 pub(crate) mod choose;
 pub(crate) mod cloud_state;
 pub(crate) mod commit;
+pub(crate) mod facts;
 pub(crate) mod joint_model;
 pub(crate) mod measure;
 pub(crate) mod pending;

@@ -81,6 +81,12 @@ impl Plausibility {
         }
     }
 
+    /// Whether the last step was plausible (true before the first): whether the cloud may
+    /// gate a camera frame ([`super::facts`]).
+    pub fn last_plausible(&self) -> bool {
+        self.run == 0
+    }
+
     /// After a recovery: the count towards the next one starts again.
     pub fn restart_streak(&mut self) {
         self.streak = 0;
