@@ -9,6 +9,7 @@ use inhand::output::Reserved;
 use inhand::sim::physics::PhysicsConfig;
 use inhand::sim::report::{SimReport, TrajectoryWriter};
 use inhand::sim::run::{run_with, RunOptions, SimBackend, SimSetup};
+use inhand::sim::vision::VisionConfig;
 use inhand::sim::{
     MeasurementFaults, MotionSpec, PlacementOverride, Scenario, SimConfig, TactileMode,
 };
@@ -32,6 +33,8 @@ pub struct Args {
     tactile: TactileArgs,
     #[command(flatten)]
     physics: PhysicsArgs,
+    #[command(flatten)]
+    vision: VisionArgs,
     #[command(flatten)]
     tracker: TrackerArgs,
     #[command(flatten)]
@@ -117,6 +120,61 @@ struct FaultArgs {
     /// Timing jitter of the measurements, as a fraction of the period (0.2: ±20 %).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     timing_jitter: f32,
+}
+
+/// Vision: a camera that sees the object during the run (docs/vision.md), given to the
+/// tracker as a fact; without `--vision-rate-hz` only the initial guess comes from vision.
+#[derive(clap::Args, Debug)]
+#[command(next_help_heading = "Vision")]
+struct VisionArgs {
+    /// Camera frames per second; turns the camera on (the initial guess is its first frame).
+    #[arg(long, allow_negative_numbers = true)]
+    vision_rate_hz: Option<f32>,
+    /// White noise per position axis, mm.
+    #[arg(long, default_value_t = VisionConfig::default().sigma_mm, allow_negative_numbers = true)]
+    vision_sigma_mm: f32,
+    /// White noise per rotation axis, degrees.
+    #[arg(long, default_value_t = VisionConfig::default().sigma_deg, allow_negative_numbers = true)]
+    vision_sigma_deg: f32,
+    /// Constant hand-eye position bias, mm (a random direction drawn per run).
+    #[arg(long, default_value_t = VisionConfig::default().bias_mm, allow_negative_numbers = true)]
+    vision_bias_mm: f32,
+    /// Constant hand-eye rotation bias, degrees (a random axis drawn per run).
+    #[arg(long, default_value_t = VisionConfig::default().bias_deg, allow_negative_numbers = true)]
+    vision_bias_deg: f32,
+    /// How late each frame reaches the tracker, ms (applied at its stamp).
+    #[arg(long, default_value_t = VisionConfig::default().latency_ms, allow_negative_numbers = true)]
+    vision_latency_ms: f32,
+    /// Fraction of the frames lost once the fingers touch the object.
+    #[arg(long, default_value_t = VisionConfig::default().occlusion, allow_negative_numbers = true)]
+    vision_occlusion: f32,
+    /// Error of an outlier frame, mm (a random direction); 0: no outliers.
+    #[arg(long, default_value_t = VisionConfig::default().outlier_mm, allow_negative_numbers = true)]
+    vision_outlier_mm: f32,
+    /// Fraction of the frames that are outliers (with `--vision-outlier-mm`).
+    #[arg(long, default_value_t = VisionConfig::default().outlier_fraction, allow_negative_numbers = true)]
+    vision_outlier_fraction: f32,
+    /// Fraction of the frames turned 180° about the object's symmetry axis.
+    #[arg(long, default_value_t = VisionConfig::default().flip, allow_negative_numbers = true)]
+    vision_flip: f32,
+}
+
+impl VisionArgs {
+    /// The camera, if `--vision-rate-hz` was given.
+    fn config(&self) -> Option<VisionConfig> {
+        Some(VisionConfig {
+            rate_hz: self.vision_rate_hz?,
+            sigma_mm: self.vision_sigma_mm,
+            sigma_deg: self.vision_sigma_deg,
+            bias_mm: self.vision_bias_mm,
+            bias_deg: self.vision_bias_deg,
+            latency_ms: self.vision_latency_ms,
+            occlusion: self.vision_occlusion,
+            outlier_mm: self.vision_outlier_mm,
+            outlier_fraction: self.vision_outlier_fraction,
+            flip: self.vision_flip,
+        })
+    }
 }
 
 /// Tactile: the simulated hand's sensors and their contact threshold.
@@ -270,6 +328,7 @@ impl Args {
                 timing_jitter: self.faults.timing_jitter,
             },
             physics,
+            vision: self.vision.config(),
             ..SimConfig::default()
         })
     }

@@ -9,6 +9,7 @@ use serde::Serialize;
 use super::physics::plan::Timeline;
 use super::physics::PhysicsConfig;
 use super::scenario::{MeasurementFaults, MotionSpec, PlacementOverride, Scenario, TactileMode};
+use super::vision::VisionConfig;
 use crate::filter::TrackerConfig;
 use crate::{Error, Result};
 
@@ -57,6 +58,10 @@ pub struct SimConfig {
     pub faults: MeasurementFaults,
     /// The physics truth's settings (physics scenarios only).
     pub physics: PhysicsConfig,
+    /// The simulated camera (`--vision-rate-hz`; [`super::vision`]), `None`: no camera
+    /// after the initial guess.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vision: Option<VisionConfig>,
 }
 
 impl Default for SimConfig {
@@ -82,6 +87,7 @@ impl Default for SimConfig {
             self_calibrate: true,
             faults: MeasurementFaults::default(),
             physics: PhysicsConfig::default(),
+            vision: None,
         }
     }
 }
@@ -221,6 +227,9 @@ impl SimConfig {
         self.validate_motion()?;
         self.validate_fractions()?;
         self.tracker.validate()?;
+        if let Some(vision) = &self.vision {
+            vision.validate()?;
+        }
         if self.scenario.is_physics() {
             self.validate_physics()?;
         }

@@ -47,6 +47,7 @@ pub mod step_times;
 pub mod track;
 pub mod truth;
 pub mod truth_run;
+pub mod vision;
 
 pub use config::SimConfig;
 pub use scenario::{MeasurementFaults, MotionSpec, PlacementOverride, Scenario, TactileMode};

@@ -32,6 +32,9 @@ pub struct Triple {
     /// "Attached to the palm" from the closure of the grasp.
     #[serde(rename = "palm_mm")]
     pub baseline_palm: f32,
+    /// The camera alone (`simulate --vision-rate-hz`; [`super::vision`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vision_mm: Option<f32>,
 }
 
 /// The tracker's figures of one physics run.
@@ -59,6 +62,7 @@ fn triple(step: &TrackedStep) -> Triple {
         tracker: step.error.add_s_mm,
         baseline_static: step.baseline_static.add_s_mm,
         baseline_palm: step.baseline_palm.add_s_mm,
+        vision_mm: None,
     }
 }
 
@@ -74,6 +78,7 @@ fn mean(steps: &[TrackedStep]) -> Option<Triple> {
         tracker: sum(&|s| &s.error),
         baseline_static: sum(&|s| &s.baseline_static),
         baseline_palm: sum(&|s| &s.baseline_palm),
+        vision_mm: None,
     })
 }
 

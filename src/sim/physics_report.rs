@@ -110,6 +110,11 @@ fn mean_triple<'a>(triples: impl IntoIterator<Item = &'a Triple>) -> Option<Trip
         tracker: mean_of(v.iter().map(|t| t.tracker))?,
         baseline_static: mean_of(v.iter().map(|t| t.baseline_static))?,
         baseline_palm: mean_of(v.iter().map(|t| t.baseline_palm))?,
+        vision_mm: v
+            .iter()
+            .map(|t| t.vision_mm)
+            .collect::<Option<Vec<f32>>>()
+            .and_then(mean_of),
     })
 }
 

@@ -18,6 +18,7 @@ use super::physics_report::PhysicsReport;
 use super::run::{RunResult, SimSetup, TruthSummary};
 use super::step::TrackedStep;
 use super::truth_run::{TrueStep, TrueTrajectory};
+use super::vision::FrameCounts;
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -34,6 +35,20 @@ pub struct PerRun {
     /// What the run measured (written under the per-run keys: `run_keys`).
     #[serde(flatten, serialize_with = "run_keys")]
     pub figures: RunFigures,
+    /// The camera's figures (`--vision-rate-hz`): `baseline_vision_add_s_mm` and the frame
+    /// counts.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub vision: Option<VisionKeys>,
+}
+
+/// The camera's keys in `per_run`.
+#[derive(Clone, Debug, Serialize)]
+pub struct VisionKeys {
+    /// The camera alone's mean ADD-S, mm ([`super::vision`]).
+    pub baseline_vision_add_s_mm: f32,
+    /// The frames and the rejections.
+    #[serde(flatten)]
+    pub counts: FrameCounts,
 }
 
 /// The JSON document: configuration, grasp facts, the figures over the runs (means, with
@@ -92,6 +107,9 @@ pub struct SimReport {
     /// was none). Written under the document's keys: `mean_keys`.
     #[serde(flatten, serialize_with = "mean_keys")]
     pub figures: Aggregate,
+    /// The camera alone's ADD-S, mm, the mean over the runs (`--vision-rate-hz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline_vision_add_s_mm: Option<f32>,
     /// Per-run figures.
     pub per_run: Vec<PerRun>,
     /// The physics scenarios: truth facts and the tracker's phase figures.
@@ -227,6 +245,11 @@ impl SimReport {
             max_true_penetration_mm: truth_facts.max_true_penetration * 1e3,
             symmetry_axis: setup.error_model.symmetry_axis.map(|a| a.to_array()),
             figures: Aggregate::of(&runs, &|v| spread(v).mean),
+            baseline_vision_add_s_mm: results
+                .iter()
+                .map(|r| r.vision.as_ref().map(|v| v.baseline.add_s_mm))
+                .collect::<Option<Vec<f32>>>()
+                .map(|v| spread(v).mean),
             per_run: results
                 .iter()
                 .map(|r| PerRun {
@@ -234,6 +257,10 @@ impl SimReport {
                     seed: r.seed,
                     max_contact_slip_mm: r.truth.max_contact_slip * 1e3,
                     figures: r.figures.clone(),
+                    vision: r.vision.as_ref().map(|v| VisionKeys {
+                        baseline_vision_add_s_mm: v.baseline.add_s_mm,
+                        counts: v.counts,
+                    }),
                 })
                 .collect(),
             physics: PhysicsReport::new(setup, results),

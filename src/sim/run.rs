@@ -38,8 +38,9 @@ use super::scenario::TactileMode;
 pub use super::step::TrackedStep;
 use super::track::{initial_guess, to_measurement, tracker_config};
 use super::truth_run::{TrueStep, TruthPlan};
+use super::vision::{add_phase_figures, Camera, VisionFigures};
 use crate::filter::memory::{available_memory, MemoryEstimate};
-use crate::filter::{BackendChoice, Tracker, TrackerConfig};
+use crate::filter::{BackendChoice, InitialGuess, Spread, Tracker, TrackerConfig};
 use crate::hand::{HandModel, HandOptions, TactileSensor};
 use crate::object::{MeshOptions, ObjectModel};
 use crate::pose::Pose;
@@ -286,6 +287,9 @@ pub struct RunResult {
     /// Every step, when [`RunOptions::keep_steps`] asked for them (else empty).
     #[serde(skip)]
     pub steps: Vec<TrackedStep>,
+    /// The camera's figures (`--vision-rate-hz`; [`super::vision`]).
+    #[serde(skip)]
+    pub vision: Option<VisionFigures>,
 }
 
 /// What [`run_with`] keeps besides each run's figures.
@@ -517,6 +521,8 @@ struct RunState {
     anomalies: AnomalyAccumulator,
     step_seconds: f64,
     steps: Vec<TrackedStep>,
+    /// The camera (`--vision-rate-hz`), the camera alone's errors and its ADD-S per step.
+    vision: Option<(Camera, ErrorAccumulator, Vec<f32>)>,
 }
 
 /// Runs the runs `indices` in lockstep over one pass of their truth (which they share: the
@@ -587,18 +593,33 @@ impl RunState {
     ) -> Result<RunState> {
         let config = &setup.config;
         let threshold_mm = config.convergence_threshold_m * 1e3;
-        let (tracker_config, guess) = run_tracker_config_at(setup, index, first);
+        let (mut tracker_config, mut guess) = run_tracker_config_at(setup, index, first);
+        let seed = run_seed(config.seed, index);
+        let vision = config.vision.as_ref().map(|v| {
+            let axis = setup.error_model.symmetry_axis;
+            let mut camera = Camera::new(v, seed, setup.object.centroid, axis);
+            // The initial guess is the first frame, its cloud the camera's declared σ.
+            guess = camera.first(step_time(first.t), &first.object_world);
+            let (sp, sr) = v.declared_sigmas();
+            tracker_config.init = InitialGuess::single(guess, Spread::isotropic(sp, sr));
+            (camera, ErrorAccumulator::new(threshold_mm), Vec::new())
+        });
+        let mut tracker = Tracker::with_scene(
+            setup.hand.clone(),
+            setup.object.clone(),
+            setup.scene.clone(),
+            tracker_config,
+            backend.choice(),
+        )?;
+        if let Some(v) = &config.vision {
+            // Late frames are applied at their stamp: a history longer than the latency.
+            tracker.set_fact_history((f64::from(v.latency_ms) * 1e-3 + 0.2).max(0.5))?;
+        }
         Ok(RunState {
             index,
-            seed: run_seed(config.seed, index),
+            seed,
             guess,
-            tracker: Tracker::with_scene(
-                setup.hand.clone(),
-                setup.object.clone(),
-                setup.scene.clone(),
-                tracker_config,
-                backend.choice(),
-            )?,
+            tracker,
             sensors: RunSensors::new(setup, index)?,
             tracker_errors: ErrorAccumulator::new(threshold_mm),
             static_errors: ErrorAccumulator::new(threshold_mm),
@@ -606,15 +627,28 @@ impl RunState {
             anomalies: AnomalyAccumulator::new(removal_step),
             step_seconds: 0.0,
             steps: Vec::new(),
+            vision,
         })
     }
 
     /// The run's result once every step of `plan` has passed.
     fn finish(mut self, plan: &TruthPlan, options: &RunOptions, truth: TruthSummary) -> RunResult {
-        let phases = plan
+        let mut phases = plan
             .physics
             .as_ref()
             .map(|facts| phase_figures(plan.removal_step, facts, &self.steps));
+        if let (Some(p), Some(facts), Some((_, _, add_s))) =
+            (phases.as_mut(), plan.physics.as_ref(), self.vision.as_ref())
+        {
+            add_phase_figures(p, facts, add_s);
+        }
+        let vision = self
+            .vision
+            .as_ref()
+            .map(|(camera, errors, _)| VisionFigures {
+                baseline: errors.summary(),
+                counts: camera.counts,
+            });
         if !options.keep_steps {
             self.steps = Vec::new();
         }
@@ -637,6 +671,7 @@ impl RunState {
                 .collect(),
             truth,
             steps: self.steps,
+            vision,
         }
     }
 }
@@ -649,11 +684,31 @@ fn track_step(
     truth: &TrueStep,
     palm_at_attach: Option<Pose>,
 ) -> Result<TrackedStep> {
-    let measurement = state.sensors.measure(truth);
+    let measurement = to_measurement(&state.sensors.measure(truth));
+    let frames = match &mut state.vision {
+        Some((camera, _, _)) => {
+            camera.arrivals(measurement.t, &truth.object_world, truth.min_link_distance)
+        }
+        None => Vec::new(),
+    };
+    for frame in &frames {
+        state.tracker.observe_pose(frame.observation.clone())?;
+    }
     let start = Instant::now();
-    let estimate = state.tracker.step(&to_measurement(&measurement))?;
+    let estimate = state.tracker.step(&measurement)?;
     state.step_seconds += start.elapsed().as_secs_f64();
     let model = &setup.error_model;
+    if let Some((camera, errors, add_s)) = &mut state.vision {
+        // The tracker's verdicts come in stamp order, the order the frames arrived in.
+        for (frame, verdict) in frames.iter().zip(state.tracker.last_frames()) {
+            camera.count(frame, verdict.rejection.is_some());
+        }
+        let alone = model.error(&truth.object_world, &camera.held.unwrap_or(state.guess));
+        if truth.evaluate {
+            errors.push(truth.t, &alone);
+        }
+        add_s.push(alone.add_s_mm);
+    }
     let error = model.error(&truth.object_world, &estimate.pose);
     let guess = state.guess;
     let attached = match palm_at_attach {
@@ -681,4 +736,10 @@ fn track_step(
         truth: truth.object_world,
         palm: truth.palm_world,
     })
+}
+
+/// A truth step's time as the tracker sees it ([`to_measurement`]'s clock).
+fn step_time(t: f32) -> f64 {
+    let t = f64::from(t);
+    crate::time::quantize_seconds(t).unwrap_or(t)
 }

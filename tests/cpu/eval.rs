@@ -439,6 +439,7 @@ fn run_with_ratio(ratio: f32, detected: Option<usize>, flags_before: usize) -> R
         joint_bias_deg: Vec::new(),
         truth: Default::default(),
         steps: Vec::new(),
+        vision: None,
     }
 }
 
