@@ -71,6 +71,7 @@ const HEADINGS: &[&str] = &[
     "Measurement faults",
     "Tactile",
     "Physics",
+    "Vision",
     "Tracker",
     "Output",
 ];
@@ -143,5 +144,5 @@ fn simulate_long_flags_are_unchanged() {
     flags.sort();
     let before: Vec<String> = FLAGS.iter().map(|f| f.to_string()).collect();
     assert_eq!(flags, before);
-    assert_eq!(flags.len(), 45);
+    assert_eq!(flags.len(), 55);
 }
