@@ -49,8 +49,18 @@ const FLAGS: &[&str] = &[
     "--timing-jitter",
     "--tracker-config",
     "--trajectory",
+    "--vision-bias-deg",
+    "--vision-bias-mm",
     "--vision-error-deg",
     "--vision-error-mm",
+    "--vision-flip",
+    "--vision-latency-ms",
+    "--vision-occlusion",
+    "--vision-outlier-fraction",
+    "--vision-outlier-mm",
+    "--vision-rate-hz",
+    "--vision-sigma-deg",
+    "--vision-sigma-mm",
     "--width-offset-mm",
     "--yaw-deg",
 ];
@@ -61,6 +71,7 @@ const HEADINGS: &[&str] = &[
     "Measurement faults",
     "Tactile",
     "Physics",
+    "Vision",
     "Tracker",
     "Output",
 ];
@@ -133,5 +144,5 @@ fn simulate_long_flags_are_unchanged() {
     flags.sort();
     let before: Vec<String> = FLAGS.iter().map(|f| f.to_string()).collect();
     assert_eq!(flags, before);
-    assert_eq!(flags.len(), 45);
+    assert_eq!(flags.len(), 55);
 }
