@@ -19,11 +19,39 @@
 // distances at regular nodes (the signed distance is 1-Lipschitz). An inactive sensor set
 // gets {d_max, NO_SAMPLE} without a search (main below).
 //
+// Culling (common/cull.wgsl, the bounds of the fast CPU path; each switched by a CullParams
+// flag, all off = the loop above exactly). Before the loop:
+//   CULL_BOUNDS     if lo(c) - radius >= d_max: {d_max, NO_SAMPLE}       the coarse grid
+//                   per cluster (centre cc, radius rc): m = min(m, hi(T cc) + rc), and keep
+//                   lo(T cc) - rc as the lower bound of the cluster's samples
+//   CULL_REFERENCE  δ = |c - c_ref| + 2|sin(θ/2)| radius (src/distance/coherent.rs):
+//                   if lower_min - δ >= d_max: {d_max, NO_SAMPLE}; m = min(m, upper_min + δ);
+//                   sample k's lower bound lower[k] - δ
+//   CULL_WARM       the hint h (the pair's closest sample at the particle's last weighing) is
+//                   searched first by the rule above: if found, m = min(m, sd_h + WARM_EPS)
+// and in the loop a sample whose cluster or reference lower bound reaches m is skipped before
+// it is even placed. Why the result {m, best} is bit for bit the loop's above: let k* be the
+// first sample attaining the minimum sd*. Every cap is strictly above sd* (a strict upper
+// bound of some sample's distance, or sd_h + WARM_EPS with sd_h >= sd*), so until k* the
+// running m stays > sd* and no bound skips k* (its bounds are below sd*); its search radius
+// is the loop's rule on the same grid bounds, so it finds the same triangle (a search's
+// result does not depend on its radius once the nearest lies within it: pruning only drops
+// nodes farther than that) and sets m = sd*, best = k*; later samples cannot go below sd*
+// and ties do not replace it (strict <). A pair culled by a bound has every sd >= d_max,
+// which the loop also returns as {d_max, NO_SAMPLE}. The skipped samples are ones whose
+// distance exceeds the running m: the loop would not have kept them either. tests/gpu/cull.rs
+// checks the culled pairs equal the unculled ones bit for bit, on recorded clouds, and both
+// against parry.
+//
+// Work counters: status[1] searches, status[2] BVH nodes popped, status[3] triangle tests,
+// summed over the dispatch (u32, wrapping), read back by the host (GpuWeigher::last_work).
+//
 // CPU port, line by line: pair_distance_reference in src/distance/pair_distance.rs (its
-// module docs give the argument in full). The fast CPU backend (src/weigh/fast_cpu.rs over
-// src/distance/fast.rs) is not a port: it returns the port's distances with less work
-// (tests/cpu/distance/speed.rs). Independent reference: the parry3d backend,
-// src/weigh/parry_ref.rs; tests/gpu/crosscheck.rs compares this pass with it.
+// module docs give the argument in full), with the culling off; with it on the results are
+// the same (above). The fast CPU backend (src/weigh/fast_cpu.rs over src/distance/fast.rs) is
+// not a port: it returns the port's distances with less work (tests/cpu/distance/speed.rs).
+// Independent reference: the parry3d backend, src/weigh/parry_ref.rs; tests/gpu/crosscheck.rs
+// and tests/gpu/cull.rs compare this pass with it.
 //
 // Included after common/*.wgsl.
 
@@ -32,19 +60,41 @@
 @group(0) @binding(2) var<uniform> sets: array<SetRecord, MAX_SETS>;
 @group(0) @binding(3) var<uniform> link_poses: array<Pose, MAX_LINKS>;
 @group(0) @binding(4) var<uniform> set_active: array<vec4<u32>, MAX_SETS / 4u>;
-@group(0) @binding(5) var<storage, read> nodes: array<BvhNode>;
-@group(0) @binding(6) var<storage, read> triangles: array<TriangleRecord>;
-@group(0) @binding(7) var<storage, read> grid_values: array<f32>;
-@group(0) @binding(8) var<storage, read> points: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read> particles: array<Pose>;
-@group(0) @binding(10) var<storage, read_write> pairs: array<PairDistance>;
-@group(0) @binding(11) var<storage, read_write> status: atomic<u32>;
+@group(0) @binding(5) var<uniform> set_cull: array<SetCull, MAX_SETS>;
+@group(0) @binding(6) var<uniform> cull_params: CullParams;
+@group(0) @binding(7) var<storage, read> nodes: array<BvhNode>;
+@group(0) @binding(8) var<storage, read> triangles: array<TriangleRecord>;
+@group(0) @binding(9) var<storage, read> grid_values: array<f32>;
+// Each set's points (xyz link frame, w = the sample's cluster as u32 bits), then every set's
+// cluster spheres (xyz centre link frame, w radius).
+@group(0) @binding(10) var<storage, read> points: array<vec4<f32>>;
+// This weighing's per-sample reference lower bounds (f32 bits, indexed like `points`), then
+// one hint per pair (particle-major over the whole weighing, NO_SAMPLE: none).
+@group(0) @binding(11) var<storage, read> cull: array<u32>;
+@group(0) @binding(12) var<storage, read> particles: array<Pose>;
+@group(0) @binding(13) var<storage, read_write> pairs: array<PairDistance>;
+// [0]: STATUS_* bits; [1..4]: the work counters (header).
+@group(0) @binding(14) var<storage, read_write> status: array<atomic<u32>, 4>;
 
 fn is_set_active(j: u32) -> bool {
     return set_active[j / 4u][j % 4u] != 0u;
 }
 
-fn pair_distance(particle: Pose, sample_set: SetRecord) -> PairDistance {
+// The loop's search radius of a sample with grid bounds b under the running minimum m.
+fn search_radius(b: vec2<f32>, m: f32) -> f32 {
+    // Surely outside: only distances below m matter. Maybe inside: the bound guarantees a
+    // triangle within max(-lo, hi), so the sign is never lost.
+    return select(max(-b.x, b.y), min(m, b.y), b.x >= 0.0);
+}
+
+// The work of one pair, summed into the status counters once.
+struct Work {
+    searches: u32,
+    nodes: u32,
+    tests: u32,
+}
+
+fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> PairDistance {
     let d_max = scene.d_max;
     var result = PairDistance(d_max, NO_SAMPLE);
     // Link frame -> object frame.
@@ -54,40 +104,101 @@ fn pair_distance(particle: Pose, sample_set: SetRecord) -> PairDistance {
         return result;
     }
     var m = d_max;
-    // One flat loop over samples and traversal steps (see common/bvh.wgsl for why).
+    let flags = cull_params.flags;
+    let record = set_cull[j];
+    // The lower bound of each cluster's samples (CULL_BOUNDS), -FAR where there is none.
+    var cluster_lower: array<f32, MAX_CLUSTERS>;
+    let clusters = select(0u, min(record.cluster_count, MAX_CLUSTERS), (flags & CULL_BOUNDS) != 0u);
+    if ((flags & CULL_BOUNDS) != 0u) {
+        if (distance_bounds(c).x - sample_set.radius >= d_max) {
+            return result;
+        }
+        for (var ci = 0u; ci < clusters; ci = ci + 1u) {
+            let sphere = points[record.cluster_first + ci];
+            let b = distance_bounds(pose_apply(t, sphere.xyz));
+            m = min(m, b.y + sphere.w);
+            cluster_lower[ci] = b.x - sphere.w;
+        }
+    }
+    // The reference offset δ (CULL_REFERENCE), or -1: no reference bounds.
+    var delta = -1.0;
+    if ((flags & CULL_REFERENCE) != 0u && record.placed != 0u) {
+        let spin = reference_spin(particle.rotation, cull_params.reference_rotation);
+        delta = reference_delta(c, record, spin, sample_set.radius);
+        if (record.lower_min - delta >= d_max) {
+            return result;
+        }
+        m = min(m, record.upper_min + delta);
+    }
+    var warm = select(NO_SAMPLE, hint, (flags & CULL_WARM) != 0u && hint < sample_set.point_count);
+    var work = Work(0u, 0u, 0u);
+    // One flat loop over the warm sample, the samples and traversal steps (see
+    // common/bvh.wgsl for why).
     var k = 0u;
     var searching = false;
+    var warming = false;
     var q: Query;
     loop {
         if (searching) {
             if (!query_step(&q)) {
                 let hit = query_hit(&q);
-                if (hit.found && hit.signed_distance < m) {
-                    m = hit.signed_distance;
-                    result.sample_index = k;
+                work.nodes = work.nodes + q.popped;
+                work.tests = work.tests + q.tested;
+                if (warming) {
+                    // Only a cap: the loop searches the warm sample again in its turn.
+                    if (hit.found) {
+                        m = min(m, hit.signed_distance + WARM_EPS);
+                    }
+                    warming = false;
+                } else {
+                    if (hit.found && hit.signed_distance < m) {
+                        m = hit.signed_distance;
+                        result.sample_index = k;
+                    }
+                    k = k + 1u;
                 }
                 searching = false;
-                k = k + 1u;
+            }
+        } else if (warm != NO_SAMPLE) {
+            let p = pose_apply(t, points[sample_set.point_first + warm].xyz);
+            warm = NO_SAMPLE;
+            let b = distance_bounds(p);
+            if (b.x < m) {
+                q = query_begin(p, search_radius(b, m));
+                searching = true;
+                warming = true;
+                work.searches = work.searches + 1u;
             }
         } else {
             if (k >= sample_set.point_count) {
                 break;
             }
-            let p = pose_apply(t, points[sample_set.point_first + k].xyz);
-            let b = distance_bounds(p);
-            let lo = b.x;
-            let hi = b.y;
-            if (lo >= m) {
-                // Cannot lower the minimum.
+            let index = sample_set.point_first + k;
+            let point = points[index];
+            let cluster = bitcast<u32>(point.w);
+            var skip = cluster < clusters && cluster_lower[cluster] >= m;
+            if (delta >= 0.0 && bitcast<f32>(cull[index]) - delta >= m) {
+                skip = true;
+            }
+            if (skip) {
                 k = k + 1u;
             } else {
-                // Surely outside: only distances below m matter. Maybe inside: the bound
-                // guarantees a triangle within max(-lo, hi), so the sign is never lost.
-                q = query_begin(p, select(max(-lo, hi), min(m, hi), lo >= 0.0));
-                searching = true;
+                let p = pose_apply(t, point.xyz);
+                let b = distance_bounds(p);
+                if (b.x >= m) {
+                    // Cannot lower the minimum.
+                    k = k + 1u;
+                } else {
+                    q = query_begin(p, search_radius(b, m));
+                    searching = true;
+                    work.searches = work.searches + 1u;
+                }
             }
         }
     }
+    atomicAdd(&status[1], work.searches);
+    atomicAdd(&status[2], work.nodes);
+    atomicAdd(&status[3], work.tests);
     result.distance = m;
     return result;
 }
@@ -105,5 +216,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         pairs[g] = PairDistance(scene.d_max, NO_SAMPLE);
         return;
     }
-    pairs[g] = pair_distance(particles[i], sample_set);
+    let hint = cull[cull_params.hint_first + dispatch.first_particle * scene.set_count + g];
+    pairs[g] = pair_distance(particles[i], sample_set, j, hint);
 }

@@ -1,6 +1,6 @@
 // Closest triangle to a point within a radius: depth-first BVH2 traversal with an explicit
 // stack, nearer child first, as a resumable query that does one step per call (one node or
-// one triangle). Reads the module-scope bindings `nodes`, `triangles` and `status` declared
+// one triangle). Reads the module-scope bindings `nodes`, `triangles` and `status` (its word 0) declared
 // by the pass that includes this file. CPU port: DistanceField::closest_counted in
 // src/distance/query.rs (the same visiting order from an ordinary loop; the CPU adds a plane
 // test that skips only triangles the exact test would reject).
@@ -31,6 +31,9 @@ struct Query {
     // Triangles of the current leaf still to test: tri_next .. tri_end.
     tri_next: u32,
     tri_end: u32,
+    // Work counters: nodes popped and triangles tested (pass 1 sums them per pair).
+    popped: u32,
+    tested: u32,
     stack: array<u32, MAX_STACK>,
 }
 
@@ -49,6 +52,8 @@ fn query_begin(p: vec3<f32>, radius: f32) -> Query {
     q.sp = 0u;
     q.tri_next = 0u;
     q.tri_end = 0u;
+    q.popped = 0u;
+    q.tested = 0u;
     let root = nodes[0];
     if (box_distance2(p, root.min, root.max) < q.best_d2) {
         q.stack[0] = 0u;
@@ -63,7 +68,7 @@ fn query_push(q: ptr<function, Query>, node: u32) {
         (*q).sp = (*q).sp + 1u;
     } else {
         // The host turns this into an error: the result may have missed a subtree.
-        atomicOr(&status, STATUS_STACK_OVERFLOW);
+        atomicOr(&status[0], STATUS_STACK_OVERFLOW);
     }
 }
 
@@ -72,6 +77,7 @@ fn query_step(q: ptr<function, Query>) -> bool {
     if ((*q).tri_next < (*q).tri_end) {
         let t = (*q).tri_next;
         (*q).tri_next = t + 1u;
+        (*q).tested = (*q).tested + 1u;
         let tri = triangles[t];
         let c = closest_on_triangle((*q).p, tri.a.xyz, tri.b.xyz, tri.c.xyz);
         let diff = (*q).p - c.point;
@@ -89,6 +95,7 @@ fn query_step(q: ptr<function, Query>) -> bool {
         return false;
     }
     (*q).sp = (*q).sp - 1u;
+    (*q).popped = (*q).popped + 1u;
     let node = nodes[(*q).stack[(*q).sp]];
     // The best may have shrunk since this node was pushed.
     if (box_distance2((*q).p, node.min, node.max) >= (*q).best_d2) {

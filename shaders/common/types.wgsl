@@ -80,10 +80,11 @@ struct SceneParams {
 }
 
 // One dispatch (a chunk of particles). The chunk's storage ranges are bound starting at its
-// first particle, so indices here are chunk-relative.
+// first particle, so indices here are chunk-relative (first_particle says where it starts).
 struct DispatchParams {
     particle_count: u32,
     pair_count: u32,
-    _pad0: u32,
+    // The chunk's first particle in the whole weighing (for buffers bound whole).
+    first_particle: u32,
     _pad1: u32,
 }

@@ -183,6 +183,12 @@ impl ReferenceBounds {
             .map(|set| ReferenceView { set, spin })
     }
 
+    /// The reference object pose of the last update (`None` before one): the GPU backend
+    /// uploads its rotation to evaluate the same bounds there.
+    pub(crate) fn pose(&self) -> Option<Pose> {
+        self.pose
+    }
+
     /// `2|sin(θ/2)|` of `pose`'s rotation against the reference (`None` before an update).
     #[inline]
     pub fn spin(&self, pose: &Pose) -> Option<f32> {

@@ -4,7 +4,8 @@
 use bytemuck::Zeroable;
 
 use super::layout::{
-    DispatchParams, SceneParams, SetRecord, MAX_LINKS, MAX_SETS, SET_KIND_LINK, SET_KIND_SENSOR,
+    CullParams, DispatchParams, SceneParams, SetCull, SetRecord, MAX_LINKS, MAX_SETS,
+    SET_KIND_LINK, SET_KIND_SENSOR,
 };
 use crate::pose::GpuPose;
 use crate::weigh::{PairDistance, SetKind, WeighScene};
@@ -19,6 +20,8 @@ pub(super) const POSE_BYTES: u64 = std::mem::size_of::<GpuPose>() as u64;
 pub(super) const PAIR_BYTES: u64 = std::mem::size_of::<PairDistance>() as u64;
 /// Bytes per log-weight.
 pub(super) const WEIGHT_BYTES: u64 = 4;
+/// Bytes of the status buffer: the error word and three work counters.
+pub(super) const STATUS_BYTES: u64 = 16;
 /// The f32 quiet NaN written over outputs before a dispatch in NaN-fill mode; as a
 /// `sample_index` it is no valid index and not `NO_SAMPLE` either.
 pub(super) const NAN_BITS: u32 = 0x7fc0_0000;
@@ -35,8 +38,17 @@ pub(super) struct SceneBuffers {
     pub nodes: wgpu::Buffer,
     pub triangles: wgpu::Buffer,
     pub grid_values: wgpu::Buffer,
+    /// Every set's points (xyz, w = the sample's cluster as u32 bits), then every set's
+    /// cluster spheres (centre, radius), link frames.
     pub points: wgpu::Buffer,
-    /// One `atomic<u32>` of error bits, cleared in every recording.
+    /// Samples in `points` (the cluster spheres follow them).
+    pub total_points: u32,
+    /// `array<SetCull, MAX_SETS>`: each set's culling record of this weighing.
+    pub set_cull: wgpu::Buffer,
+    /// `CullParams`: this weighing's culling switches.
+    pub cull_params: wgpu::Buffer,
+    /// `array<atomic<u32>, 4>`: error bits, then the work counters (searches, BVH nodes,
+    /// triangle tests), cleared in every recording.
     pub status: wgpu::Buffer,
     /// Readback of `status`.
     pub status_staging: wgpu::Buffer,
@@ -85,6 +97,7 @@ impl SceneBuffers {
         let field = &scene.field;
         let mut set_records = vec![SetRecord::zeroed(); MAX_SETS];
         let mut points: Vec<[f32; 4]> = Vec::new();
+        let mut spheres: Vec<[f32; 4]> = Vec::new();
         for (record, set) in set_records.iter_mut().zip(&scene.sets) {
             *record = SetRecord {
                 centre: set.centre.to_array(),
@@ -97,8 +110,26 @@ impl SceneBuffers {
                 point_first: points.len() as u32,
                 point_count: set.points.len() as u32,
             };
-            points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
+            // The cluster of each sample, as the shader reads it from w.
+            let mut cluster_of = vec![0u32; set.points.len()];
+            for (c, cluster) in set.clusters.iter().enumerate() {
+                for &k in &set.cluster_order[cluster.start as usize..cluster.end as usize] {
+                    cluster_of[k as usize] = c as u32;
+                }
+            }
+            points.extend(
+                set.points
+                    .iter()
+                    .zip(&cluster_of)
+                    .map(|(p, &c)| [p.x, p.y, p.z, f32::from_bits(c)]),
+            );
+            spheres.extend(set.clusters.iter().map(|c| {
+                let centre = c.centre;
+                [centre.x, centre.y, centre.z, c.radius]
+            }));
         }
+        let total_points = points.len() as u32;
+        points.extend(spheres);
         let mixture = scene.mixture();
         let params = SceneParams {
             grid: field.grid,
@@ -124,6 +155,7 @@ impl SceneBuffers {
         let zero_links = vec![GpuPose::zeroed(); MAX_LINKS];
         let zero_active = vec![[0u32; 4]; MAX_SETS / 4];
         let zero_sigmas = vec![[0f32; 4]; MAX_SETS / 4];
+        let zero_cull = vec![SetCull::zeroed(); MAX_SETS];
         Ok(Self {
             scene: init_buffer(device, "inhand scene", bytemuck::bytes_of(&params), uniform)?,
             sets: init_buffer(
@@ -154,15 +186,28 @@ impl SceneBuffers {
             triangles: init_buffer(device, "inhand triangles", triangles, storage)?,
             grid_values: init_buffer(device, "inhand grid", grid_values, storage)?,
             points: init_buffer(device, "inhand points", point_bytes, storage)?,
+            total_points,
+            set_cull: init_buffer(
+                device,
+                "inhand set culling",
+                bytemuck::cast_slice(&zero_cull),
+                uniform,
+            )?,
+            cull_params: init_buffer(
+                device,
+                "inhand culling switches",
+                bytemuck::bytes_of(&CullParams::zeroed()),
+                uniform,
+            )?,
             status: init_buffer(
                 device,
                 "inhand status",
-                &[0; 4],
+                &[0; STATUS_BYTES as usize],
                 storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             )?,
             status_staging: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("inhand status readback"),
-                size: 16,
+                size: STATUS_BYTES,
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
@@ -177,6 +222,9 @@ pub(super) struct ParticleBuffers {
     pub particles: wgpu::Buffer,
     pub pairs: wgpu::Buffer,
     pub log_weights: wgpu::Buffer,
+    /// The `cull` words (`u32`): the scene's per-sample reference lower bounds, then one
+    /// warm-start hint per pair of the capacity.
+    pub cull: wgpu::Buffer,
     /// NaN words copied over the outputs before a dispatch in NaN-fill mode.
     pub nan: wgpu::Buffer,
     pub pairs_staging: wgpu::Buffer,
@@ -200,6 +248,7 @@ impl ParticleBuffers {
         device: &wgpu::Device,
         capacity: u32,
         set_count: u32,
+        total_points: u32,
         chunk_particles: u32,
         bind: impl Fn(&Self, u32, u32, u32) -> (wgpu::BindGroup, wgpu::BindGroup),
     ) -> Result<Self> {
@@ -213,6 +262,9 @@ impl ParticleBuffers {
                 limits.max_buffer_size
             )));
         }
+        // The culling words are bound whole (the hints are indexed over the whole weighing).
+        let cull_bytes = (total_points as u64 + capacity as u64 * set_count as u64) * 4;
+        check_binding("the culling words (one hint per pair)", cull_bytes, &limits)?;
         let storage = wgpu::BufferUsages::STORAGE;
         let create = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -243,6 +295,11 @@ impl ParticleBuffers {
             particles: create("inhand particles", capacity as u64 * POSE_BYTES, drawable),
             pairs: create("inhand pairs", pair_bytes, storage | out),
             log_weights: create("inhand log-weights", weight_bytes, drawable),
+            cull: create(
+                "inhand culling",
+                cull_bytes,
+                storage | wgpu::BufferUsages::COPY_DST,
+            ),
             nan,
             pairs_staging: create("inhand pairs readback", pair_bytes, readback),
             log_weights_staging: create("inhand log-weights readback", weight_bytes, readback),
@@ -274,11 +331,11 @@ pub(super) fn write_dispatch_params(
 ) {
     bytes.clear();
     for k in 0..n.div_ceil(chunk_particles) {
-        let (_, count) = chunk_range(k, chunk_particles, n);
+        let (first, count) = chunk_range(k, chunk_particles, n);
         let params = DispatchParams {
             particle_count: count,
             pair_count: count * set_count,
-            _pad0: 0,
+            first_particle: first,
             _pad1: 0,
         };
         bytes.extend_from_slice(bytemuck::bytes_of(&params));

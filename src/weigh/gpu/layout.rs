@@ -73,6 +73,53 @@ pub struct DispatchParams {
     pub particle_count: u32,
     /// `particle_count * set_count`.
     pub pair_count: u32,
+    /// The chunk's first particle in the whole weighing (indexes the hints of the `cull`
+    /// buffer, which is bound whole).
+    pub first_particle: u32,
+    /// Padding.
+    pub _pad1: u32,
+}
+
+/// Bit of [`CullParams::flags`] (WGSL `CULL_BOUNDS`): the coarse grid's bounds at the set's
+/// centre (a pair cull) and at each sample cluster (a cap and a lower bound per cluster).
+pub const CULL_BOUNDS: u32 = 1;
+/// Bit of [`CullParams::flags`] (WGSL `CULL_REFERENCE`): the cloud's reference bounds.
+pub const CULL_REFERENCE: u32 = 2;
+/// Bit of [`CullParams::flags`] (WGSL `CULL_WARM`): each pair's hint is searched first.
+pub const CULL_WARM: u32 = 4;
+/// Clusters per set whose bounds a pair keeps (WGSL `MAX_CLUSTERS`); later clusters of a
+/// larger set are not ruled out as a whole (their samples still are, one by one).
+pub const MAX_CLUSTERS: usize = 64;
+
+/// One set's culling record (WGSL `SetCull`, 32 bytes): its reference bounds of this
+/// weighing and where its cluster spheres lie in the points buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SetCull {
+    /// The set's centre at the cloud's reference placement, object frame, metres.
+    pub centre: [f32; 3],
+    /// The smallest lower bound of the set's samples at the reference, metres.
+    pub lower_min: f32,
+    /// The smallest strict upper bound at the reference, metres (1e30 where none is exact).
+    pub upper_min: f32,
+    /// 1 when the set was placed this weighing, else 0.
+    pub placed: u32,
+    /// Index of the set's first cluster sphere in the points buffer.
+    pub cluster_first: u32,
+    /// Number of the set's clusters.
+    pub cluster_count: u32,
+}
+
+/// One weighing's culling switches (WGSL `CullParams`, 32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct CullParams {
+    /// The cloud's reference rotation, unit quaternion `[x, y, z, w]`.
+    pub reference_rotation: [f32; 4],
+    /// `CULL_*` bits in force.
+    pub flags: u32,
+    /// Index in the `cull` buffer of the first pair's hint.
+    pub hint_first: u32,
     /// Padding.
     pub _pad0: u32,
     /// Padding.

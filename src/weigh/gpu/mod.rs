@@ -28,7 +28,16 @@
 //! host whose device was created with `Features::TIMESTAMP_QUERY` can make a query set, so
 //! the weigher itself still requires no feature.
 //!
-//! Requirements: no features. Limits: 7 storage buffers and 5 uniform buffers per compute
+//! Culling: pass 1 runs the bounds of the fast CPU path (the coarse grid's bound at each set
+//! centre and sample cluster, the cloud's reference bounds placed on the host for clouds of
+//! at least [`REFERENCE_MIN_PARTICLES`], and with [`GpuWeigher::weigh_hinted`] a warm start
+//! at each pair's closest sample of the last weighing). They skip only work that cannot
+//! change a pair's result: a culled weighing returns the unculled one's pairs bit for bit
+//! (the argument is in `shaders/pair_distance.wgsl`, the check in `tests/gpu/cull.rs`).
+//! [`GpuWeigherOptions::cull`] switches them off; [`GpuWeigher::last_work`] reads back the
+//! searches, BVH nodes and triangle tests of the last weighing.
+//!
+//! Requirements: no features. Limits: 8 storage buffers and 7 uniform buffers per compute
 //! stage (WebGPU defaults: 8 and 12), 4 KiB uniform bindings, the scene's triangles and grid
 //! within `max_storage_buffer_binding_size`, at most [`MAX_SETS`] sets and [`MAX_LINKS`] links.
 //! Particles are split into dispatches ("chunks") so that each stays within
@@ -43,6 +52,7 @@
 mod bind;
 mod buffers;
 mod context;
+mod cull;
 mod layout;
 mod limits;
 mod pair_distance;
@@ -54,9 +64,11 @@ mod shaders;
 mod timing;
 
 pub use context::GpuContext;
+pub use cull::REFERENCE_MIN_PARTICLES;
 pub use layout::{
-    DispatchParams, SceneParams, SetRecord, MAX_LINKS, MAX_SETS, MAX_STACK, SET_KIND_LINK,
-    SET_KIND_SENSOR, STATUS_STACK_OVERFLOW, WORKGROUP_SIZE,
+    CullParams, DispatchParams, SceneParams, SetCull, SetRecord, CULL_BOUNDS, CULL_REFERENCE,
+    CULL_WARM, MAX_CLUSTERS, MAX_LINKS, MAX_SETS, MAX_STACK, SET_KIND_LINK, SET_KIND_SENSOR,
+    STATUS_STACK_OVERFLOW, WORKGROUP_SIZE,
 };
 pub use shaders::{PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES};
 pub use timing::{PassTimer, PassTimes, PassTimestamps, TIMESTAMPS_PER_RECORDING};
@@ -68,11 +80,12 @@ use buffers::{
     write_dispatch_params, ParticleBuffers, SceneBuffers, DISPATCH_STRIDE, PAIR_BYTES, POSE_BYTES,
     WEIGHT_BYTES,
 };
+use cull::CullState;
 use limits::{check_input, chunk_particles};
 use pair_distance::{PairDistanceBindings, PairDistancePass};
 use particle_weight::{ParticleWeightBindings, ParticleWeightPass};
 
-use super::{SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
+use super::{PairHints, SetKind, Weigh, WeighInput, WeighOutput, WeighScene};
 use crate::pose::GpuPose;
 use crate::{Error, Result};
 
@@ -89,6 +102,9 @@ pub struct GpuWeigherOptions {
     pub timeout: Duration,
     /// Text for [`Weigh::name`], e.g. the adapter name. Default "wgpu".
     pub label: String,
+    /// Run the culling of pass 1 (module docs): the same pairs, less work. Default true;
+    /// false runs the plain loop (for tests and measurements of what the culling saves).
+    pub cull: bool,
 }
 
 impl Default for GpuWeigherOptions {
@@ -98,6 +114,7 @@ impl Default for GpuWeigherOptions {
             max_particles_per_dispatch: None,
             timeout: Duration::from_secs(120),
             label: "wgpu".to_owned(),
+            cull: true,
         }
     }
 }
@@ -122,13 +139,29 @@ pub struct GpuWeigher {
     host_sigmas: Vec<f32>,
     host_sigma_table: Vec<[f32; 4]>,
     host_dispatch: Vec<u8>,
+    /// The culling inputs of the next recording.
+    cull: CullState,
+    /// The work counters of the last [`Weigh::weigh`].
+    last_work: GpuWork,
     /// The device wait of the last [`Weigh::weigh`] ([`Weigh::last_device_wait`]).
     device_wait: Duration,
 }
 
 /// Limits the passes need beyond what every scene needs.
-const STORAGE_BUFFERS_NEEDED: u32 = 7;
-const UNIFORM_BUFFERS_NEEDED: u32 = 5;
+const STORAGE_BUFFERS_NEEDED: u32 = 8;
+const UNIFORM_BUFFERS_NEEDED: u32 = 7;
+
+/// The work of pass 1 in one weighing, read back from the GPU's counters (each sums over the
+/// weighing in a `u32` on the device, so it wraps past 2^32).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GpuWork {
+    /// Nearest-triangle searches run (warm starts included).
+    pub searches: u32,
+    /// BVH nodes popped by those searches.
+    pub nodes: u32,
+    /// Point-triangle tests.
+    pub triangle_tests: u32,
+}
 
 impl GpuWeigher {
     /// A weigher for `scene` on the host's device with default options.
@@ -197,6 +230,7 @@ impl GpuWeigher {
                 "building the weighing pipelines failed: {err}"
             )));
         }
+        let cull = CullState::new(&scene, scene_buffers.total_points);
         Ok(Self {
             device: device.clone(),
             queue: queue.clone(),
@@ -214,6 +248,8 @@ impl GpuWeigher {
             host_sigmas: Vec::with_capacity(MAX_SETS),
             host_sigma_table: vec![[0.0; 4]; MAX_SETS / 4],
             host_dispatch: Vec::new(),
+            cull,
+            last_work: GpuWork::default(),
             device_wait: Duration::ZERO,
         })
     }
@@ -269,9 +305,24 @@ impl GpuWeigher {
         self.particle_buffers.as_ref().map(|b| &b.pairs)
     }
 
+    /// The work counters of pass 1 in the last [`Weigh::weigh`] (zero before the first;
+    /// a host that records and reads back itself gets none).
+    pub fn last_work(&self) -> GpuWork {
+        self.last_work
+    }
+
     /// Validates `input` and writes its particles, link poses and sensor flags with
     /// `queue.write_buffer`, growing the particle buffers when N exceeds their capacity.
+    /// No warm-start hints: [`upload_hinted`](Self::upload_hinted) with none.
     pub fn upload(&mut self, input: &WeighInput<'_>) -> Result<()> {
+        self.upload_hinted(input, &PairHints::default())
+    }
+
+    /// [`upload`](Self::upload) with the hints of the particles' last weighing (each pair's
+    /// search starts at its closest sample then; the results are the same), and, for clouds
+    /// of at least [`REFERENCE_MIN_PARTICLES`], the cloud's reference bounds placed on the
+    /// host (module docs).
+    pub fn upload_hinted(&mut self, input: &WeighInput<'_>, hints: &PairHints<'_>) -> Result<()> {
         check_input(&self.scene, input)?;
         let n = input.particles.len() as u32;
         self.ensure_capacity(n)?;
@@ -325,6 +376,27 @@ impl GpuWeigher {
         );
         self.queue
             .write_buffer(&bufs.dispatch, 0, &self.host_dispatch);
+        self.cull.prepare(
+            &self.scene,
+            input,
+            &self.host_sigmas,
+            hints,
+            self.options.cull,
+        );
+        self.queue.write_buffer(
+            &scene.set_cull,
+            0,
+            bytemuck::cast_slice(&self.cull.table),
+        );
+        self.queue.write_buffer(
+            &scene.cull_params,
+            0,
+            bytemuck::bytes_of(&self.cull.params),
+        );
+        if !self.cull.words.is_empty() {
+            self.queue
+                .write_buffer(&bufs.cull, 0, bytemuck::cast_slice(&self.cull.words));
+        }
         self.uploaded = n;
         Ok(())
     }
@@ -351,6 +423,7 @@ impl GpuWeigher {
             &self.device,
             capacity,
             sets,
+            self.scene_buffers.total_points,
             self.chunk_particles,
             |bufs, k, first, count| self.bind_chunk(bufs, k, first, count),
         );
@@ -387,10 +460,13 @@ impl GpuWeigher {
                 sets: &s.sets,
                 link_poses: &s.link_poses,
                 set_active: &s.set_active,
+                set_cull: &s.set_cull,
+                cull_params: &s.cull_params,
                 nodes: &s.nodes,
                 triangles: &s.triangles,
                 grid_values: &s.grid_values,
                 points: &s.points,
+                cull: &bufs.cull,
                 particles: (&bufs.particles, first * POSE_BYTES, count * POSE_BYTES),
                 pairs,
                 status: &s.status,
@@ -427,6 +503,17 @@ impl Weigh for GpuWeigher {
         out: &mut WeighOutput,
     ) -> Result<()> {
         self.upload(input)?;
+        self.run_and_read(want_pairs, out)
+    }
+
+    fn weigh_hinted(
+        &mut self,
+        input: &WeighInput<'_>,
+        hints: &PairHints<'_>,
+        want_pairs: bool,
+        out: &mut WeighOutput,
+    ) -> Result<()> {
+        self.upload_hinted(input, hints)?;
         self.run_and_read(want_pairs, out)
     }
 

@@ -17,19 +17,25 @@ pub(super) struct PairDistanceBindings<'a> {
     pub link_poses: &'a wgpu::Buffer,
     /// `array<vec4<u32>, MAX_SETS / 4>` uniform.
     pub set_active: &'a wgpu::Buffer,
+    /// `array<SetCull, MAX_SETS>` uniform.
+    pub set_cull: &'a wgpu::Buffer,
+    /// `CullParams` uniform.
+    pub cull_params: &'a wgpu::Buffer,
     /// BVH nodes.
     pub nodes: &'a wgpu::Buffer,
     /// Triangle records.
     pub triangles: &'a wgpu::Buffer,
     /// Bounds-grid values.
     pub grid_values: &'a wgpu::Buffer,
-    /// All sets' points (vec4, w = 0).
+    /// All sets' points (vec4, w = cluster bits), then their cluster spheres.
     pub points: &'a wgpu::Buffer,
+    /// The culling words (reference lower bounds, then hints), bound whole.
+    pub cull: &'a wgpu::Buffer,
     /// Particle poses: buffer, byte offset and byte size of the chunk.
     pub particles: (&'a wgpu::Buffer, u64, u64),
     /// Pair distances: buffer, byte offset and byte size of the chunk.
     pub pairs: (&'a wgpu::Buffer, u64, u64),
-    /// The status word.
+    /// The status word and the work counters.
     pub status: &'a wgpu::Buffer,
 }
 
@@ -47,10 +53,10 @@ impl PairDistancePass {
             label: Some("inhand pair_distance"),
             source: wgpu::ShaderSource::Wgsl(PAIR_DISTANCE_WGSL.into()),
         });
-        let mut layout_entries: Vec<_> = (0..5).map(uniform_entry).collect();
-        layout_entries.extend((5..10).map(|b| storage_entry(b, true)));
-        layout_entries.push(storage_entry(10, false));
-        layout_entries.push(storage_entry(11, false));
+        let mut layout_entries: Vec<_> = (0..7).map(uniform_entry).collect();
+        layout_entries.extend((7..13).map(|b| storage_entry(b, true)));
+        layout_entries.push(storage_entry(13, false));
+        layout_entries.push(storage_entry(14, false));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inhand pair_distance"),
             entries: &layout_entries,
@@ -79,10 +85,13 @@ impl PairDistancePass {
             whole(b.sets),
             whole(b.link_poses),
             whole(b.set_active),
+            whole(b.set_cull),
+            whole(b.cull_params),
             whole(b.nodes),
             whole(b.triangles),
             whole(b.grid_values),
             whole(b.points),
+            whole(b.cull),
             range(b.particles.0, b.particles.1, b.particles.2),
             range(b.pairs.0, b.pairs.1, b.pairs.2),
             whole(b.status),

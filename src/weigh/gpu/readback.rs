@@ -5,8 +5,8 @@
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use super::buffers::{PAIR_BYTES, WEIGHT_BYTES};
-use super::{GpuWeigher, MAX_STACK, STATUS_STACK_OVERFLOW};
+use super::buffers::{PAIR_BYTES, STATUS_BYTES, WEIGHT_BYTES};
+use super::{GpuWeigher, GpuWork, MAX_STACK, STATUS_STACK_OVERFLOW};
 use crate::weigh::{PairDistance, WeighOutput};
 use crate::{Error, Result};
 
@@ -27,7 +27,7 @@ impl GpuWeigher {
         let submission = self.submit(want_pairs, pair_bytes, weight_bytes)?;
         let status = &self.scene_buffers.status_staging;
         let mut maps: Vec<Readback<'_>> =
-            vec![(&bufs.log_weights_staging, weight_bytes), (status, 4)];
+            vec![(&bufs.log_weights_staging, weight_bytes), (status, STATUS_BYTES)];
         if want_pairs {
             maps.push((&bufs.pairs_staging, pair_bytes));
         }
@@ -39,7 +39,7 @@ impl GpuWeigher {
         let read = if failure.is_none() {
             read_outputs(&maps, want_pairs, out)
         } else {
-            Ok(0)
+            Ok([0; 4])
         };
         for ((buffer, _), was_mapped) in maps.iter().zip(&mapped) {
             if *was_mapped {
@@ -49,7 +49,13 @@ impl GpuWeigher {
         if let Some(message) = failure {
             return Err(Error::Gpu(message));
         }
-        check_status(read?)
+        let words = read?;
+        self.last_work = GpuWork {
+            searches: words[1],
+            nodes: words[2],
+            triangle_tests: words[3],
+        };
+        check_status(words[0])
     }
 
     /// Records both passes and the copies of the outputs (log-weights, the status word, the
@@ -83,7 +89,7 @@ impl GpuWeigher {
             encoder.copy_buffer_to_buffer(&bufs.pairs, 0, &bufs.pairs_staging, 0, pair_bytes);
         }
         let status = &self.scene_buffers.status_staging;
-        encoder.copy_buffer_to_buffer(&self.scene_buffers.status, 0, status, 0, 4);
+        encoder.copy_buffer_to_buffer(&self.scene_buffers.status, 0, status, 0, STATUS_BYTES);
         let submission = self.queue.submit([encoder.finish()]);
         if let Some(err) = pollster::block_on(validation.pop()) {
             return Err(Error::Gpu(format!(
@@ -170,8 +176,13 @@ fn check_status(status_word: u32) -> Result<()> {
     Ok(())
 }
 
-/// Copies the mapped log-weights (and pairs) into `out`; returns the status word.
-fn read_outputs(maps: &[Readback<'_>], want_pairs: bool, out: &mut WeighOutput) -> Result<u32> {
+/// Copies the mapped log-weights (and pairs) into `out`; returns the status word and the
+/// work counters.
+fn read_outputs(
+    maps: &[Readback<'_>],
+    want_pairs: bool,
+    out: &mut WeighOutput,
+) -> Result<[u32; 4]> {
     let view = |i: usize| {
         maps[i]
             .0
@@ -185,7 +196,8 @@ fn read_outputs(maps: &[Readback<'_>], want_pairs: bool, out: &mut WeighOutput) 
         .extend_from_slice(bytemuck::cast_slice::<u8, f32>(&weights));
     drop(weights);
     let status = view(1)?;
-    let word = bytemuck::cast_slice::<u8, u32>(&status)[0];
+    let mut words = [0u32; 4];
+    words.copy_from_slice(bytemuck::cast_slice::<u8, u32>(&status));
     drop(status);
     out.pairs.clear();
     if want_pairs {
@@ -193,5 +205,5 @@ fn read_outputs(maps: &[Readback<'_>], want_pairs: bool, out: &mut WeighOutput) 
         out.pairs
             .extend_from_slice(bytemuck::cast_slice::<u8, PairDistance>(&pairs));
     }
-    Ok(word)
+    Ok(words)
 }

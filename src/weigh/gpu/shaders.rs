@@ -8,6 +8,7 @@ pub const PAIR_DISTANCE_WGSL: &str = concat!(
     include_str!("../../../shaders/common/triangle.wgsl"),
     include_str!("../../../shaders/common/bvh.wgsl"),
     include_str!("../../../shaders/common/bounds.wgsl"),
+    include_str!("../../../shaders/common/cull.wgsl"),
     include_str!("../../../shaders/pair_distance.wgsl"),
 );
 
@@ -26,6 +27,7 @@ pub const SHADER_FILES: &[&str] = &[
     "shaders/common/triangle.wgsl",
     "shaders/common/bvh.wgsl",
     "shaders/common/bounds.wgsl",
+    "shaders/common/cull.wgsl",
     "shaders/common/model.wgsl",
     "shaders/pair_distance.wgsl",
     "shaders/particle_weight.wgsl",
