@@ -22,26 +22,30 @@
 // Culling (common/cull.wgsl, the bounds of the fast CPU path; each switched by a CullParams
 // flag, all off = the loop above exactly). Before the loop:
 //   CULL_BOUNDS     if lo(c) - radius >= d_max: {d_max, NO_SAMPLE}       the coarse grid
-//                   per cluster (centre cc, radius rc): m = min(m, hi(T cc) + rc), and keep
-//                   lo(T cc) - rc as the lower bound of the cluster's samples
+//                   per cluster (centre cc, radius rc): m = min(m, hi(T cc) + rc)
 //   CULL_REFERENCE  δ = |c - c_ref| + 2|sin(θ/2)| radius (src/distance/coherent.rs):
 //                   if lower_min - δ >= d_max: {d_max, NO_SAMPLE}; m = min(m, upper_min + δ);
 //                   sample k's lower bound lower[k] - δ
 //   CULL_WARM       the hint h (the pair's closest sample at the particle's last weighing) is
-//                   searched first by the rule above: if found, m = min(m, sd_h + WARM_EPS)
-// and in the loop a sample whose cluster or reference lower bound reaches m is skipped before
-// it is even placed. Why the result {m, best} is bit for bit the loop's above: let k* be the
+//                   searched first by the rule above: if found, m = min(m, sd_h + WARM_EPS);
+//                   in its turn h is not searched again: it is kept iff found and sd_h < m
+// and in the loop a sample whose reference lower bound reaches m is skipped before it is even
+// placed. Why the result {m, best} is bit for bit the loop's above: let k* be the
 // first sample attaining the minimum sd*. Every cap is strictly above sd* (a strict upper
 // bound of some sample's distance, or sd_h + WARM_EPS with sd_h >= sd*), so until k* the
 // running m stays > sd* and no bound skips k* (its bounds are below sd*); its search radius
 // is the loop's rule on the same grid bounds, so it finds the same triangle (a search's
 // result does not depend on its radius once the nearest lies within it: pruning only drops
 // nodes farther than that) and sets m = sd*, best = k*; later samples cannot go below sd*
-// and ties do not replace it (strict <). A pair culled by a bound has every sd >= d_max,
-// which the loop also returns as {d_max, NO_SAMPLE}. The skipped samples are ones whose
-// distance exceeds the running m: the loop would not have kept them either. tests/gpu/cull.rs
-// checks the culled pairs equal the unculled ones bit for bit, on recorded clouds, and both
-// against parry.
+// and ties do not replace it (strict <). The warm sample in its turn: its search would use
+// radius min(m, hi) > sd_h (outside, lo >= 0) or max(-lo, hi) >= |sd_h| (maybe inside), so it
+// would find sd_h exactly when sd_h < m or the radius reaches it anyway, and keep it exactly
+// when sd_h < m: what the loop does without searching (a warm search that found nothing had
+// |sd_h| >= its radius, so sd_h >= the m of then >= any later m). A pair culled by a bound
+// has every sd >= d_max, which the loop also returns as {d_max, NO_SAMPLE}. The skipped
+// samples are ones whose distance exceeds the running m: the loop would not have kept them
+// either. tests/gpu/cull.rs checks the culled pairs equal the unculled ones bit for bit, on
+// recorded clouds, and both against parry.
 //
 // Work counters: status[1] searches, status[2] BVH nodes popped, status[3] triangle tests,
 // summed over the dispatch (u32, wrapping), read back by the host (GpuWeigher::last_work).
@@ -65,8 +69,8 @@
 @group(0) @binding(7) var<storage, read> nodes: array<BvhNode>;
 @group(0) @binding(8) var<storage, read> triangles: array<TriangleRecord>;
 @group(0) @binding(9) var<storage, read> grid_values: array<f32>;
-// Each set's points (xyz link frame, w = the sample's cluster as u32 bits), then every set's
-// cluster spheres (xyz centre link frame, w radius).
+// Each set's points (xyz link frame, w = 0), then every set's cluster spheres (xyz centre
+// link frame, w radius).
 @group(0) @binding(10) var<storage, read> points: array<vec4<f32>>;
 // This weighing's per-sample reference lower bounds (f32 bits, indexed like `points`), then
 // one hint per pair (particle-major over the whole weighing, NO_SAMPLE: none).
@@ -106,18 +110,14 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
     var m = d_max;
     let flags = cull_params.flags;
     let record = set_cull[j];
-    // The lower bound of each cluster's samples (CULL_BOUNDS), -FAR where there is none.
-    var cluster_lower: array<f32, MAX_CLUSTERS>;
-    let clusters = select(0u, min(record.cluster_count, MAX_CLUSTERS), (flags & CULL_BOUNDS) != 0u);
     if ((flags & CULL_BOUNDS) != 0u) {
         if (distance_bounds(c).x - sample_set.radius >= d_max) {
             return result;
         }
-        for (var ci = 0u; ci < clusters; ci = ci + 1u) {
+        // Every member s of a cluster (centre cc, radius rc) has sd(s) < hi(T cc) + rc.
+        for (var ci = 0u; ci < record.cluster_count; ci = ci + 1u) {
             let sphere = points[record.cluster_first + ci];
-            let b = distance_bounds(pose_apply(t, sphere.xyz));
-            m = min(m, b.y + sphere.w);
-            cluster_lower[ci] = b.x - sphere.w;
+            m = min(m, distance_bounds(pose_apply(t, sphere.xyz)).y + sphere.w);
         }
     }
     // The reference offset δ (CULL_REFERENCE), or -1: no reference bounds.
@@ -130,10 +130,15 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
         }
         m = min(m, record.upper_min + delta);
     }
+    // The warm sample, searched before sample 0 (CULL_WARM), or NO_SAMPLE; then `warm_k` is
+    // the sample whose result `warm_sd` (found: `warm_found`) the loop takes in its turn.
     var warm = select(NO_SAMPLE, hint, (flags & CULL_WARM) != 0u && hint < sample_set.point_count);
+    var warm_k = NO_SAMPLE;
+    var warm_found = false;
+    var warm_sd = 0.0;
     var work = Work(0u, 0u, 0u);
     // One flat loop over the warm sample, the samples and traversal steps (see
-    // common/bvh.wgsl for why).
+    // common/bvh.wgsl for why); the warm sample takes the samples' branch.
     var k = 0u;
     var searching = false;
     var warming = false;
@@ -145,7 +150,9 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
                 work.nodes = work.nodes + q.popped;
                 work.tests = work.tests + q.tested;
                 if (warming) {
-                    // Only a cap: the loop searches the warm sample again in its turn.
+                    // A cap now; the result is the sample's in its turn (header).
+                    warm_found = hit.found;
+                    warm_sd = hit.signed_distance;
                     if (hit.found) {
                         m = min(m, hit.signed_distance + WARM_EPS);
                     }
@@ -159,40 +166,36 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
                 }
                 searching = false;
             }
-        } else if (warm != NO_SAMPLE) {
-            let p = pose_apply(t, points[sample_set.point_first + warm].xyz);
-            warm = NO_SAMPLE;
-            let b = distance_bounds(p);
-            if (b.x < m) {
-                q = query_begin(p, search_radius(b, m));
-                searching = true;
-                warming = true;
-                work.searches = work.searches + 1u;
-            }
         } else {
-            if (k >= sample_set.point_count) {
+            let is_warm = warm != NO_SAMPLE;
+            if (!is_warm && k >= sample_set.point_count) {
                 break;
             }
-            let index = sample_set.point_first + k;
-            let point = points[index];
-            let cluster = bitcast<u32>(point.w);
-            var skip = cluster < clusters && cluster_lower[cluster] >= m;
-            if (delta >= 0.0 && bitcast<f32>(cull[index]) - delta >= m) {
-                skip = true;
-            }
-            if (skip) {
+            let index = sample_set.point_first + select(k, warm, is_warm);
+            if (!is_warm && k == warm_k) {
+                // Searched already: what its search now would keep (header).
+                if (warm_found && warm_sd < m) {
+                    m = warm_sd;
+                    result.sample_index = k;
+                }
+                k = k + 1u;
+            } else if (!is_warm && delta >= 0.0 && bitcast<f32>(cull[index]) - delta >= m) {
+                // The reference bound rules a sample out before it is placed.
                 k = k + 1u;
             } else {
-                let p = pose_apply(t, point.xyz);
+                let p = pose_apply(t, points[index].xyz);
                 let b = distance_bounds(p);
-                if (b.x >= m) {
-                    // Cannot lower the minimum.
-                    k = k + 1u;
-                } else {
+                if (b.x < m) {
                     q = query_begin(p, search_radius(b, m));
                     searching = true;
+                    warming = is_warm;
+                    warm_k = select(warm_k, warm, is_warm);
                     work.searches = work.searches + 1u;
+                } else if (!is_warm) {
+                    // Cannot lower the minimum.
+                    k = k + 1u;
                 }
+                warm = NO_SAMPLE;
             }
         }
     }

@@ -4,6 +4,7 @@ mod gpu {
     pub mod analytic;
     pub mod common;
     pub mod crosscheck;
+    pub mod cull;
     pub mod embed_render;
     pub mod layout;
     pub mod timing;

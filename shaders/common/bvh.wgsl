@@ -1,7 +1,7 @@
 // Closest triangle to a point within a radius: depth-first BVH2 traversal with an explicit
 // stack, nearer child first, as a resumable query that does one step per call (one node or
-// one triangle). Reads the module-scope bindings `nodes`, `triangles` and `status` (its word 0) declared
-// by the pass that includes this file. CPU port: DistanceField::closest_counted in
+// one triangle). Reads the module-scope bindings `nodes`, `triangles` and `status` (its word
+// 0) declared by the pass that includes this file. CPU port: DistanceField::closest_counted in
 // src/distance/query.rs (the same visiting order from an ordinary loop; the CPU adds a plane
 // test that skips only triangles the exact test would reject).
 //

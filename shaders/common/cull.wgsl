@@ -9,16 +9,12 @@
 
 // Bits of CullParams.flags; Rust twins: gpu::CULL_BOUNDS, gpu::CULL_REFERENCE, gpu::CULL_WARM.
 // The coarse grid: the grid's bound at the set's centre culls the pair, one bound per sample
-// cluster caps the minimum and rules out the cluster's samples.
+// cluster caps the minimum.
 const CULL_BOUNDS: u32 = 1u;
 // The cloud's reference bounds (SetCull.centre .. upper_min, the per-sample lower bounds).
 const CULL_REFERENCE: u32 = 2u;
 // Warm starts: each pair's closest sample at the particle's last weighing, searched first.
 const CULL_WARM: u32 = 4u;
-
-// Clusters of one set whose lower bounds a pair keeps (a set with more keeps the first ones;
-// the rest are simply not ruled out by their cluster). Rust twin: gpu::MAX_CLUSTERS.
-const MAX_CLUSTERS: u32 = 64u;
 
 // Slack of the warm start's cap above the warm sample's distance, metres: the cap must lie
 // strictly above the pair's minimum even when the warm sample attains it.

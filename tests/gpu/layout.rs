@@ -7,7 +7,7 @@ use std::mem::size_of;
 use inhand::distance::{BvhNode, GridHeader, TriangleRecord};
 use inhand::pose::GpuPose;
 use inhand::weigh::gpu::{
-    DispatchParams, SceneParams, SetRecord, PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES,
+    CullParams, DispatchParams, SceneParams, SetCull, SetRecord, PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES,
 };
 use inhand::weigh::PairDistance;
 
@@ -118,7 +118,7 @@ fn structs_match_rust_layouts() {
             all,
             "DispatchParams",
             size_of::<DispatchParams>(),
-            members!(DispatchParams: particle_count, pair_count, _pad0, _pad1),
+            members!(DispatchParams: particle_count, pair_count, first_particle, _pad1),
         );
         check(
             all,
@@ -133,6 +133,18 @@ fn structs_match_rust_layouts() {
             members!(TriangleRecord: a, b, c, normal_face, normal_ab, normal_bc, normal_ca, normal_a, normal_b, normal_c),
         );
     }
+    check(
+        &pair,
+        "SetCull",
+        size_of::<SetCull>(),
+        members!(SetCull: centre, lower_min, upper_min, placed, cluster_first, cluster_count),
+    );
+    check(
+        &pair,
+        "CullParams",
+        size_of::<CullParams>(),
+        members!(CullParams: reference_rotation, flags, hint_first, _pad0, _pad1),
+    );
     check(
         &pair,
         "Pose",

@@ -38,8 +38,8 @@ pub(super) struct SceneBuffers {
     pub nodes: wgpu::Buffer,
     pub triangles: wgpu::Buffer,
     pub grid_values: wgpu::Buffer,
-    /// Every set's points (xyz, w = the sample's cluster as u32 bits), then every set's
-    /// cluster spheres (centre, radius), link frames.
+    /// Every set's points (xyz, w = 0), then every set's cluster spheres (centre, radius),
+    /// link frames.
     pub points: wgpu::Buffer,
     /// Samples in `points` (the cluster spheres follow them).
     pub total_points: u32,
@@ -110,19 +110,7 @@ impl SceneBuffers {
                 point_first: points.len() as u32,
                 point_count: set.points.len() as u32,
             };
-            // The cluster of each sample, as the shader reads it from w.
-            let mut cluster_of = vec![0u32; set.points.len()];
-            for (c, cluster) in set.clusters.iter().enumerate() {
-                for &k in &set.cluster_order[cluster.start as usize..cluster.end as usize] {
-                    cluster_of[k as usize] = c as u32;
-                }
-            }
-            points.extend(
-                set.points
-                    .iter()
-                    .zip(&cluster_of)
-                    .map(|(p, &c)| [p.x, p.y, p.z, f32::from_bits(c)]),
-            );
+            points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
             spheres.extend(set.clusters.iter().map(|c| {
                 let centre = c.centre;
                 [centre.x, centre.y, centre.z, c.radius]

@@ -81,16 +81,12 @@ pub struct DispatchParams {
 }
 
 /// Bit of [`CullParams::flags`] (WGSL `CULL_BOUNDS`): the coarse grid's bounds at the set's
-/// centre (a pair cull) and at each sample cluster (a cap and a lower bound per cluster).
+/// centre (a pair cull) and at each sample cluster (a cap on the pair's minimum).
 pub const CULL_BOUNDS: u32 = 1;
 /// Bit of [`CullParams::flags`] (WGSL `CULL_REFERENCE`): the cloud's reference bounds.
 pub const CULL_REFERENCE: u32 = 2;
 /// Bit of [`CullParams::flags`] (WGSL `CULL_WARM`): each pair's hint is searched first.
 pub const CULL_WARM: u32 = 4;
-/// Clusters per set whose bounds a pair keeps (WGSL `MAX_CLUSTERS`); later clusters of a
-/// larger set are not ruled out as a whole (their samples still are, one by one).
-pub const MAX_CLUSTERS: usize = 64;
-
 /// One set's culling record (WGSL `SetCull`, 32 bytes): its reference bounds of this
 /// weighing and where its cluster spheres lie in the points buffer.
 #[repr(C)]
