@@ -10,7 +10,10 @@
 #   4. `inhand bench` at 10^4, 10^5 and 10^6 particles for every backend, with the GPU time
 #      of each pass where the adapter has TIMESTAMP_QUERY;
 #   5. three frames of `examples/embed_render` at 10^4 and at 10^5 particles (its own
-#      timing output: frame wall time and the GPU time of each pass).
+#      timing output: frame wall time and the GPU time of each pass);
+#   6. `inhand bench --step` on the GPU and the fast CPU backend at 2,000 and 10^4 particles,
+#      converged and wide clouds: the tracker's weighings, where pass 1 culls with the
+#      cloud's reference bounds and warm starts (docs/gpu-proof.md, "The culling of pass 1").
 # Every command's output goes to OUT_DIR (JSON where the command has --json, text
 # otherwise); the terminal shows each stage with the elapsed time. The exit status is
 # non-zero if any stage failed (a broken cross-check tolerance included); later stages
@@ -34,12 +37,12 @@ set -uo pipefail
 # to fit 4 minutes: parry at 10^4 only (one weighing of 10^5 is ~10 s on 16 cores, and a
 # lent machine's minutes are few).
 pairs=1000000 gpu_n=10000,100000,1000000 cpu_n=10000,100000 cpu_big=1000000
-parry_n=10000,100000 embed_n=(10000 100000) frames=3 prebuilt=0
+parry_n=10000,100000 embed_n=(10000 100000) frames=3 prebuilt=0 step_n=2000,10000 steps=3
 while [[ ${1:-} == --* ]]; do
     case $1 in
     --smoke)
         pairs=2000 gpu_n=64,128,256 cpu_n=64,128 cpu_big=256 parry_n=64,128 embed_n=(50 100)
-        frames=2
+        frames=2 step_n=100 steps=1
         ;;
     --prebuilt)
         prebuilt=1
@@ -124,6 +127,10 @@ for n in "${embed_n[@]}"; do
     run "embed_render: $n particles, $frames frames" "embed-render-$n.txt" \
         "$example" --out "$out/embed_$n.png" --particles "$n" --frames "$frames"
 done
+
+run "bench --step gpu,cpu: $step_n particles, $steps steps" bench-step.json \
+    "$bin" bench "${bundled[@]}" --step --backends gpu,cpu --particles "$step_n" \
+    --steps "$steps" --warmup 1 --json
 
 stage "done"
 if [[ ${#failed[@]} -gt 0 ]]; then

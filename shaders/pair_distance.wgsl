@@ -1,4 +1,4 @@
-// Pass 1: one invocation per (particle, set) pair of a chunk: the pair distance, the minimum
+// Pass 1: one invocation per (particle, set) pair of a chunk (set-major, see main): the pair distance, the minimum
 // signed distance over the set's sample points placed in the object frame, clamped at d_max.
 //
 // For particle i (object pose T_WO) and set j (points on link L = sets[j].link):
@@ -168,6 +168,19 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
             }
         } else {
             let is_warm = warm != NO_SAMPLE;
+            if (!is_warm && delta >= 0.0) {
+                // The samples the reference bound rules out, in one go, before they are
+                // placed (a tight loop: one iteration of the flat loop costs all its branches).
+                loop {
+                    if (k >= sample_set.point_count || k == warm_k) {
+                        break;
+                    }
+                    if (bitcast<f32>(cull[sample_set.point_first + k]) - delta < m) {
+                        break;
+                    }
+                    k = k + 1u;
+                }
+            }
             if (!is_warm && k >= sample_set.point_count) {
                 break;
             }
@@ -178,9 +191,6 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
                     m = warm_sd;
                     result.sample_index = k;
                 }
-                k = k + 1u;
-            } else if (!is_warm && delta >= 0.0 && bitcast<f32>(cull[index]) - delta >= m) {
-                // The reference bound rules a sample out before it is placed.
                 k = k + 1u;
             } else {
                 let p = pose_apply(t, points[index].xyz);
@@ -206,19 +216,25 @@ fn pair_distance(particle: Pose, sample_set: SetRecord, j: u32, hint: u32) -> Pa
     return result;
 }
 
+// Invocation g of a chunk of n particles weighs particle i = g % n with set j = g / n (set-
+// major): neighbouring invocations run the same set's loop for neighbouring particles of a
+// coherent cloud, so the lanes of a SIMD group take the same branches and stop together
+// (particle-major, a group would wait for the slowest of 8 different sets). The pairs are
+// written particle-major.
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let g = gid.x;
     if (g >= dispatch.pair_count) {
         return;
     }
-    let i = g / scene.set_count;
-    let j = g % scene.set_count;
+    let i = g % dispatch.particle_count;
+    let j = g / dispatch.particle_count;
     let sample_set = sets[j];
+    let pair = i * scene.set_count + j;
     if (sample_set.kind == SET_KIND_SENSOR && !is_set_active(j)) {
-        pairs[g] = PairDistance(scene.d_max, NO_SAMPLE);
+        pairs[pair] = PairDistance(scene.d_max, NO_SAMPLE);
         return;
     }
-    let hint = cull[cull_params.hint_first + dispatch.first_particle * scene.set_count + g];
-    pairs[g] = pair_distance(particles[i], sample_set, j, hint);
+    let hint = cull[cull_params.hint_first + dispatch.first_particle * scene.set_count + pair];
+    pairs[pair] = pair_distance(particles[i], sample_set, j, hint);
 }
