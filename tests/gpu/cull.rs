@@ -174,8 +174,15 @@ fn check(hand: &str, object: &str) {
                 r.culled.triangle_tests,
                 r.against_parry.summary()
             );
-            assert!(r.particles >= REFERENCE_MIN_PARTICLES, "{label}: N = {}", r.particles);
-            assert!(r.identical, "{label} weighing {k}: culling changed the pairs");
+            assert!(
+                r.particles >= REFERENCE_MIN_PARTICLES,
+                "{label}: N = {}",
+                r.particles
+            );
+            assert!(
+                r.identical,
+                "{label} weighing {k}: culling changed the pairs"
+            );
             assert!(
                 r.against_parry.passed(),
                 "{label} weighing {k}: GPU vs parry: {}",
@@ -199,7 +206,10 @@ fn check(hand: &str, object: &str) {
         // A real cloud: the weighing told particles apart.
         let (out, _) = log.last.as_ref().unwrap();
         let w = &out.log_weights;
-        assert!(w.iter().any(|&x| x != w[0]), "{label}: all log-weights equal");
+        assert!(
+            w.iter().any(|&x| x != w[0]),
+            "{label}: all log-weights equal"
+        );
     }
 }
 

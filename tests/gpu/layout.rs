@@ -7,7 +7,8 @@ use std::mem::size_of;
 use inhand::distance::{BvhNode, GridHeader, TriangleRecord};
 use inhand::pose::GpuPose;
 use inhand::weigh::gpu::{
-    CullParams, DispatchParams, SceneParams, SetCull, SetRecord, PAIR_DISTANCE_WGSL, PARTICLE_WEIGHT_WGSL, SHADER_FILES,
+    CullParams, DispatchParams, SceneParams, SetCull, SetRecord, PAIR_DISTANCE_WGSL,
+    PARTICLE_WEIGHT_WGSL, SHADER_FILES,
 };
 use inhand::weigh::PairDistance;
 

@@ -90,34 +90,42 @@ fn check_binding(label: &str, bytes: u64, limits: &wgpu::Limits) -> Result<()> {
     Ok(())
 }
 
+/// The set table (`MAX_SETS` records) and the points buffer's contents: every set's points
+/// (xyz, w = 0), then every set's cluster spheres (centre, radius); and how many points
+/// come before the spheres.
+fn set_tables(scene: &WeighScene) -> (Vec<SetRecord>, Vec<[f32; 4]>, u32) {
+    let mut set_records = vec![SetRecord::zeroed(); MAX_SETS];
+    let mut points: Vec<[f32; 4]> = Vec::new();
+    let mut spheres: Vec<[f32; 4]> = Vec::new();
+    for (record, set) in set_records.iter_mut().zip(&scene.sets) {
+        *record = SetRecord {
+            centre: set.centre.to_array(),
+            radius: set.radius,
+            link: set.link as u32,
+            kind: match set.kind {
+                SetKind::Link => SET_KIND_LINK,
+                SetKind::Sensor => SET_KIND_SENSOR,
+            },
+            point_first: points.len() as u32,
+            point_count: set.points.len() as u32,
+        };
+        points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
+        spheres.extend(set.clusters.iter().map(|c| {
+            let centre = c.centre;
+            [centre.x, centre.y, centre.z, c.radius]
+        }));
+    }
+    let total_points = points.len() as u32;
+    points.extend(spheres);
+    (set_records, points, total_points)
+}
+
 impl SceneBuffers {
     /// Uploads the scene's distance field, sets and parameters.
     pub fn new(device: &wgpu::Device, scene: &WeighScene) -> Result<Self> {
         let limits = device.limits();
         let field = &scene.field;
-        let mut set_records = vec![SetRecord::zeroed(); MAX_SETS];
-        let mut points: Vec<[f32; 4]> = Vec::new();
-        let mut spheres: Vec<[f32; 4]> = Vec::new();
-        for (record, set) in set_records.iter_mut().zip(&scene.sets) {
-            *record = SetRecord {
-                centre: set.centre.to_array(),
-                radius: set.radius,
-                link: set.link as u32,
-                kind: match set.kind {
-                    SetKind::Link => SET_KIND_LINK,
-                    SetKind::Sensor => SET_KIND_SENSOR,
-                },
-                point_first: points.len() as u32,
-                point_count: set.points.len() as u32,
-            };
-            points.extend(set.points.iter().map(|p| [p.x, p.y, p.z, 0.0]));
-            spheres.extend(set.clusters.iter().map(|c| {
-                let centre = c.centre;
-                [centre.x, centre.y, centre.z, c.radius]
-            }));
-        }
-        let total_points = points.len() as u32;
-        points.extend(spheres);
+        let (set_records, points, total_points) = set_tables(scene);
         let mixture = scene.mixture();
         let params = SceneParams {
             grid: field.grid,

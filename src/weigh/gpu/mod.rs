@@ -383,16 +383,10 @@ impl GpuWeigher {
             hints,
             self.options.cull,
         );
-        self.queue.write_buffer(
-            &scene.set_cull,
-            0,
-            bytemuck::cast_slice(&self.cull.table),
-        );
-        self.queue.write_buffer(
-            &scene.cull_params,
-            0,
-            bytemuck::bytes_of(&self.cull.params),
-        );
+        self.queue
+            .write_buffer(&scene.set_cull, 0, bytemuck::cast_slice(&self.cull.table));
+        self.queue
+            .write_buffer(&scene.cull_params, 0, bytemuck::bytes_of(&self.cull.params));
         if !self.cull.words.is_empty() {
             self.queue
                 .write_buffer(&bufs.cull, 0, bytemuck::cast_slice(&self.cull.words));

@@ -26,8 +26,10 @@ impl GpuWeigher {
         let weight_bytes = n * WEIGHT_BYTES;
         let submission = self.submit(want_pairs, pair_bytes, weight_bytes)?;
         let status = &self.scene_buffers.status_staging;
-        let mut maps: Vec<Readback<'_>> =
-            vec![(&bufs.log_weights_staging, weight_bytes), (status, STATUS_BYTES)];
+        let mut maps: Vec<Readback<'_>> = vec![
+            (&bufs.log_weights_staging, weight_bytes),
+            (status, STATUS_BYTES),
+        ];
         if want_pairs {
             maps.push((&bufs.pairs_staging, pair_bytes));
         }
