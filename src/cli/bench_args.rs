@@ -57,7 +57,7 @@ const WEIGHING_PARTICLES: [usize; 3] = [1000, 10_000, 100_000];
 
 impl Args {
     /// `--particles`, or its default: with `--step`, the tracker's default count (what
-    /// `simulate`, `evaluate` and `track` run), else [`WEIGHING_PARTICLES`].
+    /// `simulate`, `evaluate` and `track` run), else the weighing sweep 1,000, 10,000, 100,000.
     pub fn with_default_particles(mut self) -> Args {
         if self.particles.is_empty() {
             self.particles = if self.step {
