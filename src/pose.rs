@@ -171,6 +171,22 @@ pub struct GpuPose {
     pub translation: [f32; 4],
 }
 
+/// A unit vector drawn uniformly on the sphere (rejection sampling in the unit ball), for
+/// the simulation's random axes and directions.
+pub fn random_unit<R: rand::Rng>(rng: &mut R) -> Vec3 {
+    loop {
+        let v = Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        let l = v.length();
+        if l > 1e-3 && l <= 1.0 {
+            return v / l;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

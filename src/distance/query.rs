@@ -157,27 +157,17 @@ impl DistanceField {
             } else {
                 stats.leaves += 1;
                 let first = node.first as usize;
-                for (offset, tri) in self.triangles[first..first + node.count as usize]
-                    .iter()
-                    .enumerate()
-                {
-                    // The plane is never farther than the triangle: a cheap rejection, with
-                    // a margin far above rounding so it only skips triangles the exact test
-                    // would reject too (results stay identical to the shader's, which has none).
-                    let a = load_a(&tri.a);
-                    let plane = (p - a).dot(load_a(&tri.normal_face));
-                    if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
+                for index in first..first + node.count as usize {
+                    let Some((d2, q, feature)) = self.nearer_triangle(p, index, best_d2, stats)
+                    else {
                         continue;
-                    }
-                    stats.triangle_tests += 1;
-                    let (q, feature) = closest_point_a(p, a, load_a(&tri.b), load_a(&tri.c));
-                    let d2 = (p - q).length_squared();
+                    };
                     if d2 < best_d2 {
                         if d2 <= stop_d2 {
                             return None;
                         }
                         best_d2 = d2;
-                        best = Some(((first + offset) as u32, q, feature));
+                        best = Some((index as u32, q, feature));
                     }
                 }
             }
@@ -226,6 +216,30 @@ impl DistanceField {
         found.into_boxed_slice()
     }
 
+    /// Triangle `index`'s closest point to `p`, as `(squared distance, point, feature)`, or
+    /// `None` where its plane alone is farther than `best_d2`: the plane is never farther than
+    /// the triangle, a cheap rejection with a margin far above rounding, so it only skips
+    /// triangles the exact test would reject too (results stay identical to the shader's,
+    /// which has none). Shared by the BVH search and the candidate-list scan.
+    #[inline(always)]
+    fn nearer_triangle(
+        &self,
+        p: Vec3A,
+        index: usize,
+        best_d2: f32,
+        stats: &mut QueryStats,
+    ) -> Option<(f32, Vec3A, Feature)> {
+        let tri = &self.triangles[index];
+        let a = load_a(&tri.a);
+        let plane = (p - a).dot(load_a(&tri.normal_face));
+        if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
+            return None;
+        }
+        stats.triangle_tests += 1;
+        let (q, feature) = closest_point_a(p, a, load_a(&tri.b), load_a(&tri.c));
+        Some(((p - q).length_squared(), q, feature))
+    }
+
     /// [`DistanceField::closest_or_stop_a`] over a candidate list instead of the BVH: the
     /// same answer when `candidates` holds every triangle that may be nearest to `p`.
     ///
@@ -254,15 +268,10 @@ impl DistanceField {
             if floor > 0.0 && floor * floor >= best_d2 {
                 break;
             }
-            let tri = &self.triangles[index as usize];
-            let a = load_a(&tri.a);
-            let plane = (p - a).dot(load_a(&tri.normal_face));
-            if plane * plane > best_d2 * PLANE_REJECT_MARGIN {
+            let Some((d2, q, feature)) = self.nearer_triangle(p, index as usize, best_d2, stats)
+            else {
                 continue;
-            }
-            stats.triangle_tests += 1;
-            let (q, feature) = closest_point_a(p, a, load_a(&tri.b), load_a(&tri.c));
-            let d2 = (p - q).length_squared();
+            };
             if d2 < best_d2 {
                 if d2 <= stop_d2 {
                     return None;

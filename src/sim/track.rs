@@ -5,34 +5,19 @@ use std::collections::BTreeMap;
 
 use glam::{Quat, Vec3};
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 
 use super::config::SimConfig;
 use super::measure::SimMeasurement;
 use crate::filter::{
     InitialGuess, JointOffsetConfig, JointReading, Measurement, Spread, TrackerConfig,
 };
-use crate::pose::Pose;
+use crate::pose::{random_unit, Pose};
 
 /// Smallest per-axis σ of the initial cloud, metres: even a perfect guess gets a cloud.
 pub const MIN_INIT_SIGMA_M: f32 = 0.001;
 /// Smallest per-axis σ of the initial cloud, radians (1°).
 pub const MIN_INIT_SIGMA_RAD: f32 = 0.017_453_3;
-
-/// A unit vector drawn uniformly on the sphere.
-fn random_unit(rng: &mut StdRng) -> Vec3 {
-    loop {
-        let v = Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        );
-        let l = v.length();
-        if l > 1e-3 && l <= 1.0 {
-            return v / l;
-        }
-    }
-}
 
 /// The initial guess of a run: the true initial pose moved by exactly `init_error_mm` along a
 /// random direction and turned by exactly `init_error_deg` about a random axis through the

@@ -27,6 +27,7 @@ use super::metrics::ErrorSummary;
 use super::phases::PhaseFigures;
 use super::physics::PhysicsFacts;
 use crate::filter::fact::PoseObservation;
+use crate::pose::random_unit;
 use crate::pose::Pose;
 use crate::{Error, Result};
 
@@ -161,20 +162,6 @@ pub struct FrameCounts {
     pub vision_outliers_rejected: usize,
     /// Inliers the tracker rejected.
     pub vision_inliers_rejected: usize,
-}
-
-fn random_unit(rng: &mut StdRng) -> Vec3 {
-    loop {
-        let v = Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        );
-        let l = v.length();
-        if l > 1e-3 && l <= 1.0 {
-            return v / l;
-        }
-    }
 }
 
 fn normal3(rng: &mut StdRng, sigma: f32) -> Vec3 {
